@@ -1,0 +1,194 @@
+"""Drogue geometry and the analytic closest-point collision detector (SPEC §3).
+
+The drogue is a surface of revolution about the drogue axis x_D.  In the meridian
+half-plane (axial coordinate x, radius ρ) its cavity is the polyline
+
+    (0, 0) → (0, R_cyl) → (L_cyl, R_cyl) → (L_cyl + L_cone, R_mouth) → (L_cyl + L_cone, R_face)
+
+i.e. the base disc, the docking-cylinder wall, the cone wall and the target's front face
+outside the mouth.  The free region is the cavity plus the half-space in front of the
+face.  Everything here is a pure function of floats: no Drake, no state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+# Zone codes.  The index is what the detector outputs and what `timeseries.npz`
+# stores in `zone`; `ZONE_NAMES[code]` is its name.
+ZONE_NONE = 0  # No feature is within reach of the tip (reported when apart).
+ZONE_CONE = 1
+ZONE_CYLINDER_LIP = 2
+ZONE_CYLINDER = 3
+ZONE_BASE = 4
+ZONE_MOUTH_LIP = 5
+ZONE_FACE = 6
+ZONE_NAMES = ("none", "cone", "cylinder_lip", "cylinder", "base", "mouth_lip", "face")
+
+
+@dataclass(frozen=True)
+class DrogueProfile:
+    """Dimensions of the drogue cavity [m]."""
+
+    cylinder_radius: float
+    cylinder_length: float
+    cone_length: float
+    mouth_radius: float
+    face_radius: float
+
+    @property
+    def depth(self) -> float:
+        """Axial position of the mouth plane, L_cyl + L_cone [m]."""
+        return self.cylinder_length + self.cone_length
+
+    def vertices(self) -> np.ndarray:
+        """The profile polyline as a (5, 2) array of (x, ρ) [m]."""
+        L = self.depth
+        return np.array(
+            [
+                (0.0, 0.0),
+                (0.0, self.cylinder_radius),
+                (self.cylinder_length, self.cylinder_radius),
+                (L, self.mouth_radius),
+                (L, self.face_radius),
+            ]
+        )
+
+    def cavity_radius(self, x: float) -> float:
+        """Radius of the cavity wall at axial position 0 ≤ x ≤ depth [m]."""
+        if x <= self.cylinder_length:
+            return self.cylinder_radius
+        s = (x - self.cylinder_length) / self.cone_length
+        return self.cylinder_radius + s * (self.mouth_radius - self.cylinder_radius)
+
+
+class DrogueContact(NamedTuple):
+    """What the detector knows about the tip centre P against the drogue."""
+
+    distance: float  # Signed distance of P from the surface, > 0 in the free region [m].
+    penetration: float  # δ = R_p − distance; contact iff δ > 0 [m].
+    p_DC: tuple[float, float, float]  # Closest surface point, in D [m].
+    n_D: tuple[float, float, float]  # Unit normal, surface → tip centre (free side), in D.
+    zone: int  # The closest feature (ZONE_*); ZONE_NONE is never returned here.
+    captured: bool  # Tip centre inside the docking cylinder.
+    docked: bool  # Tip centre within R_p + tolerance of the base.
+
+
+# Segment i joins vertex i and vertex i+1; its zone and its unit normal toward the
+# free side in the (x, ρ) half-plane.  The cone normal is computed per profile.
+_SEGMENT_ZONES = (ZONE_BASE, ZONE_CYLINDER, ZONE_CONE, ZONE_FACE)
+# Vertex zones: the convex ring edges are their own features; the concave base corner
+# and the axis point belong to the base, the outer rim of the face to the face.
+_VERTEX_ZONES = (ZONE_BASE, ZONE_BASE, ZONE_CYLINDER_LIP, ZONE_MOUTH_LIP, ZONE_FACE)
+
+
+def _segment_free_normals(profile: DrogueProfile) -> tuple[tuple[float, float], ...]:
+    dr = profile.mouth_radius - profile.cylinder_radius
+    L = profile.cone_length
+    h = math.hypot(L, dr)
+    # Cone wall: direction (L, dr); the free side is toward the axis.
+    return ((1.0, 0.0), (0.0, -1.0), (dr / h, -L / h), (1.0, 0.0))
+
+
+def is_free(profile: DrogueProfile, x: float, rho: float) -> bool:
+    """True when (x, ρ) lies in the free region: cavity or in front of the face."""
+    if x >= profile.depth:
+        return True
+    if x < 0.0:
+        return False
+    return rho <= profile.cavity_radius(x)
+
+
+def closest_point_meridian(
+    profile: DrogueProfile, x: float, rho: float
+) -> tuple[float, float, float, float, float, int]:
+    """Closest point of the profile to (x, ρ).
+
+    Returns (x_c, ρ_c, signed distance, n_x, n_ρ, zone) with (n_x, n_ρ) the unit
+    normal from the surface toward (x, ρ) on the free side.
+    """
+    V = (
+        (0.0, 0.0),
+        (0.0, profile.cylinder_radius),
+        (profile.cylinder_length, profile.cylinder_radius),
+        (profile.depth, profile.mouth_radius),
+        (profile.depth, profile.face_radius),
+    )
+    normals = _segment_free_normals(profile)
+    best_d2 = math.inf
+    best = None
+    for i in range(4):
+        ax, ar = V[i]
+        bx, br = V[i + 1]
+        ex, er = bx - ax, br - ar
+        len2 = ex * ex + er * er
+        t = ((x - ax) * ex + (rho - ar) * er) / len2
+        if t <= 0.0:
+            cx, cr, zone = ax, ar, _VERTEX_ZONES[i]
+            on_vertex = True
+        elif t >= 1.0:
+            cx, cr, zone = bx, br, _VERTEX_ZONES[i + 1]
+            on_vertex = True
+        else:
+            cx, cr, zone = ax + t * ex, ar + t * er, _SEGMENT_ZONES[i]
+            on_vertex = False
+        dx, dr = x - cx, rho - cr
+        d2 = dx * dx + dr * dr
+        # Prefer a segment interior over a vertex at an equal distance, so that a
+        # point exactly on a wall is reported with that wall's zone and normal.
+        if d2 < best_d2 or (d2 == best_d2 and not on_vertex and best[5]):
+            best_d2 = d2
+            best = (cx, cr, dx, dr, i, on_vertex, zone)
+    cx, cr, dx, dr, seg, on_vertex, zone = best
+    dist = math.sqrt(best_d2)
+    sign = 1.0 if is_free(profile, x, rho) else -1.0
+    if dist > 1e-12:
+        nx, nr = sign * dx / dist, sign * dr / dist
+    else:
+        nx, nr = normals[seg]
+    return cx, cr, sign * dist, nx, nr, zone
+
+
+def detect(
+    profile: DrogueProfile,
+    p_DP: tuple[float, float, float] | np.ndarray,
+    tip_radius: float,
+    docking_tolerance: float = 0.0,
+) -> DrogueContact:
+    """The closest drogue point to the probe tip centre p_DP (in D, [m])."""
+    x, y, z = float(p_DP[0]), float(p_DP[1]), float(p_DP[2])
+    rho = math.hypot(y, z)
+    if rho > 1e-12:
+        ey, ez = y / rho, z / rho
+    else:
+        ey, ez = 1.0, 0.0  # Any fixed radial direction on the axis.
+    cx, cr, d, nx, nr, zone = closest_point_meridian(profile, x, rho)
+    captured = 0.0 <= x <= profile.cylinder_length and rho <= profile.cylinder_radius
+    docked = captured and x <= tip_radius + docking_tolerance
+    return DrogueContact(
+        distance=d,
+        penetration=tip_radius - d,
+        p_DC=(cx, cr * ey, cr * ez),
+        n_D=(nx, nr * ey, nr * ez),
+        zone=zone,
+        captured=captured,
+        docked=docked,
+    )
+
+
+def sample_surface(profile: DrogueProfile, spacing: float) -> np.ndarray:
+    """Points (x, ρ) along the profile polyline, at most `spacing` apart [m].
+
+    Used by the property tests and `docksim verify` as the brute-force reference.
+    """
+    V = profile.vertices()
+    pts = []
+    for a, b in zip(V[:-1], V[1:]):
+        n = max(2, int(math.ceil(np.linalg.norm(b - a) / spacing)) + 1)
+        s = np.linspace(0.0, 1.0, n)[:, None]
+        pts.append(a + s * (b - a))
+    return np.concatenate(pts)
