@@ -73,7 +73,7 @@ class DrogueContact(NamedTuple):
     penetration: float  # δ = R_p − distance; contact iff δ > 0 [m].
     p_DC: tuple[float, float, float]  # Closest surface point, in D [m].
     n_D: tuple[float, float, float]  # Unit normal, surface → tip centre (free side), in D.
-    zone: int  # The closest feature (ZONE_*); ZONE_NONE is never returned here.
+    zone: int  # The closest feature (ZONE_*); ZONE_NONE only for a non-finite p_DP.
     captured: bool  # Tip centre inside the docking cylinder.
     docked: bool  # Tip centre within R_p + tolerance of the base.
 
@@ -161,6 +161,9 @@ def detect(
 ) -> DrogueContact:
     """The closest drogue point to the probe tip centre p_DP (in D, [m])."""
     x, y, z = float(p_DP[0]), float(p_DP[1]), float(p_DP[2])
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        nan = math.nan
+        return DrogueContact(nan, nan, (nan, nan, nan), (nan, nan, nan), ZONE_NONE, False, False)
     rho = math.hypot(y, z)
     if rho > 1e-12:
         ey, ez = y / rho, z / rho

@@ -10,17 +10,19 @@ import dataclasses
 import math
 import sys
 import time
+from pathlib import Path
 from typing import Optional
 
 import numpy as np
-from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorStatus
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import EventStatus
 
 from docksim_drake.contact_law import hertz_potential
 from docksim_drake.geometry import ZONE_NAMES, ZONE_NONE
 from docksim_drake.numerical_diagram import MakeNumericalDiagram
-from docksim_drake.scenario import X_CP, X_TD, NumericalScenario, contact_stiffness, initial_state
+from docksim_drake.outputs import write_csv, write_json, write_npz, write_text
+from docksim_drake.scenario import NumericalScenario, contact_stiffness, dump_scenario, initial_state
 from docksim_drake.systems.cone_collision_detector import GEOMETRY
 from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED
 from docksim_drake.systems.hunt_crossley_contact import INFO
@@ -73,7 +75,6 @@ def simulate(
     *,
     progress: bool = False,
     meshcat=None,
-    chunk: float = 0.05,
 ) -> NumericalRun:
     """Simulates `scenario` until docked, escaped, or `duration`.
 
@@ -93,20 +94,27 @@ def simulate(
 
     status, message = "timeout", ""
     bar = _progress_bar(scenario.duration, progress)
+    if bar is not None:
+        shown = [0.0]
+
+        def show_progress(root_context):
+            t = root_context.get_time()
+            if t - shown[0] >= 0.01 * scenario.duration:
+                bar.update(t - shown[0])
+                shown[0] = t
+            return EventStatus.DidNothing()
+
+        simulator.set_monitor(show_progress)
     wall_start = time.perf_counter()
     try:
         simulator.Initialize()
-        integrator.StartDenseIntegration()
-        t = 0.0
-        while t < scenario.duration:
-            t_next = min(scenario.duration, t + chunk)
-            result = simulator.AdvanceTo(t_next)
-            t_now = simulator.get_context().get_time()
-            if bar is not None:
-                bar.update(t_now - t)
-            t = t_now
-            if result.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
-                break
+        simulator.AdvanceTo(scenario.duration)
+        # Finish the last log period, so that the last sample is an integrator step
+        # (each AdvanceTo takes at least one step before the monitor stops it again).
+        t_last = math.ceil(simulator.get_context().get_time() / scenario.log_period - 1e-9) * scenario.log_period
+        t_last = min(t_last, scenario.duration)
+        while simulator.get_context().get_time() < t_last - 1e-12:
+            simulator.AdvanceTo(t_last)
         outcome = monitor.outcome(monitor.GetMyContextFromRoot(simulator.get_context()))
         if outcome == ESCAPED:
             status = "escaped"
@@ -114,10 +122,11 @@ def simulate(
             status = "docked"
     except KeyboardInterrupt:
         status = "interrupted"
-    except RuntimeError as e:
+    except (RuntimeError, ValueError, ArithmeticError) as e:
         status, message = "diverged", str(e).splitlines()[0]
     wall = time.perf_counter() - wall_start
     if bar is not None:
+        bar.update(simulator.get_context().get_time() - shown[0])
         bar.close()
     if meshcat is not None:
         meshcat.StopRecording()
@@ -128,10 +137,6 @@ def simulate(
     n = min(log.num_samples() for log in logs)
     t_step = logs[0].sample_times()[:n].copy()
     x_step, info_step, geometry_step = (log.data()[:, :n].T.copy() for log in logs)
-    try:
-        dense = integrator.StopDenseIntegration()
-    except RuntimeError:
-        dense = None
     if status != "diverged" and not np.all(np.isfinite(x_step)):
         status, message = "diverged", "non-finite state"
     layout = {
@@ -157,7 +162,7 @@ def simulate(
         steps=integrator.get_num_steps_taken(),
         body_layout=layout,
     )
-    run.samples = timeseries(run, dense)
+    run.samples = timeseries(run)
     return run
 
 
@@ -220,19 +225,20 @@ def kinetic_energy(series: dict, scenario: NumericalScenario, body: str) -> tupl
     return 0.5 * sc.mass * v_B**2, 0.5 * np.asarray(sc.inertia) * w_B**2
 
 
-def timeseries(run: NumericalRun, dense=None) -> dict:
-    """The arrays of `timeseries.npz`, sampled every `log_period` from t = 0 to the
-    last step.  Body states come from the integrator's dense output (Hermite cubic
-    between steps) where available; the contact quantities are interpolated linearly
-    between the logged steps, the zone held from the preceding step."""
+def timeseries(run: NumericalRun) -> dict:
+    """The arrays of `timeseries.npz`, sampled every `log_period` from t = 0.
+
+    Samples between integrator steps are interpolated linearly (quaternions
+    renormalised), the zone held from the preceding step.  The run ends on a sample,
+    which is an integrator step, so first and last samples are exact states (with
+    linear interpolation, total linear momentum is exact at every sample)."""
     dt = run.scenario.log_period
     t_end = run.t_step[-1] if len(run.t_step) else 0.0
     t = np.arange(0.0, t_end + 0.5 * dt, dt)
-    t = t[t <= t_end + 1e-12]
-    if dense is not None and dense.get_number_of_segments() > 0 and dense.end_time() >= t[-1] - 1e-12:
-        x = dense.vector_values(np.clip(t, dense.start_time(), dense.end_time())).T
-    else:
-        x = np.stack([np.interp(t, run.t_step, col) for col in run.x_step.T], axis=1)
+    t = t[t <= t_end + 1e-9]
+    if len(t) and abs(t[-1] - t_end) < 1e-9:
+        t[-1] = t_end
+    x = np.stack([np.interp(t, run.t_step, col) for col in run.x_step.T], axis=1)
     out = {"t": t}
     out.update(_body_columns(x, run.body_layout))
 
@@ -254,12 +260,28 @@ def timeseries(run: NumericalRun, dense=None) -> dict:
     out["contact_torque_on_chaser_C"] = interp(info[:, INFO.tau_C])
     out["contact_force_on_target_T"] = interp(info[:, INFO.F_T])
     out["contact_torque_on_target_T"] = interp(info[:, INFO.tau_T])
+    # Beyond the documented contract: what the report's contact-law figures need.
+    out["contact_normal_W"] = interp(g[:, GEOMETRY.n_W])
+    out["normal_force"] = interp(info[:, [INFO.normal_force]])[:, 0]
+    out["friction_force"] = interp(info[:, [INFO.friction_force]])[:, 0]
+    out["slip_speed"] = interp(info[:, [INFO.slip_speed]])[:, 0]
+    out["penetration_rate"] = interp(info[:, [INFO.penetration_rate]])[:, 0]
     return out
 
 
-def _first_time(t: np.ndarray, mask: np.ndarray) -> Optional[float]:
-    idx = np.flatnonzero(mask)
-    return float(t[idx[0]]) if len(idx) else None
+def crossing_time(t: np.ndarray, value: np.ndarray, threshold: float, rising: bool) -> Optional[float]:
+    """First time `value` crosses `threshold` (upward if `rising`), interpolated
+    linearly between the two integrator steps around the crossing; None if never."""
+    beyond = value > threshold if rising else value <= threshold
+    idx = np.flatnonzero(beyond)
+    if not len(idx):
+        return None
+    k = idx[0]
+    if k == 0:
+        return float(t[0])
+    v0, v1 = value[k - 1], value[k]
+    s = (threshold - v0) / (v1 - v0) if v1 != v0 else 1.0
+    return float(t[k - 1] + min(max(s, 0.0), 1.0) * (t[k] - t[k - 1]))
 
 
 def _peaks(force: np.ndarray, with_axial: bool) -> dict:
@@ -297,14 +319,29 @@ def summarize(run: NumericalRun) -> dict:
         ke.append(total)
     final_potential = hertz_potential(float(pen[-1]), contact_stiffness(run.scenario), run.scenario.contact.exponent)
     sim_time = float(t[-1]) if len(t) else 0.0
-    docking_time = _first_time(t, g[:, GEOMETRY.docked] > 0.5)
+    # Event times are interpolated between steps on the quantity that defines them,
+    # so they do not depend on the step size (a free-flight step may be long).
+    x_D = g[:, GEOMETRY.p_DP_D][:, 0]
+    sc = run.scenario
+    docking_time = None
+    docked_steps = np.flatnonzero(g[:, GEOMETRY.docked] > 0.5)
+    if len(docked_steps):
+        k = docked_steps[0]
+        docking_time = crossing_time(
+            t[: k + 1], x_D[: k + 1], sc.probe.tip_radius + sc.contact.docking_tolerance, rising=False
+        )
+    capture_time = None
+    captured_steps = np.flatnonzero(g[:, GEOMETRY.captured] > 0.5)
+    if len(captured_steps):
+        k = captured_steps[0]
+        capture_time = crossing_time(t[: k + 1], x_D[: k + 1], sc.drogue.cylinder_length, rising=False)
     return {
         "scenario": run.scenario_name,
         "status": run.status,
         "docked": docking_time is not None,
         "docking_time_s": docking_time,
-        "capture_time_s": _first_time(t, g[:, GEOMETRY.captured] > 0.5),
-        "first_contact_time_s": _first_time(t, in_contact),
+        "capture_time_s": capture_time,
+        "first_contact_time_s": crossing_time(t, pen, 0.0, rising=True),
         "impacts": int(onsets.sum()),
         "zones_touched": zones,
         "max_penetration_m": float(max(0.0, pen.max())) if len(pen) else 0.0,
@@ -330,3 +367,45 @@ def summarize(run: NumericalRun) -> dict:
         "realtime_factor": sim_time / run.wall_time_s if run.wall_time_s > 0 else math.inf,
         "steps": run.steps,
     }
+
+
+def write_run(run: NumericalRun, out_dir: Path) -> dict:
+    """Writes summary.json, timeseries.npz, timeseries.csv and scenario.yaml (the
+    resolved scenario) into `out_dir`, each atomically; returns the summary."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary = summarize(run)
+    write_text(out_dir / "scenario.yaml", f"{run.scenario_name or 'Scenario'}:\n" + _indent(dump_scenario(run.scenario)))
+    write_npz(out_dir / "timeseries.npz", run.samples)
+    write_csv(out_dir / "timeseries.csv", run.samples)
+    write_json(out_dir / "summary.json", summary)
+    return summary
+
+
+def _indent(text: str) -> str:
+    return "".join(f"  {line}\n" for line in text.splitlines())
+
+
+def result_table(summary: dict) -> str:
+    """A short human-readable table of a summary."""
+    def fmt(v, unit="", scale=1.0, digits=4):
+        return "—" if v is None else f"{v * scale:.{digits}g}{unit}"
+
+    pf, pt = summary["peak_force_N"], summary["peak_torque_Nm"]
+    rows = [
+        ("status", summary["status"]),
+        ("docking time", fmt(summary["docking_time_s"], " s")),
+        ("capture time", fmt(summary["capture_time_s"], " s")),
+        ("first contact", fmt(summary["first_contact_time_s"], " s")),
+        ("impacts", str(summary["impacts"])),
+        ("zones touched", ", ".join(summary["zones_touched"]) or "—"),
+        ("max penetration", fmt(summary["max_penetration_m"], " mm", 1e3)),
+        ("chaser peak axial / shear", f"{fmt(pf['chaser']['axial'], ' N')} / {fmt(pf['chaser']['shear'], ' N')}"),
+        ("target peak axial / shear", f"{fmt(pf['target']['axial'], ' N')} / {fmt(pf['target']['shear'], ' N')}"),
+        ("chaser / target peak torque", f"{fmt(pt['chaser']['norm'], ' N m')} / {fmt(pt['target']['norm'], ' N m')}"),
+        ("momentum drift lin / ang", f"{summary['momentum_drift']['linear_Ns']:.2e} N s / {summary['momentum_drift']['angular_Nms']:.2e} N m s"),
+        ("energy dissipated", fmt(summary["energy_J"]["dissipated"], " J")),
+        ("simulated / wall", f"{summary['sim_time_s']:.3f} s / {summary['wall_time_s']:.3f} s ({summary['realtime_factor']:.1f}× real time, {summary['steps']} steps)"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)

@@ -123,7 +123,7 @@ def _default_simulator_config() -> SimulatorConfig:
     # Converged defaults: see tests/test_convergence.py and the README.
     return SimulatorConfig(
         integration_scheme="runge_kutta3",
-        max_step_size=1e-3,
+        max_step_size=0.02,
         accuracy=1e-6,
         use_error_control=True,
     )
@@ -416,6 +416,19 @@ def _unknown_key(raw, schema, path: str) -> typing.Optional[str]:
     return None
 
 
+def _parse_value(text: str):
+    """A `--set` value: a number (1e-5 included, which YAML 1.1 reads as a string),
+    else YAML (lists, booleans, strings)."""
+    try:
+        return float(text) if not text.strip().lstrip("+-").isdigit() else int(text)
+    except ValueError:
+        pass
+    try:
+        return yaml.safe_load(text) if text else None
+    except yaml.YAMLError as e:
+        raise ScenarioError("--set", f"cannot read value {text!r}: {str(e).splitlines()[0]}") from None
+
+
 def _set_path(obj, path: str, value) -> None:
     """Set the dotted attribute path `a.b[2].c` of a dataclass tree."""
     parts = path.replace("]", "").replace("[", ".").split(".")
@@ -429,7 +442,10 @@ def _set_path(obj, path: str, value) -> None:
         obj[index] = value
     else:
         _getattr_checked(obj, last, path)
-        setattr(obj, last, value)
+        try:
+            setattr(obj, last, value)
+        except TypeError:
+            raise ScenarioError(path, f"bad value {value!r}") from None
 
 
 def _getattr_checked(obj, name: str, path: str):
@@ -466,8 +482,7 @@ def load_scenario(
         path, sep, text = item.partition("=")
         if not sep or not path:
             raise ScenarioError("--set", f"expected PATH=VALUE, got {item!r}")
-        value = yaml.safe_load(text) if text else None
-        _set_path(scenario, path.strip(), value)
+        _set_path(scenario, path.strip(), _parse_value(text))
         try:  # Round trip through the typed loader: checks and converts the value's type.
             scenario = yaml_load_typed(schema=NumericalScenario, data=yaml_dump_typed(scenario))
         except (RuntimeError, ValueError, TypeError) as e:

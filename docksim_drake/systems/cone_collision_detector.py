@@ -62,7 +62,7 @@ class ConeCollisionDetector(LeafSystem):
         self._docking_tolerance = docking_tolerance
         self._probe_body = int(probe_body_index)
         self._drogue_body = int(drogue_body_index)
-        self._X_BP = X_BP
+        self._p_BP = X_BP.translation().tolist()  # P is parallel to its body: only its origin matters.
         self._X_BD = X_BD
         self._body_poses_input = self.DeclareAbstractInputPort(
             "body_poses", AbstractValue.Make([RigidTransform()])
@@ -81,23 +81,49 @@ class ConeCollisionDetector(LeafSystem):
         return self._geometry_output
 
     def _calc_geometry(self, context, output):
+        # Hot path (every derivative evaluation): plain floats, no small numpy ops.
         poses = self._body_poses_input.Eval(context)
-        X_WP = poses[self._probe_body] @ self._X_BP
-        X_WD = poses[self._drogue_body] @ self._X_BD
-        p_DP = X_WD.InvertAndCompose(X_WP).translation()
+        X_WD = poses[self._drogue_body].multiply(self._X_BD)
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = X_WD.GetAsMatrix34().tolist()
+        (a00, a01, a02, ax), (a10, a11, a12, ay), (a20, a21, a22, az) = poses[
+            self._probe_body
+        ].GetAsMatrix34().tolist()
+        bx, by, bz = self._p_BP
+        # p_WP − p_WD, then p_DP = R_WDᵀ (p_WP − p_WD).
+        dx = a00 * bx + a01 * by + a02 * bz + ax - px
+        dy = a10 * bx + a11 * by + a12 * bz + ay - py
+        dz = a20 * bx + a21 * by + a22 * bz + az - pz
+        p_DP = (
+            r00 * dx + r10 * dy + r20 * dz,
+            r01 * dx + r11 * dy + r21 * dz,
+            r02 * dx + r12 * dy + r22 * dz,
+        )
         c = detect(self._profile, p_DP, self._tip_radius, self._docking_tolerance)
-        p_WC = X_WD.multiply(np.array(c.p_DC))
-        n_W = X_WD.rotation().multiply(np.array(c.n_D))
+        cx, cy, cz = c.p_DC
+        nx, ny, nz = c.n_D
         output.SetFromVector(
-            np.concatenate(
+            np.array(
                 (
-                    (c.distance, c.penetration),
-                    c.p_DC,
-                    c.n_D,
-                    (c.zone, float(c.captured), float(c.docked)),
-                    p_DP,
-                    p_WC,
-                    n_W,
+                    c.distance,
+                    c.penetration,
+                    cx,
+                    cy,
+                    cz,
+                    nx,
+                    ny,
+                    nz,
+                    c.zone,
+                    float(c.captured),
+                    float(c.docked),
+                    p_DP[0],
+                    p_DP[1],
+                    p_DP[2],
+                    r00 * cx + r01 * cy + r02 * cz + px,
+                    r10 * cx + r11 * cy + r12 * cz + py,
+                    r20 * cx + r21 * cy + r22 * cz + pz,
+                    r00 * nx + r01 * ny + r02 * nz,
+                    r10 * nx + r11 * ny + r12 * nz,
+                    r20 * nx + r21 * ny + r22 * nz,
                 )
             )
         )

@@ -1,5 +1,6 @@
 """HuntCrossleyContact: the probe/drogue contact force as spatial forces on both bodies."""
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -35,10 +36,13 @@ class ContactInfoIndex(NamedTuple):
     zone: int = 22  # Zone code while in contact, ZONE_NONE when apart.
     impact_speed: int = 23  # The latched v_i in use [m/s] (0 when not needed).
     slip_speed: int = 24  # |v_t| [m/s].
+    p_CoC_C: slice = slice(25, 28)  # Contact point from the chaser CoM, chaser axes [m].
+    p_ToC_T: slice = slice(28, 31)  # Contact point from the target CoM, target axes [m].
 
 
 INFO = ContactInfoIndex()
-INFO_SIZE = 25
+INFO_SIZE = 31
+_ZERO3 = np.zeros(3)
 
 # Discrete state layout: [in_contact (0/1), latched impact speed v_i [m/s]].
 _IN_CONTACT, _IMPACT_SPEED = 0, 1
@@ -100,7 +104,10 @@ class HuntCrossleyContact(LeafSystem):
             self._calc_spatial_forces,
             prerequisites_of_calc=prerequisites,
         )
-        self.DeclarePerStepDiscreteUpdateEvent(self._latch_impact)
+        if self._needs_impact_speed:
+            # Only the restitution-based laws need it; without it no per-step update
+            # invalidates the cached force at the start of every step.
+            self.DeclarePerStepDiscreteUpdateEvent(self._latch_impact)
 
     def get_contact_geometry_input_port(self):
         return self._geometry_input
@@ -118,60 +125,88 @@ class HuntCrossleyContact(LeafSystem):
         return self._info_output
 
     def _calc_info(self, context, output):
+        # Hot path (every derivative evaluation): plain floats, no small numpy ops.
         g = self._geometry_input.Eval(context)
-        info = np.zeros(INFO_SIZE)
         delta = g[GEOMETRY.penetration]
-        info[INFO.penetration] = delta
-        if delta <= 0.0:
+        if not delta > 0.0:
+            info = np.zeros(INFO_SIZE)
+            info[INFO.penetration] = delta
             output.SetFromVector(info)
             return
-        p_WC = g[GEOMETRY.p_WC]
-        n_W = g[GEOMETRY.n_W]
+        cx, cy, cz, nx, ny, nz = g[GEOMETRY.p_WC.start : GEOMETRY.n_W.stop].tolist()
         poses = self._poses_input.Eval(context)
         velocities = self._velocities_input.Eval(context)
-        X_WC, X_WT = poses[self._chaser], poses[self._target]
-        p_CoC_W = p_WC - X_WC.translation()
-        p_ToC_W = p_WC - X_WT.translation()
+        # Lever arms from each CoM to the contact point, in W.
+        (c00, c01, c02, cpx), (c10, c11, c12, cpy), (c20, c21, c22, cpz) = poses[self._chaser].GetAsMatrix34().tolist()
+        (t00, t01, t02, tpx), (t10, t11, t12, tpy), (t20, t21, t22, tpz) = poses[self._target].GetAsMatrix34().tolist()
+        rcx, rcy, rcz = cx - cpx, cy - cpy, cz - cpz
+        rtx, rty, rtz = cx - tpx, cy - tpy, cz - tpz
         # Velocities of the two bodies' material points at the contact point.
-        v_c = velocities[self._chaser].Shift(p_CoC_W).translational()
-        v_t = velocities[self._target].Shift(p_ToC_W).translational()
-        v_r = v_c - v_t
-        vn = float(v_r @ n_W)
+        wcx, wcy, wcz, vcx, vcy, vcz = velocities[self._chaser].get_coeffs().tolist()
+        wtx, wty, wtz, vtx, vty, vtz = velocities[self._target].get_coeffs().tolist()
+        vrx = (vcx + wcy * rcz - wcz * rcy) - (vtx + wty * rtz - wtz * rty)
+        vry = (vcy + wcz * rcx - wcx * rcz) - (vty + wtz * rtx - wtx * rtz)
+        vrz = (vcz + wcx * rcy - wcy * rcx) - (vtz + wtx * rty - wty * rtx)
+        vn = vrx * nx + vry * ny + vrz * nz
         impact_speed = 0.0
         if self._needs_impact_speed:
-            state = context.get_discrete_state(self._state_index).get_value()
-            impact_speed = state[_IMPACT_SPEED] if state[_IN_CONTACT] > 0.5 else -vn
-        F, f_n, f_t = contact_force(self._params, delta, n_W, v_r, impact_speed)
-        F_W = np.array(F)
-        R_CW = X_WC.rotation().inverse()
-        R_TW = X_WT.rotation().inverse()
-        info[INFO.F_W] = F_W
-        info[INFO.p_WC] = p_WC
-        info[INFO.F_C] = R_CW.multiply(F_W)
-        info[INFO.tau_C] = R_CW.multiply(np.cross(p_CoC_W, F_W))
-        info[INFO.F_T] = R_TW.multiply(-F_W)
-        info[INFO.tau_T] = R_TW.multiply(np.cross(p_ToC_W, -F_W))
-        info[INFO.normal_force] = f_n
-        info[INFO.friction_force] = f_t
-        info[INFO.penetration_rate] = -vn
-        info[INFO.zone] = g[GEOMETRY.zone]
-        info[INFO.impact_speed] = impact_speed
-        v_t_slip = v_r - vn * n_W
-        info[INFO.slip_speed] = float(np.sqrt(v_t_slip @ v_t_slip))
-        output.SetFromVector(info)
+            in_contact, latched = context.get_discrete_state(self._state_index).value().tolist()
+            impact_speed = latched if in_contact > 0.5 else -vn
+        (Fx, Fy, Fz), f_n, f_t = contact_force(
+            self._params, delta, (nx, ny, nz), (vrx, vry, vrz), impact_speed
+        )
+        # Torques about the CoMs, in W: r × F on the chaser, r × (−F) on the target.
+        tcx, tcy, tcz = rcy * Fz - rcz * Fy, rcz * Fx - rcx * Fz, rcx * Fy - rcy * Fx
+        ttx, tty, ttz = rtz * Fy - rty * Fz, rtx * Fz - rtz * Fx, rty * Fx - rtx * Fy
+        stx, sty, stz = vrx - vn * nx, vry - vn * ny, vrz - vn * nz
+        output.SetFromVector(
+            np.array(
+                (
+                    Fx, Fy, Fz,
+                    cx, cy, cz,
+                    # Body axes: R_BW v = R_WB^T v.
+                    c00 * Fx + c10 * Fy + c20 * Fz,
+                    c01 * Fx + c11 * Fy + c21 * Fz,
+                    c02 * Fx + c12 * Fy + c22 * Fz,
+                    c00 * tcx + c10 * tcy + c20 * tcz,
+                    c01 * tcx + c11 * tcy + c21 * tcz,
+                    c02 * tcx + c12 * tcy + c22 * tcz,
+                    -(t00 * Fx + t10 * Fy + t20 * Fz),
+                    -(t01 * Fx + t11 * Fy + t21 * Fz),
+                    -(t02 * Fx + t12 * Fy + t22 * Fz),
+                    t00 * ttx + t10 * tty + t20 * ttz,
+                    t01 * ttx + t11 * tty + t21 * ttz,
+                    t02 * ttx + t12 * tty + t22 * ttz,
+                    f_n,
+                    f_t,
+                    delta,
+                    -vn,
+                    g[GEOMETRY.zone],
+                    impact_speed,
+                    math.sqrt(stx * stx + sty * sty + stz * stz),
+                    c00 * rcx + c10 * rcy + c20 * rcz,
+                    c01 * rcx + c11 * rcy + c21 * rcz,
+                    c02 * rcx + c12 * rcy + c22 * rcz,
+                    t00 * rtx + t10 * rty + t20 * rtz,
+                    t01 * rtx + t11 * rty + t21 * rtz,
+                    t02 * rtx + t12 * rty + t22 * rtz,
+                )
+            )
+        )
 
     def _calc_spatial_forces(self, context, output):
         info = self._info_output.Eval(context)
         forces = []
         if info[INFO.penetration] > 0.0:
-            poses = self._poses_input.Eval(context)
-            p_WC = info[INFO.p_WC]
             F_W = info[INFO.F_W]
-            for body, sign in ((self._chaser_body_index, 1.0), (self._target_body_index, -1.0)):
+            for body, p_BoBq_B, F in (
+                (self._chaser_body_index, info[INFO.p_CoC_C], F_W),
+                (self._target_body_index, info[INFO.p_ToC_T], -F_W),
+            ):
                 f = ExternallyAppliedSpatialForce()
                 f.body_index = body
-                f.p_BoBq_B = poses[int(body)].inverse().multiply(p_WC)
-                f.F_Bq_W = SpatialForce(np.zeros(3), sign * F_W)
+                f.p_BoBq_B = p_BoBq_B
+                f.F_Bq_W = SpatialForce(_ZERO3, F)
                 forces.append(f)
         output.set_value(forces)
 

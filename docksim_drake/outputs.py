@@ -1,0 +1,75 @@
+"""Atomic writers for run folders (SPEC §8): a file appears whole or not at all."""
+
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+# Column suffixes of the vector arrays in timeseries.csv.
+_SUFFIXES = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write `data` to `path` through a temporary file in the same folder."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        os.chmod(tmp, 0o666 & ~_UMASK)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path: Path, obj) -> None:
+    write_atomic(path, (json.dumps(obj, indent=2, allow_nan=False) + "\n").encode())
+
+
+def write_text(path: Path, text: str) -> None:
+    write_atomic(path, text.encode())
+
+
+def write_npz(path: Path, arrays: dict) -> None:
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    write_atomic(path, buf.getvalue())
+
+
+def csv_columns(arrays: dict) -> tuple[list[str], np.ndarray]:
+    """Header names and the (N, M) table of every per-sample array in `arrays`."""
+    n = len(arrays["t"])
+    names, cols = [], []
+    for key, value in arrays.items():
+        value = np.asarray(value)
+        if value.ndim == 0 or value.shape[0] != n or value.dtype.kind not in "fiub":
+            continue  # Not per-sample (e.g. zone_names).
+        if value.ndim == 1:
+            names.append(key)
+            cols.append(value[:, None].astype(float))
+        else:
+            width = value.shape[1]
+            suffixes = _SUFFIXES.get(width, tuple(str(i) for i in range(width)))
+            names.extend(f"{key}_{s}" for s in suffixes)
+            cols.append(value.astype(float))
+    return names, np.concatenate(cols, axis=1) if cols else np.zeros((n, 0))
+
+
+def write_csv(path: Path, arrays: dict) -> None:
+    names, table = csv_columns(arrays)
+    buf = io.StringIO()
+    buf.write(",".join(names) + "\n")
+    int_cols = {i for i, name in enumerate(names) if name == "zone"}
+    fmt = ["%d" if i in int_cols else "%.10g" for i in range(len(names))]
+    np.savetxt(buf, table, delimiter=",", fmt=fmt)
+    write_atomic(path, buf.getvalue().encode())
