@@ -60,8 +60,12 @@ def cmd_numerical(args) -> int:
     out = args.out or _default_out(args.scenario)
     _check_out_dir(out)
     print(f"docksim numerical: {args.scenario} from {args.scenario_file}", file=sys.stderr)
-    run = simulate(scenario, args.scenario, progress=not args.no_progress)
+    meshcat = None
+    # [visualization hook: issue 5 — start Meshcat for --meshcat / the recording]
+    run = simulate(scenario, args.scenario, progress=not args.no_progress, meshcat=meshcat)
     summary = write_run(run, out)
+    # [visualization hook: issue 5 — write recording.html and preview.png]
+    # [report hook: issue 4 — write plots/, report.html, requirements.json unless --no-report]
     print(f"{args.scenario}: {run.status}" + (f" ({run.message})" if run.message else ""))
     print(result_table(summary))
     print(f"results in {out}/ (summary.json, timeseries.npz, timeseries.csv, scenario.yaml)")
@@ -114,7 +118,14 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_arguments(p)
     p.add_argument("--out", type=Path, help="run folder (default: runs/<scenario>-<UTC timestamp>/)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    # [numerical options hook: issues 4 and 5 add --no-report, --meshcat here]
     p.set_defaults(func=cmd_numerical)
+
+    # [verify subcommand hook: issue 3]
+
+    # [report subcommand hook: issue 4]
+
+    # [view subcommand hook: issue 5]
 
     p = sub.add_parser("bench", help="time a scenario (default: the thesis worst case) over repeated runs")
     _add_scenario_arguments(p)
