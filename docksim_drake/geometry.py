@@ -146,9 +146,11 @@ def closest_point_meridian(
     cx, cr, dx, dr, seg, on_vertex, zone = best
     dist = math.sqrt(best_d2)
     sign = 1.0 if is_free(profile, x, rho) else -1.0
-    if dist > 1e-12:
+    if on_vertex and dist > 0.0:
         nx, nr = sign * dx / dist, sign * dr / dist
     else:
+        # On a wall the normal is the wall's own: exact, and defined at d = 0.  (Inside
+        # the material, q − c points away from the free side and `sign` flips it back.)
         nx, nr = normals[seg]
     return cx, cr, sign * dist, nx, nr, zone
 
@@ -165,7 +167,7 @@ def detect(
         nan = math.nan
         return DrogueContact(nan, nan, (nan, nan, nan), (nan, nan, nan), ZONE_NONE, False, False)
     rho = math.hypot(y, z)
-    if rho > 1e-12:
+    if rho > 0.0:
         ey, ez = y / rho, z / rho
     else:
         ey, ez = 1.0, 0.0  # Any fixed radial direction on the axis.

@@ -226,7 +226,8 @@ def kinetic_energy(series: dict, scenario: NumericalScenario, body: str) -> tupl
 
 
 def timeseries(run: NumericalRun) -> dict:
-    """The arrays of `timeseries.npz`, sampled every `log_period` from t = 0.
+    """The arrays of `timeseries.npz`, sampled every `log_period` from t = 0 to the
+    last step (an interrupted run adds its last step as a final, closer sample).
 
     Samples between integrator steps are interpolated linearly (quaternions
     renormalised), the zone held from the preceding step.  The run ends on a sample,
@@ -236,8 +237,10 @@ def timeseries(run: NumericalRun) -> dict:
     t_end = run.t_step[-1] if len(run.t_step) else 0.0
     t = np.arange(0.0, t_end + 0.5 * dt, dt)
     t = t[t <= t_end + 1e-9]
-    if len(t) and abs(t[-1] - t_end) < 1e-9:
+    if abs(t[-1] - t_end) < 1e-9:
         t[-1] = t_end
+    else:  # An interrupted run ends between samples: keep its last state too.
+        t = np.append(t, t_end)
     x = np.stack([np.interp(t, run.t_step, col) for col in run.x_step.T], axis=1)
     out = {"t": t}
     out.update(_body_columns(x, run.body_layout))
@@ -254,18 +257,27 @@ def timeseries(run: NumericalRun) -> dict:
     zone[penetration <= 0.0] = ZONE_NONE
     out["zone"] = zone
     out["zone_names"] = np.array(ZONE_NAMES)
-    out["contact_point_W"] = interp(info[:, INFO.p_WC])
-    out["contact_force_on_chaser_W"] = interp(info[:, INFO.F_W])
-    out["contact_force_on_chaser_C"] = interp(info[:, INFO.F_C])
-    out["contact_torque_on_chaser_C"] = interp(info[:, INFO.tau_C])
-    out["contact_force_on_target_T"] = interp(info[:, INFO.F_T])
-    out["contact_torque_on_target_T"] = interp(info[:, INFO.tau_T])
+    apart = penetration <= 0.0
+
+    def contact_interp(cols: np.ndarray) -> np.ndarray:
+        # Zero where the sample is apart, also next to an onset or a separation, where
+        # interpolating between a step apart and a step in contact would smear a force.
+        values = interp(cols)
+        values[apart] = 0.0
+        return values
+
+    out["contact_point_W"] = contact_interp(info[:, INFO.p_WC])
+    out["contact_force_on_chaser_W"] = contact_interp(info[:, INFO.F_W])
+    out["contact_force_on_chaser_C"] = contact_interp(info[:, INFO.F_C])
+    out["contact_torque_on_chaser_C"] = contact_interp(info[:, INFO.tau_C])
+    out["contact_force_on_target_T"] = contact_interp(info[:, INFO.F_T])
+    out["contact_torque_on_target_T"] = contact_interp(info[:, INFO.tau_T])
     # Beyond the documented contract: what the report's contact-law figures need.
-    out["contact_normal_W"] = interp(g[:, GEOMETRY.n_W])
-    out["normal_force"] = interp(info[:, [INFO.normal_force]])[:, 0]
-    out["friction_force"] = interp(info[:, [INFO.friction_force]])[:, 0]
-    out["slip_speed"] = interp(info[:, [INFO.slip_speed]])[:, 0]
-    out["penetration_rate"] = interp(info[:, [INFO.penetration_rate]])[:, 0]
+    out["contact_normal_W"] = contact_interp(g[:, GEOMETRY.n_W])
+    out["normal_force"] = contact_interp(info[:, [INFO.normal_force]])[:, 0]
+    out["friction_force"] = contact_interp(info[:, [INFO.friction_force]])[:, 0]
+    out["slip_speed"] = contact_interp(info[:, [INFO.slip_speed]])[:, 0]
+    out["penetration_rate"] = contact_interp(info[:, [INFO.penetration_rate]])[:, 0]
     return out
 
 
