@@ -167,7 +167,7 @@ def detect(
         nan = math.nan
         return DrogueContact(nan, nan, (nan, nan, nan), (nan, nan, nan), ZONE_NONE, False, False)
     rho = math.hypot(y, z)
-    if rho > 0.0:
+    if rho > 1e-100:  # Beyond subnormals, where y / ρ loses its precision.
         ey, ez = y / rho, z / rho
     else:
         ey, ez = 1.0, 0.0  # Any fixed radial direction on the axis.
