@@ -1,0 +1,32 @@
+"""The default integrator settings are converged (SPEC §5): halving `accuracy` and
+`max_step_size` moves the docking time and the peak loads by less than 0.5 %."""
+
+import pytest
+
+from docksim_drake.numerical_run import simulate, summarize
+from docksim_drake.scenario import load_scenario
+
+QUANTITIES = {
+    "docking time": lambda s: s["docking_time_s"],
+    "chaser peak axial force": lambda s: s["peak_force_N"]["chaser"]["axial"],
+    "chaser peak shear force": lambda s: s["peak_force_N"]["chaser"]["shear"],
+    "target peak shear force": lambda s: s["peak_force_N"]["target"]["shear"],
+    "chaser peak torque": lambda s: s["peak_torque_Nm"]["chaser"]["norm"],
+    "max penetration": lambda s: s["max_penetration_m"],
+}
+
+
+def test_defaults_are_converged():
+    default = load_scenario(name="ThesisWorstCase")
+    config = default.simulator_config
+    halved = load_scenario(
+        name="ThesisWorstCase",
+        overrides=[
+            f"simulator_config.accuracy={config.accuracy / 2}",
+            f"simulator_config.max_step_size={config.max_step_size / 2}",
+        ],
+    )
+    a, b = summarize(simulate(default)), summarize(simulate(halved))
+    assert a["status"] == b["status"] == "docked"
+    for name, get in QUANTITIES.items():
+        assert get(b) == pytest.approx(get(a), rel=0.005), name
