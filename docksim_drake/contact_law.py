@@ -121,6 +121,10 @@ class ContactParameters:
     mu_dynamic: float = 0.10  # [-].
     stiction_velocity: float = 2.5e-4  # v_s [m/s].
     transition_velocity: float = 5e-4  # v_d [m/s].
+    # The Hertz law holds for δ ≪ R_p.  Beyond this penetration the force is evaluated
+    # at it, so that a trial stage of a step the integrator will reject cannot overflow
+    # (seen with runge_kutta5 at accuracy 1e-8: inf, then NaN, then an accepted NaN step).
+    max_penetration: float = math.inf  # [m]; the diagram sets the tip radius R_p.
 
     def __post_init__(self):
         if self.damping_law not in DAMPING_LAWS:
@@ -144,6 +148,7 @@ def contact_force(
     """
     if delta <= 0.0:
         return (0.0, 0.0, 0.0), 0.0, 0.0
+    delta = min(delta, params.max_penetration)
     nx, ny, nz = n
     vx, vy, vz = v_r
     vn = vx * nx + vy * ny + vz * nz

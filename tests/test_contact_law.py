@@ -121,3 +121,12 @@ def test_unknown_law_is_refused():
         ContactParameters(stiffness=1.0, damping_law="kelvin")
     with pytest.raises(ValueError, match="friction law"):
         ContactParameters(stiffness=1.0, friction_law="coulomb")
+
+
+def test_force_is_capped_beyond_the_maximum_penetration():
+    params = ContactParameters(stiffness=K_C, damping_law="none", friction_law="none", max_penetration=0.025)
+    _, at_cap, _ = contact_force(params, 0.025, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    _, beyond, _ = contact_force(params, 1e100, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    assert beyond == at_cap == pytest.approx(K_C * 0.025**1.5)
+    _, below, _ = contact_force(params, 1e-4, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    assert below == pytest.approx(K_C * 1e-4**1.5)

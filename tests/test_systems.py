@@ -222,3 +222,13 @@ def test_monitor_escape_needs_a_contact_first_held_in_the_context():
     assert status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
     # A fresh context has no memory of the contact.
     assert monitor.outcome(monitor_context(monitor, (0.3, 0.0, 0.0))) == RUNNING
+
+
+def test_monitor_fails_the_step_on_a_non_finite_state():
+    monitor = DockingMonitor(mouth_x=0.225, escape_distance=0.05)
+    ctx = monitor.CreateDefaultContext()
+    g = eval_geometry((0.1, 0.0, 0.0))
+    g[GEOMETRY.penetration] = math.nan
+    monitor.get_contact_geometry_input_port().FixValue(ctx, g)
+    with pytest.raises(RuntimeError, match="diverged"):
+        Simulator(monitor, ctx).AdvanceTo(1.0)

@@ -1,6 +1,7 @@
 """DockingMonitor: ends the simulation when the probe has docked or escaped."""
 
-import numpy as np
+import math
+
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from docksim_drake.systems.cone_collision_detector import GEOMETRY, GEOMETRY_SIZE
@@ -72,6 +73,10 @@ class DockingMonitor(LeafSystem):
             discrete_state.get_mutable_vector(self._contact_seen_index).SetAtIndex(0, 1.0)
 
     def _check_termination(self, context):
+        if not math.isfinite(self._geometry_input.Eval(context)[GEOMETRY.penetration]):
+            # A non-finite state never recovers; stop instead of letting error control
+            # shrink the next step forever.
+            return EventStatus.Failed(self, "the state is no longer finite: the integration diverged")
         code = self.outcome(context)
         if code == ESCAPED or (code == DOCKED and self._stop_on_docking):
             return EventStatus.ReachedTermination(self, OUTCOME_NAMES[code])
