@@ -75,8 +75,9 @@ class DockingMonitor(LeafSystem):
     def _check_termination(self, context):
         if not math.isfinite(self._geometry_input.Eval(context)[GEOMETRY.penetration]):
             # A non-finite state never recovers; stop instead of letting error control
-            # shrink the next step forever.
-            return EventStatus.Failed(self, "the state is no longer finite: the integration diverged")
+            # shrink the next step forever.  (Raised, not EventStatus.Failed, which
+            # crashes pydrake 1.51 when the Simulator reports it.)
+            raise RuntimeError("the state is no longer finite: the integration diverged")
         code = self.outcome(context)
         if code == ESCAPED or (code == DOCKED and self._stop_on_docking):
             return EventStatus.ReachedTermination(self, OUTCOME_NAMES[code])
