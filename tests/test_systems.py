@@ -232,3 +232,29 @@ def test_monitor_fails_the_step_on_a_non_finite_state():
     monitor.get_contact_geometry_input_port().FixValue(ctx, g)
     with pytest.raises(RuntimeError, match="diverged"):
         Simulator(monitor, ctx).AdvanceTo(1.0)
+
+
+@pytest.mark.parametrize("damping", ["thesis", "hunt_crossley", "lankarani_nikravesh", "flores", "none"])
+@pytest.mark.parametrize("friction", ["adams_step", "thesis_sine", "none"])
+def test_contact_system_applies_each_law(damping, friction):
+    from docksim_drake.contact_law import contact_force
+
+    params = ContactParameters(stiffness=K_C, damping_law=damping, friction_law=friction, restitution=0.7)
+    system = HuntCrossleyContact(params, CHASER, TARGET)
+    p_DP = (0.150, 0.0, -0.0826)  # Just into the cone wall on the −z side.
+    V_WC = SpatialVelocity(w=[0.0, 0.003, 0.0], v=[0.06, 0.0, 0.0004])
+    ctx, g, poses = contact_context(system, p_DP, V_WC=V_WC)
+    info = system.get_contact_info_output_port().Eval(ctx)
+    assert g[GEOMETRY.penetration] > 0
+    n_W = g[GEOMETRY.n_W]
+    v_r = V_WC.Shift(g[GEOMETRY.p_WC] - poses[1].translation()).translational()
+    expected_F, expected_fn, expected_ft = contact_force(
+        params, g[GEOMETRY.penetration], tuple(n_W), tuple(v_r), impact_speed=-(v_r @ n_W)
+    )
+    np.testing.assert_allclose(info[INFO.F_W], expected_F, rtol=1e-12, atol=1e-9)
+    assert info[INFO.normal_force] == pytest.approx(expected_fn, rel=1e-12)
+    assert info[INFO.friction_force] == pytest.approx(expected_ft, rel=1e-12, abs=1e-12)
+    if friction == "none":
+        assert info[INFO.friction_force] == 0.0
+    if damping == "none":
+        assert info[INFO.normal_force] == pytest.approx(K_C * g[GEOMETRY.penetration] ** 1.5)
