@@ -61,11 +61,27 @@ def cmd_numerical(args) -> int:
     _check_out_dir(out)
     print(f"docksim numerical: {args.scenario} from {args.scenario_file}", file=sys.stderr)
     meshcat = None
-    # [visualization hook: issue 5 — start Meshcat for --meshcat / the recording]
+    from docksim_drake.visualization import open_run_meshcat, write_run_visualization
+
+    meshcat = open_run_meshcat(scenario, live=args.meshcat)  # Also when not live: it records recording.html.
     run = simulate(scenario, args.scenario, progress=not args.no_progress, meshcat=meshcat)
     summary = write_run(run, out)
-    # [visualization hook: issue 5 — write recording.html and preview.png]
-    # [report hook: issue 4 — write plots/, report.html, requirements.json unless --no-report]
+    if meshcat is not None:
+        print(write_run_visualization(meshcat, run, summary, out, preview=not args.no_preview), file=sys.stderr)
+        if args.meshcat:
+            print(f"Meshcat: the recording is loaded at {meshcat.web_url()}; it stays playable in that tab after exit", file=sys.stderr)
+    if not args.no_report:
+        from docksim_drake.report import make_report, verdict_line
+
+        try:  # The thesis Table 5.1 rig and the default options; the run's exit code stays the run's.
+            report = make_report(out)
+            print(
+                f"report in {report.html} (plots/, requirements.json; {report.wall_time_s:.1f} s); "
+                + verdict_line(report.requirements),
+                file=sys.stderr,
+            )
+        except ScenarioError as e:
+            print(f"docksim numerical: no report: {e}", file=sys.stderr)
     print(f"{args.scenario}: {run.status}" + (f" ({run.message})" if run.message else ""))
     print(result_table(summary))
     print(f"results in {out}/ (summary.json, timeseries.npz, timeseries.csv, scenario.yaml)")
@@ -118,14 +134,109 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_arguments(p)
     p.add_argument("--out", type=Path, help="run folder (default: runs/<scenario>-<UTC timestamp>/)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-report", action="store_true", help="skip the report (plots/, report.html, requirements.json)")
+    p.add_argument("--meshcat", action="store_true", help="show the run live in Meshcat (prints its localhost URL; waits for a browser)")
+    p.add_argument("--no-preview", action="store_true", help="skip preview.png (the headless-browser screenshot of recording.html)")
     # [numerical options hook: issues 4 and 5 add --no-report, --meshcat here]
     p.set_defaults(func=cmd_numerical)
 
-    # [verify subcommand hook: issue 3]
+    def cmd_verify(args) -> int:
+        from docksim_drake.verification import run_verification, summary_table
 
-    # [report subcommand hook: issue 4]
+        out = args.out or _default_out("verification")
+        _check_out_dir(out)
+        mode = "quick suite" if args.quick else "full suite"
+        print(f"docksim verify: {mode}, results into {out}/", file=sys.stderr)
+        try:
+            report = run_verification(out, quick=args.quick, log=lambda line: print(line, file=sys.stderr))
+        except KeyboardInterrupt:
+            print("docksim verify: interrupted; nothing written", file=sys.stderr)
+            return 130
+        print(f"verification {'PASSED' if report['passed'] else 'FAILED'} ({report['wall_time_s']:.1f} s)")
+        print(summary_table(report))
+        print(f"results in {out}/ (verification.json, verification.html, plots/)")
+        return 0 if report["passed"] else 1
 
-    # [view subcommand hook: issue 5]
+    p = sub.add_parser(
+        "verify",
+        help="verify the contact physics against analytic results and conservation laws",
+        description="Run the verification cases of SPEC §13 (Hertz impact, restitution laws, conservation, "
+        "passivity, convergence, geometry, friction) through the product's own systems and write "
+        "verification.json and a self-contained verification.html.  Exit code 0 when every gated row "
+        "passes, 1 otherwise.",
+    )
+    p.add_argument("--out", type=Path, help="output folder (default: runs/verification-<UTC timestamp>/)")
+    p.add_argument(
+        "--quick", action="store_true", help="fewer speeds and grid points, coarser brute-force sampling (well under a minute)"
+    )
+    p.set_defaults(func=cmd_verify)
+
+    from docksim_drake.requirements import (
+        DEFAULT_ACCURACY_FRACTION,
+        DEFAULT_RIG_FILE,
+        DEFAULT_SAFETY_FACTOR,
+        DEFAULT_SAMPLES_PER_CONTACT,
+    )
+
+    def cmd_report(args) -> int:
+        from docksim_drake.report import run_report_command
+
+        return run_report_command(args)
+
+    p = sub.add_parser(
+        "report",
+        help="figures, report.html and the rig's hardware requirements of a run folder",
+        description="Write plots/*.png, requirements.json and a self-contained report.html into RUN_DIR "
+        "(a folder written by docksim numerical), and check the hardware requirements the run puts on "
+        "the HIL rig against a rig specification.",
+    )
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder (summary.json, timeseries.npz, scenario.yaml)")
+    p.add_argument(
+        "--rig",
+        type=Path,
+        default=DEFAULT_RIG_FILE,
+        metavar="FILE",
+        help="rig specification YAML (default: models/rig_thesis_table_5_1.yaml, the thesis's Table 5.1)",
+    )
+    p.add_argument(
+        "--safety-factor",
+        type=float,
+        default=DEFAULT_SAFETY_FACTOR,
+        metavar="F",
+        help=f"factor (≥ 1) on the peak contact force (default: {DEFAULT_SAFETY_FACTOR:g})",
+    )
+    p.add_argument(
+        "--samples-per-contact",
+        type=int,
+        default=DEFAULT_SAMPLES_PER_CONTACT,
+        metavar="N",
+        help=f"loop samples needed within the shortest contact; sets the loop rate (default: {DEFAULT_SAMPLES_PER_CONTACT})",
+    )
+    p.add_argument(
+        "--accuracy-fraction",
+        type=float,
+        default=DEFAULT_ACCURACY_FRACTION,
+        metavar="F",
+        help=f"positioning accuracy needed, as a fraction in (0, 1] of the peak penetration (default: {DEFAULT_ACCURACY_FRACTION:g})",
+    )
+    p.set_defaults(func=cmd_report)
+
+    def cmd_view(args) -> int:
+        from docksim_drake.visualization import serve_run_forever
+
+        if not (args.run_dir / "recording.html").is_file():
+            raise UsageError(f"RUN_DIR: no recording.html in {args.run_dir}")
+        if not 0 <= args.port <= 65535:
+            raise UsageError(f"--port: must be in 0..65535, got {args.port}")
+        try:
+            return serve_run_forever(args.run_dir, args.port)
+        except OSError as e:
+            raise UsageError(f"--port: cannot serve on localhost:{args.port}: {e.strerror or e}") from None
+
+    p = sub.add_parser("view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder written by docksim numerical")
+    p.add_argument("--port", type=int, default=0, help="port on localhost (default: any free port)")
+    p.set_defaults(func=cmd_view)
 
     p = sub.add_parser("bench", help="time a scenario (default: the thesis worst case) over repeated runs")
     _add_scenario_arguments(p)

@@ -9,14 +9,16 @@ MultibodyPlant, closed through the analytic cone detector and the Hunt-Crossley 
 from typing import NamedTuple, Optional
 
 import numpy as np
-from pydrake.geometry import Box, Cylinder, Meshcat, MeshcatVisualizer, Sphere
+from pydrake.geometry import Box, Cylinder, Meshcat, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, RigidBody, SpatialInertia, UnitInertia
 from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
 from pydrake.systems.primitives import LogVectorOutput
+from pydrake.visualization import AddFrameTriadIllustration
 
 from docksim_drake.contact_law import ContactParameters
+from docksim_drake.drogue_mesh import drogue_shape
 from docksim_drake.scenario import (
     NumericalScenario,
     Spacecraft,
@@ -24,14 +26,17 @@ from docksim_drake.scenario import (
     X_TD,
     contact_stiffness,
     drogue_profile,
+    initial_state,
 )
 from docksim_drake.systems.cone_collision_detector import ConeCollisionDetector
 from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.systems.hunt_crossley_contact import HuntCrossleyContact
+from docksim_drake.visualization import AddDockingVisualization, docking_cameras
 
 CHASER_COLOR = np.array([0.95, 0.80, 0.10, 1.0])  # Yellow, as thesis Fig. 4.2.
 TARGET_COLOR = np.array([0.20, 0.70, 0.25, 1.0])  # Green.
 PROBE_COLOR = np.array([0.75, 0.75, 0.78, 1.0])
+DROGUE_COLOR = np.array([0.55, 0.62, 0.75, 0.55])  # Aluminium, translucent: the probe shows inside.
 
 
 def contact_parameters(scenario: NumericalScenario) -> ContactParameters:
@@ -48,6 +53,7 @@ def contact_parameters(scenario: NumericalScenario) -> ContactParameters:
         mu_dynamic=c.mu_dynamic,
         stiction_velocity=c.stiction_velocity,
         transition_velocity=c.transition_velocity,
+        max_penetration=scenario.probe.tip_radius,
     )
 
 
@@ -88,7 +94,26 @@ def add_spacecraft_pair(plant: MultibodyPlant, scenario: NumericalScenario):
             PROBE_COLOR,
         )
     plant.RegisterVisualGeometry(chaser, X_CP(scenario), Sphere(probe.tip_radius), "probe_tip", PROBE_COLOR)
+    # The drogue: the mesh of its SPEC §3 profile (models/drogue.obj), at F5.
+    plant.RegisterVisualGeometry(target, X_TD(scenario), drogue_shape(drogue_profile(scenario)), "drogue", DROGUE_COLOR)
     return chaser, target
+
+
+def add_frame_triads(plant: MultibodyPlant, scene_graph, scenario: NumericalScenario) -> None:
+    """Triads (x red, y green, z blue) at F1 chaser, F2 probe_base, F3 probe_tip,
+    F4 target and F5 drogue_base; the body triads stick out of their cubes."""
+    small = 0.08  # [m]
+    for frame_name, length, radius in (
+        ("chaser", 1.35 * scenario.chaser.half_side, 0.012),  # Its x axis runs inside the probe rod.
+        ("probe_base", small, 0.002),
+        ("probe_tip", small, 0.002),
+        ("target", 1.25 * scenario.target.half_side, 0.004),  # Its x axis runs along the drogue axis.
+        ("drogue_base", small, 0.002),
+    ):
+        frame = plant.GetBodyByName(frame_name).body_frame() if plant.HasBodyNamed(frame_name) else plant.GetFrameByName(frame_name)
+        AddFrameTriadIllustration(
+            scene_graph=scene_graph, plant=plant, frame=frame, length=length, radius=radius, opacity=1.0, name=frame_name
+        )
 
 
 class NumericalLoggers(NamedTuple):
@@ -110,6 +135,7 @@ def MakeNumericalDiagram(
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
     plant.set_name("plant")
     chaser, target = add_spacecraft_pair(plant, scenario)
+    add_frame_triads(plant, scene_graph, scenario)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     plant.Finalize()
 
@@ -164,7 +190,22 @@ def MakeNumericalDiagram(
     builder.ExportOutput(contact.get_contact_info_output_port(), "contact_info")
 
     if meshcat is not None:
-        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+        s0 = initial_state(scenario)
+        AddDockingVisualization(
+            builder,
+            scene_graph,
+            meshcat,
+            body_poses_port=plant.get_body_poses_output_port(),
+            contact_geometry_port=detector.get_contact_geometry_output_port(),
+            contact_info_port=contact.get_contact_info_output_port(),
+            chaser_body_index=chaser.index(),
+            target_body_index=target.index(),
+            p_CP=X_CP(scenario).translation(),
+            duration=scenario.duration,
+            cameras=docking_cameras(
+                s0.X_WT @ X_TD(scenario), drogue_profile(scenario).depth, s0.X_WC.translation(), s0.X_WT.translation()
+            ),
+        )
 
     diagram = builder.Build()
     diagram.set_name("numerical_docking")

@@ -90,7 +90,11 @@ def simulate(
     ApplySimulatorConfig(scenario.simulator_config, simulator)
     integrator = simulator.get_mutable_integrator()
     if meshcat is not None:
-        meshcat.StartRecording(set_visualizations_while_recording=True)
+        from docksim_drake.visualization import recording_period
+
+        meshcat.DeleteRecording()  # A fresh recording, also when this Meshcat ran before.
+        fps = 1.0 / recording_period(scenario.duration)  # The visualizers publish once per frame.
+        meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=True)
 
     status, message = "timeout", ""
     bar = _progress_bar(scenario.duration, progress)
