@@ -1,0 +1,167 @@
+"""`docksim verify`: the quick suite passes through the real diagram, its files are
+complete, and the report fails when an expectation is wrong."""
+
+import base64
+import json
+import math
+import re
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+
+from docksim_drake import cli, verification
+
+ROW_KEYS = {"case", "quantity", "expected", "simulated", "relative_error", "tolerance", "passed"}
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("verification")
+    code = cli.main(["verify", "--quick", "--out", str(out)])
+    return out, code
+
+
+@pytest.fixture(scope="module")
+def quick_report(quick_run):
+    out, _ = quick_run
+    return json.loads((out / "verification.json").read_text())
+
+
+def test_quick_suite_exits_zero(quick_run):
+    _, code = quick_run
+    assert code == 0
+
+
+def test_every_gated_row_passes(quick_report):
+    assert quick_report["passed"] is True
+    assert quick_report["quick"] is True
+    rows = quick_report["rows"]
+    assert {r["case"] for r in rows} == {key for key, _, _ in verification.CASES}
+    failed = [f"{r['case']}: {r['quantity']}" for r in rows if r["passed"] is False]
+    assert not failed
+    for r in rows:
+        assert ROW_KEYS <= r.keys()
+        if r["passed"] is None:
+            # Reported, not gated: only a restitution law against its nominal e, outside
+            # the range where the law is gated.
+            assert r["case"] == "restitution" and "nominal e" in r["quantity"]
+            assert r["tolerance"] is None and r["note"]
+            continue
+        assert r["passed"] is True
+        error = r["relative_error"] if r["tolerance_kind"] == "relative" else r["absolute_error"]
+        assert math.isfinite(r["simulated"]) and error <= r["tolerance"]
+
+
+def test_every_case_is_gated_and_every_restitution_point_checked_against_its_law(quick_report):
+    rows = quick_report["rows"]
+    for case in quick_report["cases"]:
+        assert case["gated"] >= 1 and case["failed"] == 0 and case["passed"]
+    exact = [r for r in rows if r["case"] == "restitution" and "exact solution" in r["quantity"]]
+    nominal = [r for r in rows if r["case"] == "restitution" and "nominal e" in r["quantity"]]
+    assert len(exact) == len(nominal) > 0
+    assert all(r["passed"] for r in exact)  # Every grid point, gated or not against e.
+    for law, e_min in verification.RESTITUTION_GATED_FROM.items():
+        for r in nominal:
+            if r["quantity"].startswith(f"e against the nominal e: {law},"):
+                assert (r["passed"] is not None) == (r["expected"] >= e_min - 1e-12)
+
+
+class _Collector(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.images, self.cells, self.text = [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "img":
+            self.images.append(dict(attrs).get("src", ""))
+
+    def handle_data(self, data):
+        self.text.append(data)
+
+
+def test_files_exist_and_parse(quick_run, quick_report):
+    out, _ = quick_run
+    html_text = (out / "verification.html").read_text()
+    parser = _Collector()
+    parser.feed(html_text)
+    text = " ".join(parser.text)
+    assert "PASSED" in text
+    # One embedded PNG per case, and the same PNG in plots/.
+    assert len(parser.images) == len(verification.CASES)
+    for src, case in zip(parser.images, quick_report["cases"]):
+        assert src.startswith("data:image/png;base64,")
+        png = base64.b64decode(src.split(",", 1)[1])
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        assert (out / case["plot"]).read_bytes() == png
+    # Every row of the JSON is a row of the HTML tables.
+    n_table_rows = len(re.findall(r"<tr class='(?:|fail|reported)'><td>", html_text)) - len(quick_report["cases"])
+    assert n_table_rows == len(quick_report["rows"])
+    for r in quick_report["rows"]:
+        assert r["quantity"] in text
+    assert "http://" not in html_text and "https://" not in html_text  # Self-contained.
+
+
+def test_a_wrong_expectation_is_marked_failed():
+    good = verification.make_row("hertz", "δ_max", 2.0e-4, 2.0001e-4, verification.HERTZ_TOLERANCE, unit="m")
+    off = verification.make_row("hertz", "δ_max", 2.2e-4, 2.0001e-4, verification.HERTZ_TOLERANCE, unit="m")
+    assert good["passed"] is True and off["passed"] is False
+    assert math.isclose(off["relative_error"], abs(2.0001e-4 - 2.2e-4) / 2.2e-4)
+    drift = verification.make_row("conservation", "drift", 0.0, 2e-9, 1e-9, kind="absolute", unit="N s")
+    assert drift["passed"] is False and drift["relative_error"] is None
+    nan = verification.make_row("hertz", "F_max", 1.0, float("nan"), 1.0)
+    assert nan["passed"] is False and nan["simulated"] is None
+    reported = verification.make_row("restitution", "e", 0.3, 0.58, None, gated=False)
+    assert reported["passed"] is None
+    assert verification.overall_passed([good, reported])
+    assert not verification.overall_passed([good, off, reported])
+    assert not verification.overall_passed([reported])  # Nothing gated is not a pass.
+    with pytest.raises(ValueError):
+        verification.make_row("x", "y", 0.0, 1.0, 0.1)  # A relative tolerance on zero.
+
+
+def test_a_real_case_with_a_tightened_tolerance_fails_the_command(tmp_path, monkeypatch):
+    # The real Hertz case, judged at 1e-9 instead of 0.5 %: its measured errors (~1e-5)
+    # must fail the report and the exit code.
+    monkeypatch.setattr(verification, "CASES", tuple(c for c in verification.CASES if c[0] == "hertz"))
+    monkeypatch.setattr(verification, "HERTZ_TOLERANCE", 1e-9)
+    assert cli.main(["verify", "--quick", "--out", str(tmp_path)]) == 1
+    report = json.loads((tmp_path / "verification.json").read_text())
+    assert report["passed"] is False
+    assert any(r["passed"] is False and r["quantity"].startswith("max penetration") for r in report["rows"])
+    assert "FAILED" in (tmp_path / "verification.html").read_text()
+
+
+def test_bad_out_is_a_usage_error(tmp_path, capsys):
+    target = tmp_path / "a-file"
+    target.write_text("")
+    assert cli.main(["verify", "--quick", "--out", str(target)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0]
+
+
+def test_exact_restitution_matches_a_direct_integration():
+    # x'' = −(5/4) x^{3/2} (1 + λ x') from x = 0, x' = 1: the exit speed is e.
+    lam = verification.damping_coefficient("flores", 0.5)
+    h, x, u = 1e-4, 0.0, 1.0
+
+    def f(x, u):
+        return -1.25 * max(x, 0.0) ** 1.5 * (1.0 + lam * u)
+
+    for _ in range(200000):
+        k1x, k1u = u, f(x, u)
+        k2x, k2u = u + 0.5 * h * k1u, f(x + 0.5 * h * k1x, u + 0.5 * h * k1u)
+        k3x, k3u = u + 0.5 * h * k2u, f(x + 0.5 * h * k2x, u + 0.5 * h * k2u)
+        k4x, k4u = u + h * k3u, f(x + h * k3x, u + h * k3u)
+        x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+        u += h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u)
+        if x < 0.0:
+            break
+    assert x < 0.0
+    assert abs(-u - verification.exact_restitution(lam)) < 1e-6
+
+
+def test_parabolic_peak_is_exact_for_a_parabola():
+    t = np.array([0.0, 0.3, 0.35, 1.0])
+    y = 5.0 - 2.0 * (t - 0.31) ** 2
+    assert verification.parabolic_peak(t, y) == pytest.approx((5.0, 0.31), abs=1e-12)
