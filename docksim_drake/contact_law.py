@@ -123,7 +123,8 @@ class ContactParameters:
     transition_velocity: float = 5e-4  # v_d [m/s].
     # The Hertz law holds for δ ≪ R_p.  Beyond this penetration the force is evaluated
     # at it, so that a trial stage of a step the integrator will reject cannot overflow
-    # (seen with runge_kutta5 at accuracy 1e-8: inf, then NaN, then an accepted NaN step).
+    # (seen with runge_kutta5 at accuracy 1e-8: a trial stage overflowed to inf and NaN,
+    # and the retries of the rejected step never ended).
     max_penetration: float = math.inf  # [m]; the diagram sets the tip radius R_p.
 
     def __post_init__(self):

@@ -271,6 +271,15 @@ def _check_vector(v: list, n: int, path: str) -> None:
     _check(len(v) == n, path, f"needs {n} numbers, got {len(v)}")
 
 
+# Schemes Drake offers that this diagram refuses.  In pydrake 1.51 both evaluate the
+# derivative at the trial end state last; after a rejected step the retry starts from
+# cached kinematics of the rejected state (more derivative evaluations than detector
+# calls, by the number of rejections).  On ThesisWorstCase without damping, at
+# accuracy 1e-7, energy drifts 1.9e-4 (runge_kutta5) and 4.8e-5 (bogacki_shampine3)
+# against 2e-6 with runge_kutta3; runge_kutta5 at 1e-8 once hung on such a retry.
+UNRELIABLE_SCHEMES = ("runge_kutta5", "bogacki_shampine3")
+
+
 def validate(s: NumericalScenario) -> None:
     """Raise ScenarioError naming the first field that makes the scenario unrunnable."""
     _check_finite(s, "")
@@ -335,6 +344,12 @@ def validate(s: NumericalScenario) -> None:
         sc.integration_scheme in schemes,
         "simulator_config.integration_scheme",
         f"unknown scheme {sc.integration_scheme!r}; one of {', '.join(schemes)}",
+    )
+    _check(
+        sc.integration_scheme not in UNRELIABLE_SCHEMES,
+        "simulator_config.integration_scheme",
+        f"{sc.integration_scheme} restarts rejected steps from stale cached kinematics in Drake 1.51 "
+        "(wrong energy and momentum here); use runge_kutta3 (default), radau3, implicit_euler or runge_kutta2",
     )
     _check(sc.max_step_size > 0, "simulator_config.max_step_size", f"must be positive, got {sc.max_step_size} s")
     _check(sc.accuracy > 0, "simulator_config.accuracy", f"must be positive, got {sc.accuracy}")

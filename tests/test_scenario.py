@@ -93,6 +93,7 @@ def test_overrides_are_typed():
         (["chaser.mass=nan"], "chaser.mass"),
         (["contact.friction=coulomb"], "contact.friction"),
         (["simulator_config.integration_scheme=euler_forward"], "simulator_config.integration_scheme"),
+        (["simulator_config.integration_scheme=runge_kutta5"], "simulator_config.integration_scheme"),
         (["initial.chaser.X_W.translation=[-2.918, -0.30, 0]"], "initial"),  # Starts inside the cone wall.
         (["chaser.massx=1"], "chaser.massx"),
         (["duration=soon"], "duration"),
