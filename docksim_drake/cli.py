@@ -12,6 +12,12 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
+from docksim_drake.requirements import (
+    DEFAULT_ACCURACY_FRACTION,
+    DEFAULT_RIG_FILE,
+    DEFAULT_SAFETY_FACTOR,
+    DEFAULT_SAMPLES_PER_CONTACT,
+)
 from docksim_drake.scenario import (
     DEFAULT_SCENARIO_FILE,
     DEFAULT_SCENARIO_NAME,
@@ -60,7 +66,6 @@ def cmd_numerical(args) -> int:
     out = args.out or _default_out(args.scenario)
     _check_out_dir(out)
     print(f"docksim numerical: {args.scenario} from {args.scenario_file}", file=sys.stderr)
-    meshcat = None
     from docksim_drake.visualization import open_run_meshcat, write_run_visualization
 
     meshcat = open_run_meshcat(scenario, live=args.meshcat)  # Also when not live: it records recording.html.
@@ -84,7 +89,8 @@ def cmd_numerical(args) -> int:
             print(f"docksim numerical: no report: {e}", file=sys.stderr)
     print(f"{args.scenario}: {run.status}" + (f" ({run.message})" if run.message else ""))
     print(result_table(summary))
-    print(f"results in {out}/ (summary.json, timeseries.npz, timeseries.csv, scenario.yaml)")
+    print(f"results in {out}/ (summary.json, timeseries.npz, timeseries.csv, scenario.yaml, recording.html, preview.png"
+          + (")" if args.no_report else ", report.html, requirements.json, plots/)"))
     if run.status == "interrupted":
         return 130
     return 1 if run.status == "diverged" else 0
@@ -124,6 +130,43 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_verify(args) -> int:
+    from docksim_drake.verification import run_verification, summary_table
+
+    out = args.out or _default_out("verification")
+    _check_out_dir(out)
+    mode = "quick suite" if args.quick else "full suite"
+    print(f"docksim verify: {mode}, results into {out}/", file=sys.stderr)
+    try:
+        report = run_verification(out, quick=args.quick, log=lambda line: print(line, file=sys.stderr))
+    except KeyboardInterrupt:
+        print("docksim verify: interrupted; nothing written", file=sys.stderr)
+        return 130
+    print(f"verification {'PASSED' if report['passed'] else 'FAILED'} ({report['wall_time_s']:.1f} s)")
+    print(summary_table(report))
+    print(f"results in {out}/ (verification.json, verification.html, plots/)")
+    return 0 if report["passed"] else 1
+
+
+def cmd_report(args) -> int:
+    from docksim_drake.report import run_report_command
+
+    return run_report_command(args)
+
+
+def cmd_view(args) -> int:
+    from docksim_drake.visualization import serve_run_forever
+
+    if not (args.run_dir / "recording.html").is_file():
+        raise UsageError(f"RUN_DIR: no recording.html in {args.run_dir}")
+    if not 0 <= args.port <= 65535:
+        raise UsageError(f"--port: must be in 0..65535, got {args.port}")
+    try:
+        return serve_run_forever(args.run_dir, args.port)
+    except OSError as e:
+        raise UsageError(f"--port: cannot serve on localhost:{args.port}: {e.strerror or e}") from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="docksim", description="Probe-and-drogue docking of two free-floating spacecraft, simulated with Drake."
@@ -137,25 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-report", action="store_true", help="skip the report (plots/, report.html, requirements.json)")
     p.add_argument("--meshcat", action="store_true", help="show the run live in Meshcat (prints its localhost URL; waits for a browser)")
     p.add_argument("--no-preview", action="store_true", help="skip preview.png (the headless-browser screenshot of recording.html)")
-    # [numerical options hook: issues 4 and 5 add --no-report, --meshcat here]
     p.set_defaults(func=cmd_numerical)
-
-    def cmd_verify(args) -> int:
-        from docksim_drake.verification import run_verification, summary_table
-
-        out = args.out or _default_out("verification")
-        _check_out_dir(out)
-        mode = "quick suite" if args.quick else "full suite"
-        print(f"docksim verify: {mode}, results into {out}/", file=sys.stderr)
-        try:
-            report = run_verification(out, quick=args.quick, log=lambda line: print(line, file=sys.stderr))
-        except KeyboardInterrupt:
-            print("docksim verify: interrupted; nothing written", file=sys.stderr)
-            return 130
-        print(f"verification {'PASSED' if report['passed'] else 'FAILED'} ({report['wall_time_s']:.1f} s)")
-        print(summary_table(report))
-        print(f"results in {out}/ (verification.json, verification.html, plots/)")
-        return 0 if report["passed"] else 1
 
     p = sub.add_parser(
         "verify",
@@ -170,18 +195,6 @@ def build_parser() -> argparse.ArgumentParser:
         "--quick", action="store_true", help="fewer speeds and grid points, coarser brute-force sampling (well under a minute)"
     )
     p.set_defaults(func=cmd_verify)
-
-    from docksim_drake.requirements import (
-        DEFAULT_ACCURACY_FRACTION,
-        DEFAULT_RIG_FILE,
-        DEFAULT_SAFETY_FACTOR,
-        DEFAULT_SAMPLES_PER_CONTACT,
-    )
-
-    def cmd_report(args) -> int:
-        from docksim_drake.report import run_report_command
-
-        return run_report_command(args)
 
     p = sub.add_parser(
         "report",
@@ -221,18 +234,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_report)
 
-    def cmd_view(args) -> int:
-        from docksim_drake.visualization import serve_run_forever
-
-        if not (args.run_dir / "recording.html").is_file():
-            raise UsageError(f"RUN_DIR: no recording.html in {args.run_dir}")
-        if not 0 <= args.port <= 65535:
-            raise UsageError(f"--port: must be in 0..65535, got {args.port}")
-        try:
-            return serve_run_forever(args.run_dir, args.port)
-        except OSError as e:
-            raise UsageError(f"--port: cannot serve on localhost:{args.port}: {e.strerror or e}") from None
-
     p = sub.add_parser("view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder written by docksim numerical")
     p.add_argument("--port", type=int, default=0, help="port on localhost (default: any free port)")
@@ -253,6 +254,9 @@ def main(argv=None) -> int:
     except (ScenarioError, UsageError) as e:
         print(f"docksim: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Outside a simulation (which keeps its results itself).
+        print("docksim: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
