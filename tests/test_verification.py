@@ -16,9 +16,10 @@ ROW_KEYS = {"case", "quantity", "expected", "simulated", "relative_error", "tole
 
 
 @pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
+def quick_run(tmp_path_factory, runslow):
+    """The --quick suite; with pytest --runslow, the full suite (about twice as long)."""
     out = tmp_path_factory.mktemp("verification")
-    code = cli.main(["verify", "--quick", "--out", str(out)])
+    code = cli.main(["verify", "--out", str(out)] + ([] if runslow else ["--quick"]))
     return out, code
 
 
@@ -33,9 +34,9 @@ def test_quick_suite_exits_zero(quick_run):
     assert code == 0
 
 
-def test_every_gated_row_passes(quick_report):
+def test_every_gated_row_passes(quick_report, runslow):
     assert quick_report["passed"] is True
-    assert quick_report["quick"] is True
+    assert quick_report["quick"] is (not runslow)
     rows = quick_report["rows"]
     assert {r["case"] for r in rows} == {key for key, _, _ in verification.CASES}
     failed = [f"{r['case']}: {r['quantity']}" for r in rows if r["passed"] is False]
