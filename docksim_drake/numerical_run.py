@@ -174,8 +174,9 @@ def simulate(
 # Post-processing.
 
 
-def _body_columns(x: np.ndarray, layout) -> dict:
-    """Per-body arrays from plant states x (N, 26)."""
+def body_columns(x: np.ndarray, layout) -> dict:
+    """The per-body arrays of timeseries.npz (`<body>_position_W`, ...) from plant
+    states x (N, 26)."""
     out = {}
     for name in BODIES:
         q0, v0 = layout[name]
@@ -247,7 +248,7 @@ def timeseries(run: NumericalRun) -> dict:
         t = np.append(t, t_end)
     x = np.stack([np.interp(t, run.t_step, col) for col in run.x_step.T], axis=1)
     out = {"t": t}
-    out.update(_body_columns(x, run.body_layout))
+    out.update(body_columns(x, run.body_layout))
 
     def interp(cols: np.ndarray) -> np.ndarray:
         return np.stack([np.interp(t, run.t_step, c) for c in np.atleast_2d(cols.T)], axis=1)
@@ -324,7 +325,7 @@ def summarize(run: NumericalRun) -> dict:
         name = ZONE_NAMES[code]
         if name not in zones:
             zones.append(name)
-    ends = _body_columns(run.x_step[[0, -1]], run.body_layout)
+    ends = body_columns(run.x_step[[0, -1]], run.body_layout)
     P, H = momentum(ends, run.scenario)
     ke = []
     for i in (0, 1):

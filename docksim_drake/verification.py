@@ -55,7 +55,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from docksim_drake import geometry
 from docksim_drake.numerical_diagram import contact_parameters
-from docksim_drake.numerical_run import BODIES, NumericalRun, _body_columns, kinetic_energy, momentum, simulate
+from docksim_drake.numerical_run import BODIES, NumericalRun, body_columns, kinetic_energy, momentum, simulate
 from docksim_drake.outputs import write_atomic, write_json, write_text
 from docksim_drake.scenario import (
     DEFAULT_SCENARIO_FILE,
@@ -308,7 +308,7 @@ def _crossing(t: np.ndarray, y: np.ndarray, k: int) -> float:
 
 def step_series(run: NumericalRun) -> dict:
     """Per-body positions, quaternions and velocities at the integrator steps."""
-    return _body_columns(run.x_step, run.body_layout)
+    return body_columns(run.x_step, run.body_layout)
 
 
 def step_energy(run: NumericalRun, K: float) -> tuple[np.ndarray, np.ndarray]:
