@@ -159,30 +159,38 @@ def test_no_contact_no_forces():
 def test_restitution_law_latches_the_impact_speed_in_the_context():
     params = ContactParameters(stiffness=K_C, damping_law="hunt_crossley", restitution=0.5, friction_law="none")
     system = HuntCrossleyContact(params, CHASER, TARGET)
-    p_DP = (R_P - 1e-4, 0.0, 0.0)  # 0.1 mm into the base, head on.
-    # Chaser probe axis is −x_D; moving along its +x closes on the base.
-    V_in = SpatialVelocity(w=[0.0, 0.0, 0.0], v=(X_WT @ X_TD).rotation() @ np.array([-0.08, 0.0, 0.0]))
-    ctx, g, _ = contact_context(system, p_DP, V_WC=V_in)
-    info = system.get_contact_info_output_port().Eval(ctx)
-    # Not yet latched: the provisional impact speed is the current penetration rate.
-    assert info[INFO.impact_speed] == pytest.approx(0.08)
-    assert info[INFO.penetration_rate] == pytest.approx(0.08)
+    R_WD = (X_WT @ X_TD).rotation()
+
+    def moving_along_axis(speed):  # Chaser moving toward the base (−x_D) at `speed`.
+        return SpatialVelocity(w=[0.0, 0.0, 0.0], v=R_WD @ np.array([-speed, 0.0, 0.0]))
+
+    # Apart, 1 mm above the base, closing at 0.08 m/s: each step follows the approach speed.
+    ctx, _, _ = contact_context(system, (R_P + 1e-3, 0.0, 0.0), V_WC=moving_along_axis(0.08))
     simulator = Simulator(system, ctx)
     simulator.Initialize()
-    simulator.AdvanceTo(1e-3)  # One step: the per-step update latches v_i.
-    in_contact, v_i = ctx.get_discrete_state_vector().CopyToVector()
-    assert in_contact == 1.0 and v_i == pytest.approx(0.08)
-    # Later in the impact the rate falls; the damping still uses the latched v_i.
-    V_slow = SpatialVelocity(w=[0.0, 0.0, 0.0], v=(X_WT @ X_TD).rotation() @ np.array([-0.02, 0.0, 0.0]))
-    system.get_body_spatial_velocities_input_port().FixValue(ctx, [SpatialVelocity.Zero(), V_slow, SpatialVelocity.Zero()])
+    simulator.AdvanceTo(1e-3)
+    assert ctx.get_discrete_state_vector().GetAtIndex(0) == pytest.approx(0.08)
+    # In contact (0.1 mm into the base) and slower: the damping uses the held v_i.
+    system.get_contact_geometry_input_port().FixValue(ctx, eval_geometry((R_P - 1e-4, 0.0, 0.0)))
+    system.get_body_poses_input_port().FixValue(ctx, poses_for_tip((R_P - 1e-4, 0.0, 0.0)))
+    system.get_body_spatial_velocities_input_port().FixValue(
+        ctx, [SpatialVelocity.Zero(), moving_along_axis(0.02), SpatialVelocity.Zero()]
+    )
+    simulator.AdvanceTo(2e-3)
+    assert ctx.get_discrete_state_vector().GetAtIndex(0) == pytest.approx(0.08)
     info = system.get_contact_info_output_port().Eval(ctx)
     assert info[INFO.impact_speed] == pytest.approx(0.08)
+    assert info[INFO.penetration_rate] == pytest.approx(0.02)
     elastic = K_C * 1e-4**1.5
     assert info[INFO.normal_force] == pytest.approx(elastic * (1 + 3 * 0.5 / (2 * 0.08) * 0.02))
-    # After separation the latch resets for the next impact.
+    # Apart again and receding: the held speed is released (floored at MIN_IMPACT_SPEED).
     system.get_contact_geometry_input_port().FixValue(ctx, eval_geometry((0.1, 0.0, 0.0)))
-    simulator.AdvanceTo(2e-3)
-    assert ctx.get_discrete_state_vector().GetAtIndex(0) == 0.0
+    system.get_body_poses_input_port().FixValue(ctx, poses_for_tip((0.1, 0.0, 0.0)))
+    system.get_body_spatial_velocities_input_port().FixValue(
+        ctx, [SpatialVelocity.Zero(), moving_along_axis(-0.05), SpatialVelocity.Zero()]
+    )
+    simulator.AdvanceTo(3e-3)
+    assert ctx.get_discrete_state_vector().GetAtIndex(0) < 1e-5
 
 
 def monitor_context(monitor, p_DP):
@@ -244,12 +252,13 @@ def test_contact_system_applies_each_law(damping, friction):
     p_DP = (0.150, 0.0, -0.0826)  # Just into the cone wall on the −z side.
     V_WC = SpatialVelocity(w=[0.0, 0.003, 0.0], v=[0.06, 0.0, 0.0004])
     ctx, g, poses = contact_context(system, p_DP, V_WC=V_WC)
+    ctx.SetDiscreteState([0.07])  # The latched impact speed [m/s] (unused by the other laws).
     info = system.get_contact_info_output_port().Eval(ctx)
     assert g[GEOMETRY.penetration] > 0
     n_W = g[GEOMETRY.n_W]
     v_r = V_WC.Shift(g[GEOMETRY.p_WC] - poses[1].translation()).translational()
     expected_F, expected_fn, expected_ft = contact_force(
-        params, g[GEOMETRY.penetration], tuple(n_W), tuple(v_r), impact_speed=-(v_r @ n_W)
+        params, g[GEOMETRY.penetration], tuple(n_W), tuple(v_r), impact_speed=0.07
     )
     np.testing.assert_allclose(info[INFO.F_W], expected_F, rtol=1e-12, atol=1e-9)
     assert info[INFO.normal_force] == pytest.approx(expected_fn, rel=1e-12)

@@ -44,8 +44,8 @@ INFO = ContactInfoIndex()
 INFO_SIZE = 31
 _ZERO3 = np.zeros(3)
 
-# Discrete state layout: [in_contact (0/1), latched impact speed v_i [m/s]].
-_IN_CONTACT, _IMPACT_SPEED = 0, 1
+# Discrete state: [latched impact speed v_i [m/s]].
+_IMPACT_SPEED = 0
 
 
 class HuntCrossleyContact(LeafSystem):
@@ -68,9 +68,10 @@ class HuntCrossleyContact(LeafSystem):
     ``list[ExternallyAppliedSpatialForce]`` for the plant's applied-spatial-force
     input; ``contact_info`` is laid out as ``INFO`` (a ContactInfoIndex).
 
-    The impact speed v_i of the restitution-based laws is latched at the onset of
-    each impact in the discrete state (updated every step), and used provisionally
-    from the current penetration rate during the step in which the impact begins.
+    The impact speed v_i of the restitution-based laws is discrete state, updated at
+    every step while apart to the normal approach speed toward the closest drogue
+    point and held from the onset of each impact: v_i is that speed at the last step
+    before contact (in free flight it does not change between steps).
     """
 
     def __init__(self, params: ContactParameters, chaser_body_index, target_body_index):
@@ -88,7 +89,7 @@ class HuntCrossleyContact(LeafSystem):
         self._velocities_input = self.DeclareAbstractInputPort(
             "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()])
         )
-        self._state_index = self.DeclareDiscreteState(2)
+        self._state_index = self.DeclareDiscreteState(1)
         prerequisites = {
             self._geometry_input.ticket(),
             self._poses_input.ticket(),
@@ -131,6 +132,10 @@ class HuntCrossleyContact(LeafSystem):
         if not delta > 0.0:
             info = np.zeros(INFO_SIZE)
             info[INFO.penetration] = delta
+            if self._needs_impact_speed:
+                # The approach speed toward the closest wall, which the per-step
+                # update holds as the next impact's v_i.
+                info[INFO.penetration_rate] = self._approach_rate(context, g)
             output.SetFromVector(info)
             return
         cx, cy, cz, nx, ny, nz = g[GEOMETRY.p_WC.start : GEOMETRY.n_W.stop].tolist()
@@ -150,8 +155,7 @@ class HuntCrossleyContact(LeafSystem):
         vn = vrx * nx + vry * ny + vrz * nz
         impact_speed = 0.0
         if self._needs_impact_speed:
-            in_contact, latched = context.get_discrete_state(self._state_index).value().tolist()
-            impact_speed = latched if in_contact > 0.5 else -vn
+            impact_speed = context.get_discrete_state(self._state_index).GetAtIndex(_IMPACT_SPEED)
         (Fx, Fy, Fz), f_n, f_t = contact_force(
             self._params, delta, (nx, ny, nz), (vrx, vry, vrz), impact_speed
         )
@@ -210,13 +214,19 @@ class HuntCrossleyContact(LeafSystem):
                 forces.append(f)
         output.set_value(forces)
 
+    def _approach_rate(self, context, g) -> float:
+        """−v_r · n at the closest drogue point: how fast the bodies close on it [m/s]."""
+        p_WC = g[GEOMETRY.p_WC]
+        n_W = g[GEOMETRY.n_W]
+        poses = self._poses_input.Eval(context)
+        velocities = self._velocities_input.Eval(context)
+        v_c = velocities[self._chaser].Shift(p_WC - poses[self._chaser].translation()).translational()
+        v_t = velocities[self._target].Shift(p_WC - poses[self._target].translation()).translational()
+        return -float((v_c - v_t) @ n_W)
+
     def _latch_impact(self, context, discrete_state):
-        g = self._geometry_input.Eval(context)
-        state = discrete_state.get_mutable_vector(self._state_index).get_mutable_value()
-        if g[GEOMETRY.penetration] > 0.0:
-            if state[_IN_CONTACT] < 0.5:
-                info = self._info_output.Eval(context)
-                state[_IMPACT_SPEED] = max(info[INFO.penetration_rate], MIN_IMPACT_SPEED)
-                state[_IN_CONTACT] = 1.0
-        else:
-            state[_IN_CONTACT] = 0.0
+        # While apart, follow the approach speed; from the onset of an impact, hold it:
+        # v_i is the normal speed at the last step before contact.
+        if not self._geometry_input.Eval(context)[GEOMETRY.penetration] > 0.0:
+            rate = self._info_output.Eval(context)[INFO.penetration_rate]
+            discrete_state.get_mutable_vector(self._state_index).SetAtIndex(_IMPACT_SPEED, max(rate, MIN_IMPACT_SPEED))
