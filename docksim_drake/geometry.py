@@ -12,6 +12,7 @@ face.  Everything here is a pure function of floats: no Drake, no state.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -57,6 +58,16 @@ class DrogueProfile:
                 (L, self.face_radius),
             ]
         )
+
+    @functools.cached_property
+    def polyline(self) -> tuple[tuple[float, float], ...]:
+        """`vertices()` as plain floats, for the detector's hot path."""
+        return tuple((float(x), float(r)) for x, r in self.vertices())
+
+    @functools.cached_property
+    def free_normals(self) -> tuple[tuple[float, float], ...]:
+        """Unit normal of each profile segment toward the free side, in (x, ρ)."""
+        return _segment_free_normals(self)
 
     def cavity_radius(self, x: float) -> float:
         """Radius of the cavity wall at axial position 0 ≤ x ≤ depth [m]."""
@@ -111,14 +122,8 @@ def closest_point_meridian(
     Returns (x_c, ρ_c, signed distance, n_x, n_ρ, zone) with (n_x, n_ρ) the unit
     normal from the surface toward (x, ρ) on the free side.
     """
-    V = (
-        (0.0, 0.0),
-        (0.0, profile.cylinder_radius),
-        (profile.cylinder_length, profile.cylinder_radius),
-        (profile.depth, profile.mouth_radius),
-        (profile.depth, profile.face_radius),
-    )
-    normals = _segment_free_normals(profile)
+    V = profile.polyline
+    normals = profile.free_normals
     best_d2 = math.inf
     best = None
     for i in range(4):

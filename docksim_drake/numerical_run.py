@@ -327,13 +327,10 @@ def summarize(run: NumericalRun) -> dict:
             zones.append(name)
     ends = body_columns(run.x_step[[0, -1]], run.body_layout)
     P, H = momentum(ends, run.scenario)
-    ke = []
-    for i in (0, 1):
-        total = 0.0
-        for body in BODIES:
-            trans, rot = kinetic_energy({k: v[[i]] for k, v in ends.items()}, run.scenario, body)
-            total += float(trans.sum() + rot.sum())
-        ke.append(total)
+    ke = [0.0, 0.0]  # Initial and final total kinetic energy [J].
+    for body in BODIES:
+        trans, rot = kinetic_energy(ends, run.scenario, body)
+        ke = [ke[i] + float(trans[i].sum() + rot[i].sum()) for i in (0, 1)]
     final_potential = hertz_potential(float(pen[-1]), contact_stiffness(run.scenario), run.scenario.contact.exponent)
     sim_time = float(t[-1]) if len(t) else 0.0
     # Event times are interpolated between steps on the quantity that defines them,

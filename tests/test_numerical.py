@@ -3,7 +3,6 @@ results (SPEC §2) and conservation laws, recomputed from the written files."""
 
 import csv
 import json
-import math
 import os
 import signal
 import subprocess

@@ -16,7 +16,6 @@ from docksim_drake.contact_law import (
     contact_force,
     uses_impact_speed,
 )
-from docksim_drake.geometry import ZONE_NONE
 from docksim_drake.systems.cone_collision_detector import GEOMETRY, GEOMETRY_SIZE
 
 
