@@ -9,6 +9,7 @@ import argparse
 import json
 import statistics
 import sys
+import time
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from docksim_drake.scenario import (
     DEFAULT_SCENARIO_NAME,
     ScenarioError,
     load_scenario,
+    parse_set,
 )
 
 
@@ -59,19 +61,57 @@ def _check_out_dir(out: Path) -> None:
         raise UsageError(f"--out: {out} exists and is not a folder")
 
 
-def cmd_numerical(args) -> int:
-    from docksim_drake.numerical_run import result_table, simulate, write_run
+def _load(args):
+    """The scenario the arguments name, with its `--set` overrides."""
+    return load_scenario(args.scenario_file, args.scenario, [parse_set(item) for item in args.overrides])
 
-    scenario = load_scenario(args.scenario_file, args.scenario, args.overrides)
+
+def _wait_for_browser(meshcat) -> None:
+    """--meshcat: print the URL and wait until a browser connects (Ctrl-C cancels)."""
+    print(f"Meshcat: {meshcat.web_url()} (localhost only); the run starts when a browser connects (Ctrl-C cancels)", file=sys.stderr, flush=True)
+    while meshcat.GetNumActiveConnections() < 1:
+        time.sleep(0.1)
+
+
+def _start_meshcat(live: bool):
+    """A Meshcat for the run's recording (and the live view), or None with a message."""
+    from docksim_drake.visualization import StartLocalMeshcat
+
+    try:
+        return StartLocalMeshcat(quiet=not live)
+    except RuntimeError as e:
+        print(f"docksim: no recording.html: cannot start Meshcat: {str(e).splitlines()[0]}", file=sys.stderr)
+        return None
+
+
+def cmd_numerical(args) -> int:
+    from docksim_drake.numerical_run import result_table, write_run
+    from docksim_drake.progress import SimProgress
+    from docksim_drake.runner import DockingSim
+
+    scenario = _load(args)
     out = args.out or _default_out(args.scenario)
     _check_out_dir(out)
     print(f"docksim numerical: {args.scenario} from {args.scenario_file}", file=sys.stderr)
-    from docksim_drake.visualization import open_run_meshcat, write_run_visualization
+    meshcat = _start_meshcat(args.meshcat)
+    sim = DockingSim(scenario)
+    sim.reset(scenario, args.scenario)
+    hooks = []
+    if args.meshcat and meshcat is not None:
+        from docksim_drake.visualization import LiveView, run_cameras
 
-    meshcat = open_run_meshcat(scenario, live=args.meshcat)  # Also when not live: it records recording.html.
-    run = simulate(scenario, args.scenario, progress=not args.no_progress, meshcat=meshcat)
+        _wait_for_browser(meshcat)
+        hooks.append(LiveView(meshcat, scenario, sim.diagram, run_cameras(scenario)))
+        if scenario.simulator_config.target_realtime_rate <= 0.0:
+            sim.simulator.set_target_realtime_rate(1.0)  # Pacing only: the steps are the same.
+    with SimProgress(scenario.duration, enabled=not args.no_progress) as progress:
+        hooks.append(progress)
+        run = sim.run(hooks)
+        progress.close(run.t_step[-1] if len(run.t_step) else None)
     summary = write_run(run, out)
     if meshcat is not None:
+        from docksim_drake.visualization import write_run_visualization
+
         print(write_run_visualization(meshcat, run, summary, out, preview=not args.no_preview), file=sys.stderr)
         if args.meshcat:
             print(f"Meshcat: the recording is loaded at {meshcat.web_url()}; it stays playable in that tab after exit", file=sys.stderr)
@@ -97,14 +137,17 @@ def cmd_numerical(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from docksim_drake.numerical_run import simulate, summarize
+    from docksim_drake.numerical_run import summarize
+    from docksim_drake.runner import DockingSim
 
-    scenario = load_scenario(args.scenario_file, args.scenario, args.overrides)
+    scenario = _load(args)
     if args.repeat < 1:
         raise UsageError("--repeat: must be at least 1")
     walls, summary = [], None
+    sim = DockingSim(scenario)  # Built once; every repeat resets it.
     for i in range(args.repeat):
-        run = simulate(scenario, args.scenario)
+        sim.reset(scenario, args.scenario)
+        run = sim.run()
         summary = summarize(run)
         walls.append(run.wall_time_s)
         print(
@@ -118,6 +161,7 @@ def cmd_bench(args) -> int:
         "status": summary["status"],
         "sim_time_s": summary["sim_time_s"],
         "steps": summary["steps"],
+        "docking_time_s": summary["docking_time_s"],
         "wall_time_s": {"min": min(walls), "median": statistics.median(walls), "max": max(walls)},
         "realtime_factor": {"best": summary["sim_time_s"] / min(walls), "median": summary["sim_time_s"] / statistics.median(walls)},
     }

@@ -8,7 +8,7 @@ surface toward the probe tip, and the forces returned act on the chaser.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 DAMPING_LAWS = ("thesis", "hunt_crossley", "lankarani_nikravesh", "flores", "none")
 FRICTION_LAWS = ("adams_step", "thesis_sine", "none")
@@ -106,17 +106,30 @@ def hertz_potential(delta: float, K_c: float, exponent: float = 1.5) -> float:
     return K_c * delta ** (exponent + 1.0) / (exponent + 1.0)
 
 
-@dataclass(frozen=True, slots=True)
-class ContactParameters:
-    """The numbers the contact law needs, resolved from a scenario (SI units)."""
+class ContactLaws(NamedTuple):
+    """Which damping and friction laws: construction-time choices (they decide which
+    state and events the contact system declares)."""
+
+    damping: str = "thesis"  # One of DAMPING_LAWS.
+    friction: str = "adams_step"  # One of FRICTION_LAWS.
+
+    def check(self) -> "ContactLaws":
+        if self.damping not in DAMPING_LAWS:
+            raise ValueError(f"unknown damping law {self.damping!r}")
+        if self.friction not in FRICTION_LAWS:
+            raise ValueError(f"unknown friction law {self.friction!r}")
+        return self
+
+
+class ContactCoefficients(NamedTuple):
+    """The numbers the contact law needs (SI units), in the order of the contact
+    system's numeric parameter vector: a sweep changes them in the Context."""
 
     stiffness: float  # K_c [N/m^n].
     exponent: float = 1.5  # Hertz exponent n [-].
-    damping_law: str = "thesis"  # One of DAMPING_LAWS.
     damping_ratio: float = 0.01  # `thesis` law: β = damping_ratio · K_c [s/m].
     damping_exponent: float = 1.4  # `thesis` law: γ [-].
     restitution: float = 1.0  # e for the restitution-based laws [-].
-    friction_law: str = "adams_step"  # One of FRICTION_LAWS.
     mu_static: float = 0.15  # [-].
     mu_dynamic: float = 0.10  # [-].
     stiction_velocity: float = 2.5e-4  # v_s [m/s].
@@ -124,18 +137,13 @@ class ContactParameters:
     # The Hertz law holds for δ ≪ R_p.  Beyond this penetration the force is evaluated
     # at it, so that a trial stage of a step the integrator will reject cannot overflow
     # (seen with runge_kutta5 at accuracy 1e-8: a trial stage overflowed to inf and NaN,
-    # and the retries of the rejected step never ended).
-    max_penetration: float = math.inf  # [m]; the diagram sets the tip radius R_p.
-
-    def __post_init__(self):
-        if self.damping_law not in DAMPING_LAWS:
-            raise ValueError(f"unknown damping law {self.damping_law!r}")
-        if self.friction_law not in FRICTION_LAWS:
-            raise ValueError(f"unknown friction law {self.friction_law!r}")
+    # and the retries of the rejected step never ended).  The diagrams set R_p.
+    max_penetration: float = math.inf  # [m].
 
 
 def contact_force(
-    params: ContactParameters,
+    laws: ContactLaws,
+    c: ContactCoefficients,
     delta: float,
     n: tuple[float, float, float],
     v_r: tuple[float, float, float],
@@ -149,34 +157,34 @@ def contact_force(
     """
     if delta <= 0.0:
         return (0.0, 0.0, 0.0), 0.0, 0.0
-    delta = min(delta, params.max_penetration)
+    delta = min(delta, c.max_penetration)
     nx, ny, nz = n
     vx, vy, vz = v_r
     vn = vx * nx + vy * ny + vz * nz
     f_n = normal_force(
         delta,
         -vn,
-        params.stiffness,
-        params.exponent,
-        params.damping_law,
-        damping_ratio=params.damping_ratio,
-        damping_exponent=params.damping_exponent,
-        restitution=params.restitution,
+        c.stiffness,
+        c.exponent,
+        laws.damping,
+        damping_ratio=c.damping_ratio,
+        damping_exponent=c.damping_exponent,
+        restitution=c.restitution,
         impact_speed=impact_speed,
     )
     Fx, Fy, Fz = f_n * nx, f_n * ny, f_n * nz
     f_t = 0.0
-    if params.friction_law != "none" and f_n > 0.0:
+    if laws.friction != "none" and f_n > 0.0:
         tx, ty, tz = vx - vn * nx, vy - vn * ny, vz - vn * nz
         s = math.sqrt(tx * tx + ty * ty + tz * tz)
         if s > 0.0:
             mu = friction_coefficient(
                 s,
-                params.friction_law,
-                params.mu_static,
-                params.mu_dynamic,
-                params.stiction_velocity,
-                params.transition_velocity,
+                laws.friction,
+                c.mu_static,
+                c.mu_dynamic,
+                c.stiction_velocity,
+                c.transition_velocity,
             )
             f_t = mu * f_n
             k = -f_t / s

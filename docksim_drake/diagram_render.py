@@ -17,8 +17,9 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from docksim_drake.outputs import write_atomic, write_text
+from docksim_drake.resources import data_dir
 
-DIAGRAMS_DIR = Path(__file__).resolve().parent.parent / "diagrams"
+DIAGRAMS_DIR = data_dir("diagrams")
 # The plant as two nodes (inputs, outputs), so that the loop reads left to right.
 GRAPHVIZ_OPTIONS = {"plant/split": "I/O"}
 
@@ -78,15 +79,21 @@ def render_diagram(diagram, name: str, out_dir: Path = DIAGRAMS_DIR, *, svg: boo
 
 
 def numerical_diagram():
-    """The numerical diagram of the thesis scenario as `docksim numerical` runs it
-    (with its Meshcat visualization)."""
+    """The numerical diagram of the thesis scenario as `docksim numerical` runs it (the
+    contact unit drawn as a cluster inside it)."""
     from docksim_drake.numerical_diagram import MakeNumericalDiagram
     from docksim_drake.scenario import load_scenario
-    from docksim_drake.visualization import StartLocalMeshcat
 
-    diagram, _ = MakeNumericalDiagram(load_scenario(), StartLocalMeshcat(quiet=True))
-    return diagram
+    return MakeNumericalDiagram(load_scenario()).diagram
+
+
+def docking_scene_diagram():
+    """The scene diagram that draws a numerical run in Meshcat (replayed after it)."""
+    from docksim_drake.scenario import load_scenario
+    from docksim_drake.visualization import MakeDockingScene, StartLocalMeshcat
+
+    return MakeDockingScene(load_scenario(), StartLocalMeshcat(quiet=True)).diagram
 
 
 # name -> builder of the Diagram rendered to diagrams/<name>.dot/.svg.
-DIAGRAMS: dict[str, Callable[[], object]] = {"numerical": numerical_diagram}
+DIAGRAMS: dict[str, Callable[[], object]] = {"numerical": numerical_diagram, "docking_scene": docking_scene_diagram}

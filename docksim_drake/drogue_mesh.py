@@ -24,12 +24,13 @@ import math
 from pathlib import Path
 
 from docksim_drake.geometry import DrogueProfile
+from docksim_drake.resources import data_dir
 
 DEFAULT_WALL = 0.008  # Radial wall thickness of the drawn shell [m].
 DEFAULT_BACK = 0.005  # Back plate thickness, behind the drogue base [m].
 DEFAULT_SEGMENTS = 96  # Facets around x_D.
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+MODELS_DIR = data_dir("models")
 DROGUE_OBJ = MODELS_DIR / "drogue.obj"
 
 

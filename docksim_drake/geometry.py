@@ -12,9 +12,7 @@ face.  Everything here is a pure function of floats: no Drake, no state.
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -31,9 +29,11 @@ ZONE_FACE = 6
 ZONE_NAMES = ("none", "cone", "cylinder_lip", "cylinder", "base", "mouth_lip", "face")
 
 
-@dataclass(frozen=True)
-class DrogueProfile:
-    """Dimensions of the drogue cavity [m]."""
+class DrogueProfile(NamedTuple):
+    """Dimensions of the drogue cavity [m].
+
+    A NamedTuple: cheap to make from a Context's numeric parameters on every
+    evaluation (the detector's hot path), and hashable."""
 
     cylinder_radius: float
     cylinder_length: float
@@ -48,26 +48,7 @@ class DrogueProfile:
 
     def vertices(self) -> np.ndarray:
         """The profile polyline as a (5, 2) array of (x, ρ) [m]."""
-        L = self.depth
-        return np.array(
-            [
-                (0.0, 0.0),
-                (0.0, self.cylinder_radius),
-                (self.cylinder_length, self.cylinder_radius),
-                (L, self.mouth_radius),
-                (L, self.face_radius),
-            ]
-        )
-
-    @functools.cached_property
-    def polyline(self) -> tuple[tuple[float, float], ...]:
-        """`vertices()` as plain floats, for the detector's hot path."""
-        return tuple((float(x), float(r)) for x, r in self.vertices())
-
-    @functools.cached_property
-    def free_normals(self) -> tuple[tuple[float, float], ...]:
-        """Unit normal of each profile segment toward the free side, in (x, ρ)."""
-        return _segment_free_normals(self)
+        return np.array(_polyline(self))
 
     def cavity_radius(self, x: float) -> float:
         """Radius of the cavity wall at axial position 0 ≤ x ≤ depth [m]."""
@@ -75,6 +56,13 @@ class DrogueProfile:
             return self.cylinder_radius
         s = (x - self.cylinder_length) / self.cone_length
         return self.cylinder_radius + s * (self.mouth_radius - self.cylinder_radius)
+
+
+def _polyline(profile: DrogueProfile) -> tuple[tuple[float, float], ...]:
+    """The five profile vertices (x, ρ) as plain floats [m]."""
+    R_cyl, L_cyl, L_cone, R_mouth, R_face = profile
+    L = L_cyl + L_cone
+    return ((0.0, 0.0), (0.0, R_cyl), (L_cyl, R_cyl), (L, R_mouth), (L, R_face))
 
 
 class DrogueContact(NamedTuple):
@@ -98,6 +86,7 @@ _VERTEX_ZONES = (ZONE_BASE, ZONE_BASE, ZONE_CYLINDER_LIP, ZONE_MOUTH_LIP, ZONE_F
 
 
 def _segment_free_normals(profile: DrogueProfile) -> tuple[tuple[float, float], ...]:
+    """Unit normal of each profile segment toward the free side, in (x, ρ)."""
     dr = profile.mouth_radius - profile.cylinder_radius
     L = profile.cone_length
     h = math.hypot(L, dr)
@@ -122,8 +111,7 @@ def closest_point_meridian(
     Returns (x_c, ρ_c, signed distance, n_x, n_ρ, zone) with (n_x, n_ρ) the unit
     normal from the surface toward (x, ρ) on the free side.
     """
-    V = profile.polyline
-    normals = profile.free_normals
+    V = _polyline(profile)
     best_d2 = math.inf
     best = None
     for i in range(4):
@@ -156,7 +144,7 @@ def closest_point_meridian(
     else:
         # On a wall the normal is the wall's own: exact, and defined at d = 0.  (Inside
         # the material, q − c points away from the free side and `sign` flips it back.)
-        nx, nr = normals[seg]
+        nx, nr = _segment_free_normals(profile)[seg]
     return cx, cr, sign * dist, nx, nr, zone
 
 

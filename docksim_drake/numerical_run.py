@@ -1,31 +1,27 @@
-"""Running the numerical diagram and turning its logs into results (SPEC §8).
+"""The results of a numerical run (docs/architecture.md, "From scenario to report").
 
-`simulate()` runs a scenario and returns a `NumericalRun`: the per-step logs, the
-samples on the `log_period` grid, the status and the timing.  `summarize()` and
-`timeseries()` make the contents of `summary.json` and `timeseries.npz`;
-`write_run()` writes them atomically into a run folder.
+`docksim_drake.runner.DockingSim` simulates and returns a `NumericalRun`: the per-step
+logs of the plant state and of the contact unit, the masses and inertias read from the
+plant's Context, the status and the timing.  Here they become results: the body-axis
+loads (`body_axis_loads`), the samples on the `log_period` grid (`timeseries`, the
+arrays of timeseries.npz), the contents of summary.json (`summarize`), and the run
+folder (`write_run`).  Nothing here runs a simulation.
 """
 
 import dataclasses
 import math
-import sys
-import time
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
-from pydrake.multibody.math import SpatialVelocity
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-from pydrake.systems.framework import EventStatus
 
 from docksim_drake.contact_law import hertz_potential
+from docksim_drake.events import contact_onsets, crossing_time
 from docksim_drake.geometry import ZONE_NAMES, ZONE_NONE
-from docksim_drake.numerical_diagram import MakeNumericalDiagram
 from docksim_drake.outputs import write_csv, write_json, write_npz, write_text
-from docksim_drake.scenario import NumericalScenario, contact_stiffness, dump_scenario, initial_state
-from docksim_drake.systems.cone_collision_detector import GEOMETRY
-from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED
-from docksim_drake.systems.hunt_crossley_contact import INFO
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
+from docksim_drake.scenario import NumericalScenario, dump_scenario
+from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
 
 STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged")
 BODIES = ("chaser", "target")
@@ -39,133 +35,29 @@ class NumericalRun:
     message: str  # Why a run diverged, else "".
     t_step: np.ndarray  # (K,) times of the integrator steps [s].
     x_step: np.ndarray  # (K, 26) plant state at the steps.
-    info_step: np.ndarray  # (K, INFO_SIZE) contact_info at the steps.
-    geometry_step: np.ndarray  # (K, GEOMETRY_SIZE) contact_geometry at the steps.
-    samples: dict  # The arrays of timeseries.npz.
+    geometry_step: np.ndarray  # (K, CONTACT_GEOMETRY.size) the contact unit's contact_geometry.
+    force_step: np.ndarray  # (K, CONTACT_FORCE.size) the contact unit's contact_force.
     wall_time_s: float  # Wall time of the simulation loop [s].
     steps: int  # Integrator steps taken.
     body_layout: dict  # name -> (q_start, v_start) in the plant state.
+    mass: dict  # name -> mass [kg], from the plant's Context.
+    inertia: dict  # name -> principal moments (3,) about the CoM [kg m²], from the plant's Context.
+    docking_threshold: float  # Docked when x_D ≤ this: R_p + docking tolerance [m].
+    capture_threshold: float  # Captured when x_D ≤ this: L_cyl [m].
+    stiffness: float  # K_c in the contact law's Context [N/m^n].
+    exponent: float  # n [-].
+    loads_step: dict = dataclasses.field(default_factory=dict)  # body_axis_loads at the steps.
+    samples: dict = dataclasses.field(default_factory=dict)  # The arrays of timeseries.npz.
 
 
-def set_initial_conditions(plant, plant_context, scenario: NumericalScenario) -> None:
-    s = initial_state(scenario)
-    for name, X_WB, w, v in (("chaser", s.X_WC, s.w_WC, s.v_WC), ("target", s.X_WT, s.w_WT, s.v_WT)):
-        body = plant.GetBodyByName(name)
-        plant.SetFreeBodyPose(plant_context, body, X_WB)
-        plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(w=w, v=v))
-
-
-def _progress_bar(total: float, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(
-        total=total,
-        unit="s sim",
-        bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s simulated [{elapsed}<{remaining}]",
-        file=sys.stderr,
-        mininterval=0.2,
-    )
-
-
-def simulate(
-    scenario: NumericalScenario,
-    scenario_name: str = "",
-    *,
-    progress: bool = False,
-    meshcat=None,
-) -> NumericalRun:
-    """Simulates `scenario` until docked, escaped, or `duration`.
-
-    Ctrl-C (KeyboardInterrupt) and an integrator failure end the run early with status
-    `interrupted` or `diverged`; everything simulated until then is kept.
-    """
-    diagram, loggers = MakeNumericalDiagram(scenario, meshcat)
-    plant = diagram.GetSubsystemByName("plant")
-    monitor = diagram.GetSubsystemByName("docking_monitor")
-    context = diagram.CreateDefaultContext()
-    set_initial_conditions(plant, plant.GetMyContextFromRoot(context), scenario)
-    simulator = Simulator(diagram, context)
-    ApplySimulatorConfig(scenario.simulator_config, simulator)
-    integrator = simulator.get_mutable_integrator()
-    if meshcat is not None:
-        from docksim_drake.visualization import recording_period
-
-        meshcat.DeleteRecording()  # A fresh recording, also when this Meshcat ran before.
-        fps = 1.0 / recording_period(scenario.duration)  # The visualizers publish once per frame.
-        meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=True)
-
-    status, message = "timeout", ""
-    bar = _progress_bar(scenario.duration, progress)
-    if bar is not None:
-        shown = [0.0]
-
-        def show_progress(root_context):
-            t = root_context.get_time()
-            if t - shown[0] >= 0.01 * scenario.duration:
-                bar.update(t - shown[0])
-                shown[0] = t
-            return EventStatus.DidNothing()
-
-        simulator.set_monitor(show_progress)
-    wall_start = time.perf_counter()
-    try:
-        simulator.Initialize()
-        simulator.AdvanceTo(scenario.duration)
-        # Finish the last log period, so that the last sample is an integrator step
-        # (each AdvanceTo takes at least one step before the monitor stops it again).
-        t_last = math.ceil(simulator.get_context().get_time() / scenario.log_period - 1e-9) * scenario.log_period
-        t_last = min(t_last, scenario.duration)
-        while simulator.get_context().get_time() < t_last - 1e-12:
-            simulator.AdvanceTo(t_last)
-        outcome = monitor.outcome(monitor.GetMyContextFromRoot(simulator.get_context()))
-        if outcome == ESCAPED:
-            status = "escaped"
-        elif outcome == DOCKED:
-            status = "docked"
-    except KeyboardInterrupt:
-        status = "interrupted"
-    except (RuntimeError, ValueError, ArithmeticError) as e:
-        status, message = "diverged", str(e).splitlines()[0]
-    wall = time.perf_counter() - wall_start
-    if bar is not None:
-        bar.update(simulator.get_context().get_time() - shown[0])
-        bar.close()
-    if meshcat is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-
-    sim_context = simulator.get_context()
-    logs = [lg.FindLog(sim_context) for lg in loggers]
-    n = min(log.num_samples() for log in logs)
-    t_step = logs[0].sample_times()[:n].copy()
-    x_step, info_step, geometry_step = (log.data()[:, :n].T.copy() for log in logs)
-    if status != "diverged" and not np.all(np.isfinite(x_step)):
-        status, message = "diverged", "non-finite state"
-    layout = {
-        name: (
-            plant.GetBodyByName(name).floating_positions_start(),
-            plant.GetBodyByName(name).floating_velocities_start_in_v() + plant.num_positions(),
-        )
-        for name in BODIES
-    }
-    if status == "timeout" and np.any(geometry_step[:, GEOMETRY.docked] > 0.5):
-        status = "docked"  # Docked but told to keep going (stop_on_docking: false).
-    run = NumericalRun(
-        scenario_name=scenario_name,
-        scenario=scenario,
-        status=status,
-        message=message,
-        t_step=t_step,
-        x_step=x_step,
-        info_step=info_step,
-        geometry_step=geometry_step,
-        samples={},
-        wall_time_s=wall,
-        steps=integrator.get_num_steps_taken(),
-        body_layout=layout,
-    )
+def finish_run(run: NumericalRun) -> NumericalRun:
+    """Completes a run from its logs: a non-finite state is `diverged`, a run told to
+    continue after docking is `docked`; the body-axis loads and the samples."""
+    if run.status != "diverged" and not np.all(np.isfinite(run.x_step)):
+        run.status, run.message = "diverged", "non-finite state"
+    if run.status == "timeout" and np.any(run.geometry_step[:, G["docked"]] > 0.5):
+        run.status = "docked"  # Docked but told to keep going (stop_on_docking: false).
+    run.loads_step = body_axis_loads(run.x_step, run.force_step, run.body_layout)
     run.samples = timeseries(run)
     return run
 
@@ -202,32 +94,69 @@ def rotation_matrices(quat_wxyz: np.ndarray) -> np.ndarray:
     )
 
 
-def momentum(series: dict, scenario: NumericalScenario) -> tuple[np.ndarray, np.ndarray]:
+def body_axis_loads(x: np.ndarray, force: np.ndarray, layout) -> dict:
+    """The contact loads in each body's own axes, from plant states x (K, 26) and the
+    contact unit's contact_force (K, CONTACT_FORCE.size): `F_C`, `tau_C` on the chaser
+    (its torque about its CoM), `F_T`, `tau_T` on the target, (K, 3) each [N, N m].
+
+    The unit's wrenches are about each carrier's origin in W; here the carriers are
+    the bodies, whose origins are their centres of mass."""
+    series = body_columns(x, layout)
+    out = {}
+    for body, key, wrench in (("chaser", "C", "probe_wrench"), ("target", "T", "drogue_wrench")):
+        R = rotation_matrices(series[f"{body}_quaternion_W"])
+        W = force[:, F[wrench]]
+        out[f"F_{key}"] = np.einsum("nji,nj->ni", R, W[:, 3:6])
+        out[f"tau_{key}"] = np.einsum("nji,nj->ni", R, W[:, 0:3])
+    return out
+
+
+def momentum(series: dict, mass: dict, inertia: dict) -> tuple[np.ndarray, np.ndarray]:
     """Total linear momentum [N s] and angular momentum about the W origin [N m s],
-    (N, 3) each, from timeseries arrays."""
+    (N, 3) each, from timeseries arrays and each body's mass [kg] and principal
+    moments of inertia about its CoM [kg m²]."""
     P = 0.0
     H = 0.0
     for name in BODIES:
-        sc = getattr(scenario, name)
-        m = sc.mass
+        m = mass[name]
         v = series[f"{name}_velocity_W"]
         p = series[f"{name}_position_W"]
         w = series[f"{name}_angular_velocity_W"]
         R = rotation_matrices(series[f"{name}_quaternion_W"])
         w_B = np.einsum("nji,nj->ni", R, w)
-        h_W = np.einsum("nij,nj->ni", R, np.asarray(sc.inertia) * w_B)
+        h_W = np.einsum("nij,nj->ni", R, np.asarray(inertia[name]) * w_B)
         P = P + m * v
         H = H + np.cross(p, m * v) + h_W
     return P, H
 
 
-def kinetic_energy(series: dict, scenario: NumericalScenario, body: str) -> tuple[np.ndarray, np.ndarray]:
-    """(translational (N,3), rotational (N,3)) kinetic energy per body axis [J]."""
-    sc = getattr(scenario, body)
+def kinetic_energy(series: dict, body: str, mass: float, inertia) -> tuple[np.ndarray, np.ndarray]:
+    """(translational (N,3), rotational (N,3)) kinetic energy of `body` per body axis [J]."""
     R = rotation_matrices(series[f"{body}_quaternion_W"])
     v_B = np.einsum("nji,nj->ni", R, series[f"{body}_velocity_W"])
     w_B = np.einsum("nji,nj->ni", R, series[f"{body}_angular_velocity_W"])
-    return 0.5 * sc.mass * v_B**2, 0.5 * np.asarray(sc.inertia) * w_B**2
+    return 0.5 * mass * v_B**2, 0.5 * np.asarray(inertia) * w_B**2
+
+
+def total_kinetic_energy(series: dict, mass: dict, inertia: dict) -> np.ndarray:
+    """The pair's kinetic energy (N,) [J]."""
+    total = 0.0
+    for body in BODIES:
+        trans, rot = kinetic_energy(series, body, mass[body], inertia[body])
+        total = total + trans.sum(axis=1) + rot.sum(axis=1)
+    return total
+
+
+def body_properties(mass: dict, inertia: dict) -> np.ndarray:
+    """The `body_properties` array of timeseries.npz: one row [mass, Ixx, Iyy, Izz]
+    per body of BODIES (the values in the plant's Context)."""
+    return np.array([[mass[b], *np.asarray(inertia[b], dtype=float)] for b in BODIES])
+
+
+def unpack_body_properties(array: np.ndarray) -> tuple[dict, dict]:
+    """(mass, inertia) dicts from a `body_properties` array."""
+    array = np.asarray(array, dtype=float)
+    return ({b: float(array[i, 0]) for i, b in enumerate(BODIES)}, {b: array[i, 1:4].copy() for i, b in enumerate(BODIES)})
 
 
 def timeseries(run: NumericalRun) -> dict:
@@ -253,12 +182,12 @@ def timeseries(run: NumericalRun) -> dict:
     def interp(cols: np.ndarray) -> np.ndarray:
         return np.stack([np.interp(t, run.t_step, c) for c in np.atleast_2d(cols.T)], axis=1)
 
-    g, info = run.geometry_step, run.info_step
-    out["probe_tip_in_drogue"] = interp(g[:, GEOMETRY.p_DP_D])
-    penetration = interp(g[:, [GEOMETRY.penetration]])[:, 0]
+    g, f, loads = run.geometry_step, run.force_step, run.loads_step
+    out["probe_tip_in_drogue"] = interp(g[:, G["p_DP_D"]])
+    penetration = interp(g[:, [G["penetration"]]])[:, 0]
     out["penetration"] = penetration
     previous = np.clip(np.searchsorted(run.t_step, t, side="right") - 1, 0, len(run.t_step) - 1)
-    zone = info[previous, INFO.zone].astype(np.int64)
+    zone = f[previous, F["zone"]].astype(np.int64)
     zone[penetration <= 0.0] = ZONE_NONE
     out["zone"] = zone
     out["zone_names"] = np.array(ZONE_NAMES)
@@ -271,34 +200,20 @@ def timeseries(run: NumericalRun) -> dict:
         values[apart] = 0.0
         return values
 
-    out["contact_point_W"] = contact_interp(info[:, INFO.p_WC])
-    out["contact_force_on_chaser_W"] = contact_interp(info[:, INFO.F_W])
-    out["contact_force_on_chaser_C"] = contact_interp(info[:, INFO.F_C])
-    out["contact_torque_on_chaser_C"] = contact_interp(info[:, INFO.tau_C])
-    out["contact_force_on_target_T"] = contact_interp(info[:, INFO.F_T])
-    out["contact_torque_on_target_T"] = contact_interp(info[:, INFO.tau_T])
+    out["contact_point_W"] = contact_interp(f[:, F["p_WC"]])
+    out["contact_force_on_chaser_W"] = contact_interp(f[:, F["F_W"]])
+    out["contact_force_on_chaser_C"] = contact_interp(loads["F_C"])
+    out["contact_torque_on_chaser_C"] = contact_interp(loads["tau_C"])
+    out["contact_force_on_target_T"] = contact_interp(loads["F_T"])
+    out["contact_torque_on_target_T"] = contact_interp(loads["tau_T"])
     # Beyond the documented contract: what the report's contact-law figures need.
-    out["contact_normal_W"] = contact_interp(g[:, GEOMETRY.n_W])
-    out["normal_force"] = contact_interp(info[:, [INFO.normal_force]])[:, 0]
-    out["friction_force"] = contact_interp(info[:, [INFO.friction_force]])[:, 0]
-    out["slip_speed"] = contact_interp(info[:, [INFO.slip_speed]])[:, 0]
-    out["penetration_rate"] = contact_interp(info[:, [INFO.penetration_rate]])[:, 0]
+    out["contact_normal_W"] = contact_interp(g[:, G["n_W"]])
+    out["normal_force"] = contact_interp(f[:, [F["normal_force"]]])[:, 0]
+    out["friction_force"] = contact_interp(f[:, [F["friction_force"]]])[:, 0]
+    out["slip_speed"] = contact_interp(f[:, [F["slip_speed"]]])[:, 0]
+    out["penetration_rate"] = contact_interp(f[:, [F["penetration_rate"]]])[:, 0]
+    out["body_properties"] = body_properties(run.mass, run.inertia)
     return out
-
-
-def crossing_time(t: np.ndarray, value: np.ndarray, threshold: float, rising: bool) -> Optional[float]:
-    """First time `value` crosses `threshold` (upward if `rising`), interpolated
-    linearly between the two integrator steps around the crossing; None if never."""
-    beyond = value > threshold if rising else value <= threshold
-    idx = np.flatnonzero(beyond)
-    if not len(idx):
-        return None
-    k = idx[0]
-    if k == 0:
-        return float(t[0])
-    v0, v1 = value[k - 1], value[k]
-    s = (threshold - v0) / (v1 - v0) if v1 != v0 else 1.0
-    return float(t[k - 1] + min(max(s, 0.0), 1.0) * (t[k] - t[k - 1]))
 
 
 def _peaks(force: np.ndarray, with_axial: bool) -> dict:
@@ -316,65 +231,57 @@ def summarize(run: NumericalRun) -> dict:
 
     Event times, counts and peaks come from the integrator steps; momentum and
     energy from the first and last step states."""
-    t, g, info = run.t_step, run.geometry_step, run.info_step
-    pen = g[:, GEOMETRY.penetration]
+    t, g, f, loads = run.t_step, run.geometry_step, run.force_step, run.loads_step
+    pen = g[:, G["penetration"]]
     in_contact = pen > 0.0
-    onsets = in_contact & ~np.concatenate(([False], in_contact[:-1]))
     zones = []
-    for code in info[in_contact, INFO.zone].astype(int):
+    for code in f[in_contact, F["zone"]].astype(int):
         name = ZONE_NAMES[code]
         if name not in zones:
             zones.append(name)
     ends = body_columns(run.x_step[[0, -1]], run.body_layout)
-    P, H = momentum(ends, run.scenario)
-    ke = [0.0, 0.0]  # Initial and final total kinetic energy [J].
-    for body in BODIES:
-        trans, rot = kinetic_energy(ends, run.scenario, body)
-        ke = [ke[i] + float(trans[i].sum() + rot[i].sum()) for i in (0, 1)]
-    final_potential = hertz_potential(float(pen[-1]), contact_stiffness(run.scenario), run.scenario.contact.exponent)
+    P, H = momentum(ends, run.mass, run.inertia)
+    ke = total_kinetic_energy(ends, run.mass, run.inertia)
+    final_potential = hertz_potential(float(pen[-1]), run.stiffness, run.exponent)
     sim_time = float(t[-1]) if len(t) else 0.0
     # Event times are interpolated between steps on the quantity that defines them,
     # so they do not depend on the step size (a free-flight step may be long).
-    x_D = g[:, GEOMETRY.p_DP_D][:, 0]
-    sc = run.scenario
-    docking_time = None
-    docked_steps = np.flatnonzero(g[:, GEOMETRY.docked] > 0.5)
-    if len(docked_steps):
-        k = docked_steps[0]
-        docking_time = crossing_time(
-            t[: k + 1], x_D[: k + 1], sc.probe.tip_radius + sc.contact.docking_tolerance, rising=False
-        )
-    capture_time = None
-    captured_steps = np.flatnonzero(g[:, GEOMETRY.captured] > 0.5)
-    if len(captured_steps):
-        k = captured_steps[0]
-        capture_time = crossing_time(t[: k + 1], x_D[: k + 1], sc.drogue.cylinder_length, rising=False)
+    x_D = g[:, G["p_DP_D"]][:, 0]
+
+    def first_time(flag: str, threshold: float) -> Optional[float]:
+        steps = np.flatnonzero(g[:, G[flag]] > 0.5)
+        if not len(steps):
+            return None
+        k = steps[0]
+        return crossing_time(t[: k + 1], x_D[: k + 1], threshold, rising=False)
+
+    docking_time = first_time("docked", run.docking_threshold)
     return {
         "scenario": run.scenario_name,
         "status": run.status,
         "docked": docking_time is not None,
         "docking_time_s": docking_time,
-        "capture_time_s": capture_time,
+        "capture_time_s": first_time("captured", run.capture_threshold),
         "first_contact_time_s": crossing_time(t, pen, 0.0, rising=True),
-        "impacts": int(onsets.sum()),
+        "impacts": contact_onsets(pen),
         "zones_touched": zones,
         "max_penetration_m": float(max(0.0, pen.max())) if len(pen) else 0.0,
         "peak_force_N": {
-            "chaser": _peaks(info[:, INFO.F_C], True),
-            "target": _peaks(info[:, INFO.F_T], True),
+            "chaser": _peaks(loads["F_C"], True),
+            "target": _peaks(loads["F_T"], True),
         },
         "peak_torque_Nm": {
-            "chaser": _peaks(info[:, INFO.tau_C], False),
-            "target": _peaks(info[:, INFO.tau_T], False),
+            "chaser": _peaks(loads["tau_C"], False),
+            "target": _peaks(loads["tau_T"], False),
         },
         "momentum_drift": {
             "linear_Ns": float(np.linalg.norm(P[1] - P[0])),
             "angular_Nms": float(np.linalg.norm(H[1] - H[0])),
         },
         "energy_J": {
-            "initial_kinetic": ke[0],
-            "final_kinetic": ke[1],
-            "dissipated": ke[0] - ke[1] - final_potential,
+            "initial_kinetic": float(ke[0]),
+            "final_kinetic": float(ke[1]),
+            "dissipated": float(ke[0] - ke[1] - final_potential),
         },
         "sim_time_s": sim_time,
         "wall_time_s": run.wall_time_s,

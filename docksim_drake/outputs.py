@@ -13,6 +13,8 @@ os.umask(_UMASK)
 
 # Column suffixes of the vector arrays in timeseries.csv.
 _SUFFIXES = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
+# Arrays of timeseries.npz that are not one row per sample (npz only, never CSV columns).
+NOT_PER_SAMPLE = frozenset({"zone_names", "body_properties"})
 
 
 def write_atomic(path: Path, data: bytes) -> None:
@@ -52,7 +54,7 @@ def csv_columns(arrays: dict) -> tuple[list[str], np.ndarray]:
     names, cols = [], []
     for key, value in arrays.items():
         value = np.asarray(value)
-        if value.ndim == 0 or value.shape[0] != n or value.dtype.kind not in "fiub":
+        if key in NOT_PER_SAMPLE or value.ndim == 0 or value.shape[0] != n or value.dtype.kind not in "fiub":
             continue  # Not per-sample (e.g. zone_names).
         if value.ndim == 1:
             names.append(key)

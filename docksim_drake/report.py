@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from docksim_drake.contact_law import friction_coefficient
-from docksim_drake.numerical_run import BODIES, kinetic_energy, rotation_matrices
-from docksim_drake.outputs import write_atomic, write_json, write_text
+from docksim_drake.numerical_run import BODIES, kinetic_energy, rotation_matrices, unpack_body_properties
+from docksim_drake.outputs import NOT_PER_SAMPLE, write_atomic, write_json, write_text
 from docksim_drake.requirements import (
     DEFAULT_ACCURACY_FRACTION,
     DEFAULT_RIG_FILE,
@@ -80,6 +80,7 @@ REQUIRED_ARRAYS = (
     "friction_force",
     "slip_speed",
     "penetration_rate",
+    "body_properties",
 )
 
 AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")  # x, y, z, as Drake's triads.
@@ -153,13 +154,16 @@ def load_run_folder(run_dir: typing.Union[str, Path]) -> RunFolder:
     if n < 2:
         raise ScenarioError(str(npz), f"needs at least 2 samples, has {n}")
     for k in REQUIRED_ARRAYS:
-        if k != "zone_names" and len(series[k]) != n:
+        if k not in NOT_PER_SAMPLE and len(series[k]) != n:
             raise ScenarioError(str(npz), f"array {k!r} has {len(series[k])} samples, 't' has {n}")
+    props = series["body_properties"]
+    if props.shape != (len(BODIES), 4) or not np.all(np.isfinite(props)) or not np.all(props > 0):
+        raise ScenarioError(str(npz), f"array 'body_properties' must be ({len(BODIES)}, 4) positive masses and inertias, got {props.shape}")
     # A diverged run may end in non-finite samples: the report covers the run until then.
     bad = np.zeros(n, dtype=bool)
     for k in REQUIRED_ARRAYS:
         a = series[k]
-        if k != "zone_names" and a.dtype.kind == "f":
+        if k not in NOT_PER_SAMPLE and a.dtype.kind == "f":
             bad |= ~np.isfinite(a.reshape(n, -1)).all(axis=1)
     finite_until = None
     if bad.any():
@@ -167,7 +171,7 @@ def load_run_folder(run_dir: typing.Union[str, Path]) -> RunFolder:
         if first < 2:
             raise ScenarioError(str(npz), "has fewer than 2 finite samples")
         finite_until = float(series["t"][first])
-        series = {k: (v[:first] if k != "zone_names" and len(v) == n else v) for k, v in series.items()}
+        series = {k: (v[:first] if k not in NOT_PER_SAMPLE and len(v) == n else v) for k, v in series.items()}
     scenario_file = run_dir / "scenario.yaml"
     try:
         names = scenario_names(scenario_file)
@@ -403,7 +407,8 @@ def fig_triplet(run, Y, contacts, ylabel, title, labels, scale=1.0) -> bytes:
 
 
 def fig_kinetic_energy(run, body, contacts) -> bytes:
-    trans, rot = kinetic_energy(run.series, run.scenario, body)
+    mass, inertia = unpack_body_properties(run.series["body_properties"])
+    trans, rot = kinetic_energy(run.series, body, mass[body], inertia[body])
     t = run.series["t"]
     fig, (a1, a2) = _new_figure(8.6, 5.0, rows=2)
     dock = run.summary.get("docking_time_s")

@@ -20,13 +20,15 @@ import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
+from docksim_drake.events import Contact, find_contacts
+from docksim_drake.resources import data_path
 from docksim_drake.scenario import R_DC_ALIGNED, X_CP, X_TD, NumericalScenario, ScenarioError
 
 # Defaults of the derivation (also the `docksim report` defaults).
 DEFAULT_SAFETY_FACTOR = 1.5  # On the peak contact force [-].
 DEFAULT_SAMPLES_PER_CONTACT = 20  # Loop samples within the shortest contact [-].
 DEFAULT_ACCURACY_FRACTION = 0.1  # Positioning accuracy as a fraction of the peak penetration [-].
-DEFAULT_RIG_FILE = Path(__file__).resolve().parent.parent / "models" / "rig_thesis_table_5_1.yaml"
+DEFAULT_RIG_FILE = data_path("models", "rig_thesis_table_5_1.yaml")
 
 AXES = ("x", "y", "z")
 
@@ -138,8 +140,9 @@ def probe_motion(series: dict, scenario: NumericalScenario) -> ProbeMotion:
     contact forces and torques through the Newton–Euler equations of each free body
     (the contact is the only load: no gravity), so they are exact at every sample and
     need no numerical differentiation."""
-    from docksim_drake.numerical_run import rotation_matrices  # Lazy: keeps `docksim --help` fast.
+    from docksim_drake.numerical_run import rotation_matrices, unpack_body_properties  # Lazy: keeps `docksim --help` fast.
 
+    mass, inertia = unpack_body_properties(series["body_properties"])  # As in the run's plant Context.
     R_WC = rotation_matrices(series["chaser_quaternion_W"])
     R_WT = rotation_matrices(series["target_quaternion_W"])
     w_C = series["chaser_angular_velocity_W"]
@@ -156,11 +159,10 @@ def probe_motion(series: dict, scenario: NumericalScenario) -> ProbeMotion:
 
     # Newton–Euler for each body: a = F/m, I ω̇ = τ − ω × I ω in body axes.
     def body_accelerations(body: str, R_WB, w_W, F_B, tau_B):
-        sc = getattr(scenario, body)
-        I = np.asarray(sc.inertia, float)
+        I = np.asarray(inertia[body], float)
         w_B = _rotate_T(R_WB, w_W)
         alpha_B = (tau_B - _cross(w_B, I * w_B)) / I
-        return _rotate(R_WB, F_B) / sc.mass, _rotate(R_WB, alpha_B)
+        return _rotate(R_WB, F_B) / mass[body], _rotate(R_WB, alpha_B)
 
     a_C, alpha_C = body_accelerations(
         "chaser", R_WC, w_C, series["contact_force_on_chaser_C"], series["contact_torque_on_chaser_C"]
@@ -185,50 +187,6 @@ def probe_motion(series: dict, scenario: NumericalScenario) -> ProbeMotion:
 
 # ---------------------------------------------------------------------------
 # Contacts.
-
-
-@dataclass
-class Contact:
-    """One contact of the probe tip with the drogue: a run of samples with δ > 0."""
-
-    first: int  # Index of its first sample with δ > 0.
-    last: int  # Index of its last sample with δ > 0.
-    t_on: float  # Onset, δ = 0 interpolated between the samples around it [s].
-    t_off: float  # Release, likewise [s]; the last sample's time if cut by the run's end.
-    complete: bool  # False when the run starts or ends in contact.
-
-    @property
-    def duration(self) -> float:
-        return self.t_off - self.t_on
-
-
-def find_contacts(t: np.ndarray, penetration: np.ndarray) -> list[Contact]:
-    """Contacts as maximal runs of samples with penetration > 0."""
-    inside = penetration > 0.0
-    if not inside.any():
-        return []
-    edges = np.diff(inside.astype(np.int8))
-    firsts = list(np.flatnonzero(edges == 1) + 1)
-    lasts = list(np.flatnonzero(edges == -1))
-    if inside[0]:
-        firsts.insert(0, 0)
-    if inside[-1]:
-        lasts.append(len(t) - 1)
-    out = []
-    for a, b in zip(firsts, lasts):
-        complete = a > 0 and b < len(t) - 1
-        if a > 0:
-            d0, d1 = penetration[a - 1], penetration[a]
-            t_on = t[a - 1] + (0.0 - d0) / (d1 - d0) * (t[a] - t[a - 1])
-        else:
-            t_on = t[a]
-        if b < len(t) - 1:
-            d0, d1 = penetration[b], penetration[b + 1]
-            t_off = t[b] + d0 / (d0 - d1) * (t[b + 1] - t[b])
-        else:
-            t_off = t[b]
-        out.append(Contact(int(a), int(b), float(t_on), float(t_off), bool(complete)))
-    return out
 
 
 def _f(v: float, digits: int) -> str:

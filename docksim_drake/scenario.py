@@ -22,8 +22,9 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from docksim_drake.contact_law import DAMPING_LAWS, FRICTION_LAWS, hertz_stiffness
 from docksim_drake.geometry import DrogueProfile, detect
+from docksim_drake.resources import data_path
 
-DEFAULT_SCENARIO_FILE = Path(__file__).resolve().parent.parent / "diagrams" / "numerical.yaml"
+DEFAULT_SCENARIO_FILE = data_path("diagrams", "numerical.yaml")
 DEFAULT_SCENARIO_NAME = "ThesisWorstCase"
 
 
@@ -170,6 +171,11 @@ def contact_stiffness(scenario: NumericalScenario) -> float:
     return hertz_stiffness(
         p.youngs_modulus, p.poisson_ratio, d.youngs_modulus, d.poisson_ratio, scenario.probe.tip_radius
     )
+
+
+def X_CPb(scenario: NumericalScenario) -> RigidTransform:
+    """Probe-base frame Pb (F2) in the chaser frame C."""
+    return RigidTransform([scenario.probe.base_offset, 0.0, 0.0])
 
 
 def X_CP(scenario: NumericalScenario) -> RigidTransform:
@@ -444,6 +450,14 @@ def _parse_value(text: str):
         raise ScenarioError("--set", f"cannot read value {text!r}: {str(e).splitlines()[0]}") from None
 
 
+def parse_set(item: str) -> tuple[str, typing.Any]:
+    """One `--set PATH=VALUE` argument as (path, value), the value read as YAML."""
+    path, sep, text = item.partition("=")
+    if not sep or not path.strip():
+        raise ScenarioError("--set", f"expected PATH=VALUE, got {item!r}")
+    return path.strip(), _parse_value(text)
+
+
 def _set_path(obj, path: str, value) -> None:
     """Set the dotted attribute path `a.b[2].c` of a dataclass tree."""
     parts = path.replace("]", "").replace("[", ".").split(".")
@@ -471,13 +485,27 @@ def _getattr_checked(obj, name: str, path: str):
     raise ScenarioError(path, f"no such field {name!r}")
 
 
+def with_overrides(scenario: NumericalScenario, overrides: typing.Iterable[tuple[str, typing.Any]]) -> NumericalScenario:
+    """A copy of `scenario` with each (dotted path `a.b[2].c`, value) set, every value
+    checked and converted by the typed loader, then validated.  Raises ScenarioError."""
+    scenario = copy.deepcopy(scenario)
+    for path, value in overrides:
+        _set_path(scenario, path, value)
+        try:  # Round trip through the typed loader: checks and converts the value's type.
+            scenario = yaml_load_typed(schema=type(scenario), data=yaml_dump_typed(scenario))
+        except (RuntimeError, ValueError, TypeError) as e:
+            raise ScenarioError(path, f"bad value {value!r}: {str(e).splitlines()[0]}") from None
+    validate(scenario)
+    return scenario
+
+
 def load_scenario(
     filename: typing.Union[Path, str] = DEFAULT_SCENARIO_FILE,
     name: str = DEFAULT_SCENARIO_NAME,
-    overrides: typing.Sequence[str] = (),
+    overrides: typing.Sequence[tuple[str, typing.Any]] = (),
 ) -> NumericalScenario:
-    """Load scenario `name` from `filename` over the defaults, apply `--set` overrides
-    ("path=value", value in YAML), and validate.  Raises ScenarioError."""
+    """Load scenario `name` from `filename` over the defaults, apply `overrides`
+    ((path, value) pairs, see `with_overrides`), and validate.  Raises ScenarioError."""
     filename = Path(filename)
     if not filename.is_file():
         raise ScenarioError("--scenario-file", f"no such file {filename}")
@@ -493,17 +521,7 @@ def load_scenario(
         )
     except (RuntimeError, ValueError, TypeError) as e:
         raise ScenarioError(name, str(e).splitlines()[0]) from None
-    for item in overrides:
-        path, sep, text = item.partition("=")
-        if not sep or not path:
-            raise ScenarioError("--set", f"expected PATH=VALUE, got {item!r}")
-        _set_path(scenario, path.strip(), _parse_value(text))
-        try:  # Round trip through the typed loader: checks and converts the value's type.
-            scenario = yaml_load_typed(schema=NumericalScenario, data=yaml_dump_typed(scenario))
-        except (RuntimeError, ValueError, TypeError) as e:
-            raise ScenarioError(path, f"bad value {text!r}: {str(e).splitlines()[0]}") from None
-    validate(scenario)
-    return scenario
+    return with_overrides(scenario, overrides)
 
 
 def dump_scenario(scenario: NumericalScenario) -> str:

@@ -86,3 +86,51 @@ def quaternion_from_rows(r: tuple) -> tuple[float, float, float, float]:
         k = 0.25 / z
         q = ((r10 - r01) * k, (r02 + r20) * k, (r12 + r21) * k, z)
     return q if q[0] >= 0.0 else (-q[0], -q[1], -q[2], -q[3])
+
+
+class VectorLayout:
+    """The named layout of a vector port built of named groups, e.g.
+    ``[("penetration", 1), ("p_WC", 3)]``.
+
+    ``layout.View`` is the `namedview` of its elements (a group of size 3 named
+    ``p_WC`` has the elements ``p_WC_x``, ``p_WC_y``, ``p_WC_z``; of size 4,
+    ``_w, _x, _y, _z``; of size 6, ``_0`` … ``_5``); ``layout["p_WC"]`` is the group's
+    index (an int for a size-1 group, else a slice), for logged arrays:
+    ``log[:, layout["p_WC"]]``."""
+
+    _SUFFIXES = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
+
+    def __init__(self, name: str, groups):
+        self.name = name
+        self.groups = tuple((str(g), int(n)) for g, n in groups)
+        self._index = {}
+        fields = []
+        start = 0
+        for group, n in self.groups:
+            if group in self._index:
+                raise ValueError(f"{name}: duplicate group {group!r}")
+            self._index[group] = start if n == 1 else slice(start, start + n)
+            if n == 1:
+                fields.append(group)
+            else:
+                suffixes = self._SUFFIXES.get(n, tuple(str(i) for i in range(n)))
+                fields.extend(f"{group}_{s}" for s in suffixes)
+            start += n
+        self.size = start
+        self.View = namedview(name, fields)
+
+    def __getitem__(self, group: str):
+        return self._index[group]
+
+    def __contains__(self, group: str) -> bool:
+        return group in self._index
+
+    def names(self) -> tuple[str, ...]:
+        return tuple(g for g, _ in self.groups)
+
+
+FRAME_KINEMATICS = VectorLayout("FrameKinematics", [("quaternion", 4), ("position", 3), ("w", 3), ("v", 3)])
+"""Pose and spatial velocity of a frame A in W, 13 numbers: X_WA as a PoseVector
+(quaternion (w, x, y, z), then p_WA), then V_WA as a SpatialVelocityVector (w_WA, then
+v_WA of A's origin), all in W: the layout of a free body's (q, v) in a
+MultibodyPlant's state."""

@@ -45,17 +45,19 @@ from pathlib import Path
 from typing import Callable, Optional
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
-from pydrake.multibody.math import SpatialVelocity
-from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder, LeafSystem, TriggerType
 from pydrake.systems.primitives import LogVectorOutput
 
 from docksim_drake import geometry
-from docksim_drake.numerical_diagram import contact_parameters
-from docksim_drake.numerical_run import BODIES, NumericalRun, body_columns, kinetic_energy, momentum, simulate
+from docksim_drake.contact_law import ContactLaws
+from docksim_drake.docking_contact import DockingContact
+from docksim_drake.events import contact_intervals, interpolated_crossing
+from docksim_drake.numerical_diagram import docking_contact_parameters
+from docksim_drake.numerical_run import BODIES, NumericalRun, body_columns, momentum, total_kinetic_energy
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G_
+from docksim_drake.runner import simulate
 from docksim_drake.outputs import write_atomic, write_json, write_text
 from docksim_drake.scenario import (
     DEFAULT_SCENARIO_FILE,
@@ -67,8 +69,9 @@ from docksim_drake.scenario import (
     initial_state,
     load_scenario,
 )
-from docksim_drake.systems.cone_collision_detector import GEOMETRY, ConeCollisionDetector
-from docksim_drake.systems.hunt_crossley_contact import INFO, INFO_SIZE, HuntCrossleyContact
+from docksim_drake.systems.cone_collision_detector import ConeCollisionDetector
+from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F_
+from docksim_drake.vectors import FRAME_KINEMATICS, pose_vector
 
 # ---------------------------------------------------------------------------
 # Tolerances and gating (the numbers the report is judged by).
@@ -293,17 +296,9 @@ def parabolic_peak(t: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     return float(y1 + a * tau * tau + b * tau), float(t[k] + tau)
 
 
-def contact_intervals(pen: np.ndarray) -> list[tuple[int, int]]:
-    """(first, last) step index of every run of steps with penetration > 0."""
-    inside = pen > 0.0
-    edges = np.diff(np.concatenate(([0], inside.astype(np.int8), [0])))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-    return list(zip(starts.tolist(), ends.tolist()))
-
-
 def _crossing(t: np.ndarray, y: np.ndarray, k: int) -> float:
     """Zero crossing of y between steps k and k+1, linearly interpolated."""
-    return float(t[k] + (0.0 - y[k]) / (y[k + 1] - y[k]) * (t[k + 1] - t[k]))
+    return interpolated_crossing(t, y, k, 0.0)
 
 
 def step_series(run: NumericalRun) -> dict:
@@ -313,13 +308,9 @@ def step_series(run: NumericalRun) -> dict:
 
 def step_energy(run: NumericalRun, K: float) -> tuple[np.ndarray, np.ndarray]:
     """(kinetic energy, Hertz potential K δ^{n+1}/(n+1)) at every integrator step [J]."""
-    series = step_series(run)
-    ke = np.zeros(len(run.t_step))
-    for body in BODIES:
-        trans, rot = kinetic_energy(series, run.scenario, body)
-        ke += trans.sum(axis=1) + rot.sum(axis=1)
-    n = run.scenario.contact.exponent
-    pen = np.clip(run.geometry_step[:, GEOMETRY.penetration], 0.0, None)
+    ke = total_kinetic_energy(step_series(run), run.mass, run.inertia)
+    n = run.exponent
+    pen = np.clip(run.geometry_step[:, G_["penetration"]], 0.0, None)
     return ke, K * pen ** (n + 1.0) / (n + 1.0)
 
 
@@ -341,7 +332,7 @@ def _run(scenario: NumericalScenario, name: str) -> NumericalRun:
 
 
 def _scenario(name: str, **overrides) -> NumericalScenario:
-    return load_scenario(DEFAULT_SCENARIO_FILE, name, [f"{k}={v}" for k, v in overrides.items()])
+    return load_scenario(DEFAULT_SCENARIO_FILE, name, list(overrides.items()))
 
 
 # ---------------------------------------------------------------------------
@@ -385,7 +376,7 @@ def case_hertz(quick: bool) -> CaseResult:
     for v0 in speeds:
         sc = _scenario(
             "HeadOn",
-            stop_on_docking="false",
+            stop_on_docking=False,
             **{
                 "contact.damping": "none",
                 "contact.friction": "none",
@@ -394,8 +385,8 @@ def case_hertz(quick: bool) -> CaseResult:
             },
         )
         run = _run(sc, f"HeadOn v0={v0}")
-        t, g, info = run.t_step, run.geometry_step, run.info_step
-        pen = g[:, GEOMETRY.penetration]
+        t, g, info = run.t_step, run.geometry_step, run.force_step
+        pen = g[:, G_["penetration"]]
         intervals = contact_intervals(pen)
         if len(intervals) != 1:
             raise RuntimeError(f"v0 = {v0}: expected one impact, got {len(intervals)}")
@@ -403,9 +394,9 @@ def case_hertz(quick: bool) -> CaseResult:
         if k0 == 0 or k1 == len(t) - 1:
             raise RuntimeError(f"v0 = {v0}: the run does not cover the whole impact")
         kp = k0 + int(np.argmax(pen[k0 : k1 + 1]))
-        n_W = g[kp, GEOMETRY.n_W]
+        n_W = g[kp, G_["n_W"]]
         # Effective mass m_c m_t/(m_c + m_t) needs the line of action through both CoMs.
-        p_WC = g[kp, GEOMETRY.p_WC]
+        p_WC = g[kp, G_["p_WC"]]
         series = step_series(run)
         for body in BODIES:
             r = series[f"{body}_position_W"][kp] - p_WC
@@ -415,7 +406,7 @@ def case_hertz(quick: bool) -> CaseResult:
             raise RuntimeError(f"v0 = {v0}: the contact force does not pass through both CoMs (offset {max(offsets):.3g} m)")
         delta_ref, force_ref, duration_ref = hertz_reference(K, m, v0)
         delta_max, _ = parabolic_peak(t[k0 - 1 : k1 + 2], pen[k0 - 1 : k1 + 2])
-        fn = info[:, INFO.normal_force]
+        fn = info[:, F_["normal_force"]]
         force_max, _ = parabolic_peak(t[k0 - 1 : k1 + 2], fn[k0 - 1 : k1 + 2])
         t_on, t_off = _crossing(t, pen, k0 - 1), _crossing(t, pen, k1)
         v_in = normal_relative_velocity(run, k0 - 1, n_W)
@@ -494,7 +485,7 @@ def case_restitution(quick: bool) -> CaseResult:
             for v0 in speeds:
                 sc = _scenario(
                     "HeadOn",
-                    stop_on_docking="false",
+                    stop_on_docking=False,
                     **{
                         "contact.damping": law,
                         "contact.restitution": e,
@@ -504,12 +495,12 @@ def case_restitution(quick: bool) -> CaseResult:
                     },
                 )
                 run = _run(sc, f"HeadOn {law} e={e} v0={v0}")
-                pen = run.geometry_step[:, GEOMETRY.penetration]
+                pen = run.geometry_step[:, G_["penetration"]]
                 intervals = contact_intervals(pen)
                 if len(intervals) != 1 or intervals[0][1] == len(pen) - 1:
                     raise RuntimeError(f"{law} e={e} v0={v0}: expected one complete impact, got {len(intervals)}")
                 k0, k1 = intervals[0]
-                n_W = run.geometry_step[k0, GEOMETRY.n_W]
+                n_W = run.geometry_step[k0, G_["n_W"]]
                 measured = -normal_relative_velocity(run, k1 + 1, n_W) / normal_relative_velocity(run, k0 - 1, n_W)
                 label = f"{law}, e = {e:g}, v0 = {v0:g} m/s"
                 rows.append(
@@ -585,12 +576,12 @@ def case_conservation(quick: bool) -> CaseResult:
     K = reference_stiffness(sc)
     ke, pot = step_energy(run, K)
     E = ke + pot
-    P, H = momentum(step_series(run), sc)
+    P, H = momentum(step_series(run), run.mass, run.inertia)
     dE = (E - E[0]) / E[0]
     dP = np.linalg.norm(P - P[0], axis=1)
     dH = np.linalg.norm(H - H[0], axis=1)
     k_worst = int(np.argmax(np.abs(dE)))
-    intervals = contact_intervals(run.geometry_step[:, GEOMETRY.penetration])
+    intervals = contact_intervals(run.geometry_step[:, G_["penetration"]])
     if not intervals:
         raise RuntimeError("the conservative thesis run has no contact")
     rows = [
@@ -660,7 +651,7 @@ def case_passivity(quick: bool) -> CaseResult:
         E = ke + pot
         rise = float(np.max(E - np.minimum.accumulate(E)))  # Largest rise over any interval.
         tol = ENERGY_DRIFT_TOLERANCE * E[0]
-        intervals = contact_intervals(run.geometry_step[:, GEOMETRY.penetration])
+        intervals = contact_intervals(run.geometry_step[:, G_["penetration"]])
         per_impact = [E[min(b + 1, len(E) - 1)] - E[max(a - 1, 0)] for a, b in intervals]
         rows.append(
             make_row(key, f"largest rise of the total energy, {label} + adams_step friction", 0.0, rise, tol, kind="absolute",
@@ -703,21 +694,21 @@ def case_passivity(quick: bool) -> CaseResult:
 
 
 def _convergence_measures(run: NumericalRun) -> dict:
-    t, info = run.t_step, run.info_step
-    F = info[:, INFO.F_C]
+    t, info = run.t_step, run.force_step
+    F = run.loads_step["F_C"]
     g = run.geometry_step
-    docked = np.flatnonzero(g[:, GEOMETRY.docked] > 0.5)
+    docked = np.flatnonzero(g[:, G_["docked"]] > 0.5)
     if not len(docked):
         raise RuntimeError(f"{run.scenario_name}: did not dock")
     k = docked[0]
-    x_D = g[:, GEOMETRY.p_DP_D][:, 0]
+    x_D = g[:, G_["p_DP_D"]][:, 0]
     threshold = run.scenario.probe.tip_radius + run.scenario.contact.docking_tolerance
     t_dock = float(t[k - 1] + (threshold - x_D[k - 1]) / (x_D[k] - x_D[k - 1]) * (t[k] - t[k - 1]))
     return {
         "docking time": (t_dock, "s"),
         "peak chaser axial force": (parabolic_peak(t, np.abs(F[:, 0]))[0], "N"),
         "peak chaser shear force": (parabolic_peak(t, np.hypot(F[:, 1], F[:, 2]))[0], "N"),
-        "peak normal force": (parabolic_peak(t, info[:, INFO.normal_force])[0], "N"),
+        "peak normal force": (parabolic_peak(t, info[:, F_["normal_force"]])[0], "N"),
     }
 
 
@@ -752,11 +743,11 @@ def case_convergence(quick: bool) -> CaseResult:
     fig, (ax1, ax2) = _figure()
     name, runs = plots[0]
     d = runs["defaults"]
-    k_peak = int(np.argmax(d.info_step[:, INFO.normal_force]))
+    k_peak = int(np.argmax(d.force_step[:, F_["normal_force"]]))
     t_peak = d.t_step[k_peak]
     for i, (label, run) in enumerate(runs.items()):
         window = np.abs(run.t_step - t_peak) < 0.012
-        ax1.plot((run.t_step[window] - t_peak) * 1e3, run.info_step[window, INFO.normal_force], "o-", ms=2.5, lw=0.8,
+        ax1.plot((run.t_step[window] - t_peak) * 1e3, run.force_step[window, F_["normal_force"]], "o-", ms=2.5, lw=0.8,
                  color=COLORS[i], label=f"{label} ({run.steps} steps)")
     ax1.set(xlabel="t − t_peak [ms]", ylabel="normal force [N]", title=f"{name}: the largest impact, three settings")
     ax1.legend(fontsize=8)
@@ -906,32 +897,35 @@ def case_geometry(quick: bool) -> CaseResult:
 
     # The LeafSystem, at random poses of both bodies: FixValue(body_poses) → Eval.
     X_CP_, X_TD_ = X_CP(sc), X_TD(sc)
-    detector = ConeCollisionDetector(profile, R_p, tol_dock, 1, X_CP_, 2, X_TD_)
+    detector = ConeCollisionDetector(docking_contact_parameters(sc).detector_vector())
     context = detector.CreateDefaultContext()
-    port, out = detector.get_body_poses_input_port(), detector.get_contact_geometry_output_port()
-    G = np.empty((len(xr), 20))
+    probe_port, drogue_port = detector.get_probe_kinematics_input_port(), detector.get_drogue_kinematics_input_port()
+    out = detector.get_contact_geometry_output_port()
+    G = np.empty((len(xr), G_.size))
     frame_error = 0.0
     p_CP = X_CP_.translation()
+    at_rest = np.zeros(6)
     for i, p in enumerate(p_DP):
         X_WT = RigidTransform(RollPitchYaw(rng.uniform(-np.pi, np.pi, 3)), rng.uniform(-5.0, 5.0, 3))
         R_WC = RotationMatrix(RollPitchYaw(rng.uniform(-np.pi, np.pi, 3)))
         X_WD = X_WT @ X_TD_
         X_WC = RigidTransform(R_WC, X_WD @ p - R_WC @ p_CP)
-        port.FixValue(context, [RigidTransform(), X_WC, X_WT])
+        probe_port.FixValue(context, np.concatenate((pose_vector(X_WC), at_rest)))
+        drogue_port.FixValue(context, np.concatenate((pose_vector(X_WT), at_rest)))
         G[i] = out.Eval(context)
         frame_error = max(
             frame_error,
-            float(np.abs(G[i, GEOMETRY.p_DP_D] - p).max()),
-            float(np.abs(G[i, GEOMETRY.p_WC] - X_WD @ G[i, GEOMETRY.p_DC_D]).max()),
-            float(np.abs(G[i, GEOMETRY.n_W] - X_WD.rotation() @ G[i, GEOMETRY.n_D]).max()),
+            float(np.abs(G[i, G_["p_DP_D"]] - p).max()),
+            float(np.abs(G[i, G_["p_WC"]] - X_WD @ G[i, G_["p_DC_D"]]).max()),
+            float(np.abs(G[i, G_["n_W"]] - X_WD.rotation() @ G[i, G_["n_D"]]).max()),
         )
-    d_det = G[:, GEOMETRY.distance]
-    zone = G[:, GEOMETRY.zone].astype(int)
+    d_det = G[:, G_["distance"]]
+    zone = G[:, G_["zone"]].astype(int)
     # The meridian half-plane in which to lift the brute-force point to 3D: the tip's
     # own; on the axis (ρ = 0) every azimuth is equivalent, and the round-off of the
     # random poses picks one, so there the detector's contact point sets it.
     rho = xr[:, 1]
-    c_yz = G[:, GEOMETRY.p_DC_D][:, 1:]
+    c_yz = G[:, G_["p_DC_D"]][:, 1:]
     c_rho = np.linalg.norm(c_yz, axis=1)
     e_r = np.where(
         rho[:, None] > 1e-9,
@@ -944,21 +938,21 @@ def case_geometry(quick: bool) -> CaseResult:
     free = _free_reference(profile, xr)
     s_bf = np.where(free, d_bf, -d_bf)
     c_bf = np.column_stack((samples[best, 0], samples[best, 1:2] * e_r))  # Nearest sample, lifted to 3D.
-    point_err = np.linalg.norm(G[:, GEOMETRY.p_DC_D] - c_bf, axis=1)
-    n_det = G[:, GEOMETRY.n_D]
+    point_err = np.linalg.norm(G[:, G_["p_DC_D"]] - c_bf, axis=1)
+    n_det = G[:, G_["n_D"]]
     direction = p_DP - c_bf
     far = unambiguous & (np.abs(d_bf) >= 20.0 * spacing)
     cosang = np.einsum("ij,ij->i", n_det[far], direction[far] * np.where(free[far], 1.0, -1.0)[:, None]) / np.linalg.norm(direction[far], axis=1)
     angle = np.arccos(np.clip(cosang, -1.0, 1.0))
     angle_bound = np.arctan(spacing / (2.0 * np.abs(d_bf[far]))) + 1e-9
     V = profile.vertices()
-    c_merid = np.column_stack((G[:, GEOMETRY.p_DC_D][:, 0], np.linalg.norm(G[:, GEOMETRY.p_DC_D][:, 1:], axis=1)))
+    c_merid = np.column_stack((G[:, G_["p_DC_D"]][:, 0], np.linalg.norm(G[:, G_["p_DC_D"]][:, 1:], axis=1)))
     near_vertex = np.min(np.linalg.norm(c_merid[:, None, :] - V[None, :, :], axis=2), axis=1) <= spacing / 2 + 1e-12
     zone_checked = unambiguous & ~near_vertex
     zone_mismatch = int(np.sum(zone[zone_checked] != labels[best[zone_checked]]))
     captured_ref = (xr[:, 0] >= 0) & (xr[:, 0] <= profile.cylinder_length) & (rho <= profile.cylinder_radius)
     docked_ref = captured_ref & (xr[:, 0] <= R_p + tol_dock)
-    flag_mismatch = int(np.sum((G[:, GEOMETRY.captured] > 0.5) != captured_ref) + np.sum((G[:, GEOMETRY.docked] > 0.5) != docked_ref))
+    flag_mismatch = int(np.sum((G[:, G_["captured"]] > 0.5) != captured_ref) + np.sum((G[:, G_["docked"]] > 0.5) != docked_ref))
     counts = {geometry.ZONE_NAMES[z]: int(np.sum(zone == z)) for z in range(1, len(geometry.ZONE_NAMES))}
     counts_none = int(np.sum(zone == geometry.ZONE_NONE))
     min_per_zone = 200
@@ -1038,23 +1032,22 @@ def case_geometry(quick: bool) -> CaseResult:
 
 
 class _DrivenSlide(LeafSystem):
-    """Verification scaffold: drives the chaser (body 1) so that the probe tip P
-    slides round the docking-cylinder wall at a fixed penetration, with slip speed
-    s(t) = s_max min(t/t_ramp, 1), no rotation; the target (body 2) is fixed.
-    Outputs a plant's body_poses and body_spatial_velocities (world, chaser, target)."""
+    """Verification scaffold: drives the chaser so that the probe tip P slides round
+    the docking-cylinder wall at a fixed penetration, with slip speed
+    s(t) = s_max min(t/t_ramp, 1), no rotation; the target is fixed.  Outputs the
+    FRAME_KINEMATICS of the chaser (`probe_kinematics`) and of the target
+    (`drogue_kinematics`), the contact unit's inputs."""
 
     def __init__(self, X_WT: RigidTransform, X_TD_: RigidTransform, R_WC: RotationMatrix, p_CP, x_D, rho, s_max, t_ramp):
         super().__init__()
         self._X_WT, self._X_WD, self._R_WC = X_WT, X_WT @ X_TD_, R_WC
         self._p_CP = np.asarray(p_CP, float)
         self._x, self._rho, self._s_max, self._t_ramp = x_D, rho, s_max, t_ramp
-        self.DeclareAbstractOutputPort(
-            "body_poses", lambda: AbstractValue.Make([RigidTransform()]), self._calc_poses,
-            prerequisites_of_calc={self.time_ticket()},
+        self.DeclareVectorOutputPort(
+            "probe_kinematics", FRAME_KINEMATICS.size, self._calc_probe, prerequisites_of_calc={self.time_ticket()}
         )
-        self.DeclareAbstractOutputPort(
-            "body_spatial_velocities", lambda: AbstractValue.Make([SpatialVelocity()]), self._calc_velocities,
-            prerequisites_of_calc={self.time_ticket()},
+        self.DeclareVectorOutputPort(
+            "drogue_kinematics", FRAME_KINEMATICS.size, self._calc_drogue, prerequisites_of_calc={self.nothing_ticket()}
         )
 
     def slip_speed(self, t):
@@ -1065,27 +1058,28 @@ class _DrivenSlide(LeafSystem):
         arc = 0.5 * a * t * t if t < self._t_ramp else 0.5 * self._s_max * self._t_ramp + self._s_max * (t - self._t_ramp)
         return arc / self._rho
 
-    def _calc_poses(self, context, output):
-        phi = self._phi(context.get_time())
-        p_WP = self._X_WD @ np.array([self._x, self._rho * math.cos(phi), self._rho * math.sin(phi)])
-        output.set_value([RigidTransform(), RigidTransform(self._R_WC, p_WP - self._R_WC @ self._p_CP), self._X_WT])
-
-    def _calc_velocities(self, context, output):
+    def _calc_probe(self, context, output):
         t = context.get_time()
         phi, s = self._phi(t), float(self.slip_speed(t))
+        p_WP = self._X_WD @ np.array([self._x, self._rho * math.cos(phi), self._rho * math.sin(phi)])
+        X_WC = RigidTransform(self._R_WC, p_WP - self._R_WC @ self._p_CP)
         v_W = self._X_WD.rotation() @ np.array([0.0, -s * math.sin(phi), s * math.cos(phi)])
-        output.set_value([SpatialVelocity.Zero(), SpatialVelocity(w=np.zeros(3), v=v_W), SpatialVelocity.Zero()])
+        output.SetFromVector(np.concatenate((pose_vector(X_WC), np.zeros(3), v_W)))
+
+    def _calc_drogue(self, context, output):
+        output.SetFromVector(np.concatenate((pose_vector(self._X_WT), np.zeros(6))))
 
 
 class _FrictionWork(LeafSystem):
     """Verification scaffold: integrates the power the contact force removes,
-    W' = −F · (v_chaser@C − v_target@C), as continuous state; output `work` [J]."""
+    W' = −F · (v_chaser@C − v_target@C), as continuous state, from the driven
+    kinematics (not the detector's own relative velocity); output `work` [J]."""
 
     def __init__(self):
         super().__init__()
-        self._info = self.DeclareVectorInputPort("contact_info", INFO_SIZE)
-        self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
-        self._velocities = self.DeclareAbstractInputPort("body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
+        self._force = self.DeclareVectorInputPort("contact_force", F_.size)
+        self._probe = self.DeclareVectorInputPort("probe_kinematics", FRAME_KINEMATICS.size)
+        self._drogue = self.DeclareVectorInputPort("drogue_kinematics", FRAME_KINEMATICS.size)
         self.DeclareContinuousState(1)
         self.DeclareVectorOutputPort("work", 1, self._calc_work, prerequisites_of_calc={self.xc_ticket()})
 
@@ -1093,13 +1087,13 @@ class _FrictionWork(LeafSystem):
         output.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        info = self._info.Eval(context)
-        poses, velocities = self._poses.Eval(context), self._velocities.Eval(context)
-        F, p_WC = info[INFO.F_W], info[INFO.p_WC]
+        force = self._force.Eval(context)
+        F, p_WC = force[F_["F_W"]], force[F_["p_WC"]]
         v_rel = np.zeros(3)
-        for body, sign in ((1, 1.0), (2, -1.0)):
-            V = velocities[body]
-            v_rel += sign * (V.translational() + np.cross(V.rotational(), p_WC - poses[body].translation()))
+        for port, sign in ((self._probe, 1.0), (self._drogue, -1.0)):
+            k = port.Eval(context)
+            p, w, v = k[FRAME_KINEMATICS["position"]], k[FRAME_KINEMATICS["w"]], k[FRAME_KINEMATICS["v"]]
+            v_rel += sign * (v + np.cross(w, p_WC - p))
         derivatives.get_mutable_vector().SetAtIndex(0, -float(F @ v_rel))
 
 
@@ -1138,28 +1132,19 @@ def case_friction(quick: bool) -> CaseResult:
     R_WC = (X_WT @ X_TD(sc)).rotation() @ R_DC_ALIGNED
     rows, traces = [], []
     for law in ("adams_step", "thesis_sine"):
-        params = dataclasses.replace(contact_parameters(sc), friction_law=law)
         builder = DiagramBuilder()
         slide = builder.AddNamedSystem(
             "driven_slide", _DrivenSlide(X_WT, X_TD(sc), R_WC, X_CP(sc).translation(), x_D, rho, s_max, t_ramp)
         )
-        detector = builder.AddNamedSystem(
-            "cone_collision_detector",
-            ConeCollisionDetector(profile, sc.probe.tip_radius, c.docking_tolerance, 1, X_CP(sc), 2, X_TD(sc)),
-        )
-        contact = builder.AddNamedSystem("hunt_crossley_contact", HuntCrossleyContact(params, BodyIndex(1), BodyIndex(2)))
+        unit = builder.AddSystem(DockingContact(ContactLaws(c.damping, law), docking_contact_parameters(sc)))
         work = builder.AddNamedSystem("friction_work", _FrictionWork())
-        poses, velocities = slide.get_output_port(0), slide.get_output_port(1)
-        builder.Connect(poses, detector.get_body_poses_input_port())
-        builder.Connect(detector.get_contact_geometry_output_port(), contact.get_contact_geometry_input_port())
-        builder.Connect(poses, contact.get_body_poses_input_port())
-        builder.Connect(velocities, contact.get_body_spatial_velocities_input_port())
-        builder.Connect(contact.get_contact_info_output_port(), work.get_input_port(0))
-        builder.Connect(poses, work.get_input_port(1))
-        builder.Connect(velocities, work.get_input_port(2))
+        for port in ("probe_kinematics", "drogue_kinematics"):
+            builder.Connect(slide.GetOutputPort(port), unit.GetInputPort(port))
+            builder.Connect(slide.GetOutputPort(port), work.GetInputPort(port))
+        builder.Connect(unit.GetOutputPort("contact_force"), work.GetInputPort("contact_force"))
         every_step = {TriggerType.kPerStep, TriggerType.kForced}
-        info_log = LogVectorOutput(contact.get_contact_info_output_port(), builder, publish_triggers=every_step)
-        geo_log = LogVectorOutput(detector.get_contact_geometry_output_port(), builder, publish_triggers=every_step)
+        info_log = LogVectorOutput(unit.GetOutputPort("contact_force"), builder, publish_triggers=every_step)
+        geo_log = LogVectorOutput(unit.GetOutputPort("contact_geometry"), builder, publish_triggers=every_step)
         work_log = LogVectorOutput(work.get_output_port(0), builder, publish_triggers=every_step)
         diagram = builder.Build()
         simulator = Simulator(diagram)
@@ -1173,14 +1158,14 @@ def case_friction(quick: bool) -> CaseResult:
         info_l, geo_l, work_l = info_log.FindLog(ctx), geo_log.FindLog(ctx), work_log.FindLog(ctx)
         t = info_l.sample_times()
         info, g, W = info_l.data().T, geo_l.data().T, work_l.data()[0]
-        if np.any(g[:, GEOMETRY.zone] != geometry.ZONE_CYLINDER):
+        if np.any(g[:, G_["zone"]] != geometry.ZONE_CYLINDER):
             raise RuntimeError(f"{law}: the slide left the docking-cylinder wall")
         s_drive = slide.slip_speed(t)
-        s_sim, f_n, f_t = info[:, INFO.slip_speed], info[:, INFO.normal_force], info[:, INFO.friction_force]
+        s_sim, f_n, f_t = info[:, F_["slip_speed"]], info[:, F_["normal_force"]], info[:, F_["friction_force"]]
         mu = lambda s: reference_friction_coefficient(s, law, c.mu_static, c.mu_dynamic, c.stiction_velocity, c.transition_velocity)  # noqa: E731
         moving = s_sim > 0.0
-        F = info[:, INFO.F_W]
-        n_W = g[:, GEOMETRY.n_W]
+        F = info[:, F_["F_W"]]
+        n_W = g[:, G_["n_W"]]
         F_t = F - np.einsum("ij,ij->i", F, n_W)[:, None] * n_W
         v_dir = np.stack([(X_WT @ X_TD(sc)).rotation() @ np.array([0.0, -math.sin(p), math.cos(p)])
                           for p in (slide._phi(tt) for tt in t)])

@@ -1,4 +1,5 @@
-"""Meshcat visualization of a docking run (SPEC §9; thesis Chapter 4).
+"""Meshcat visualization of a docking run (docs/architecture.md, "Pictures"; thesis
+Chapter 4).
 
 The scene has two views, each a Meshcat sub-tree:
 
@@ -10,8 +11,10 @@ The scene has two views, each a Meshcat sub-tree:
 Each view holds the bodies (a MeshcatVisualizer: cubes, probe, drogue, triads at
 F1–F5), the contact point, the contact-force arrow and the probe-tip trail (a
 ContactVisualizer); in the relative view the trail is fixed to the target (the tip's
-path in the drogue).  `AddDockingVisualization` adds all of it to a diagram;
-`write_recording` saves the recording as a standalone page (Meshcat's StaticHtml plus
+path in the drogue).  `MakeDockingScene` builds all of it as a diagram of its own,
+apart from the physics: `record_run` replays a finished run into it frame by frame,
+`LiveView` draws a running one from the runner's step hook; neither can change a
+result.  `write_recording` saves the recording as a standalone page (Meshcat's StaticHtml plus
 a small bar to switch views and cameras, and URL options ``?view=``, ``?camera=``,
 ``?t=``); `write_preview` screenshots it with headless Chromium; `serve_run` serves a
 run folder on localhost.
@@ -31,11 +34,20 @@ from pathlib import Path
 from typing import NamedTuple, Optional, Sequence
 
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams
-from pydrake.math import RigidTransform
+from pydrake.geometry import Box, Cylinder, Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.visualization import AddFrameTriadIllustration
 
 from docksim_drake.outputs import write_atomic, write_text
-from docksim_drake.systems.contact_visualizer import ContactView, ContactVisualizer
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.systems.contact_visualizer import (
+    ContactView,
+    ContactVisualizer,
+    held_force_history,
+    no_held_force,
+    update_held_force,
+)
+from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE
 from docksim_drake.systems.relative_view import RelativeViewPublisher
 
 RECORDING_FPS = 64.0  # Frames per second of the recording (Drake's default) [1/s].
@@ -120,37 +132,84 @@ def StartLocalMeshcat(quiet: bool = False) -> Meshcat:
         logger.setLevel(previous)
 
 
-class DockingVisualization(NamedTuple):
-    world: MeshcatVisualizer
-    relative: MeshcatVisualizer
-    relative_view: RelativeViewPublisher
+CHASER_COLOR = np.array([0.95, 0.80, 0.10, 1.0])  # Yellow, as thesis Fig. 4.2.
+TARGET_COLOR = np.array([0.20, 0.70, 0.25, 1.0])  # Green.
+PROBE_COLOR = np.array([0.75, 0.75, 0.78, 1.0])
+DROGUE_COLOR = np.array([0.55, 0.62, 0.75, 0.55])  # Aluminium, translucent: the probe shows inside.
+
+
+def register_spacecraft_geometry(plant, chaser, target, scenario) -> None:
+    """Visual geometry only (never collision: the plant must add no contact of its
+    own): the two cubes, the probe (a rod from the chaser's face to the tip, ending in
+    the hemisphere) and the drogue (the mesh of its profile, models/drogue.obj, at F5)."""
+    from docksim_drake.drogue_mesh import drogue_shape
+    from docksim_drake.scenario import X_CP, X_TD, drogue_profile
+
+    for body, sc, color in ((chaser, scenario.chaser, CHASER_COLOR), (target, scenario.target, TARGET_COLOR)):
+        side = 2.0 * sc.half_side
+        plant.RegisterVisualGeometry(body, RigidTransform(), Box(side, side, side), f"{body.name()}_body", color)
+    probe = scenario.probe
+    rod_start = scenario.chaser.half_side
+    rod_end = probe.base_offset + probe.length
+    if rod_end > rod_start:
+        plant.RegisterVisualGeometry(
+            chaser,
+            RigidTransform(RotationMatrix.MakeYRotation(np.pi / 2), [(rod_start + rod_end) / 2, 0.0, 0.0]),
+            Cylinder(0.6 * probe.tip_radius, rod_end - rod_start),
+            "probe_rod",
+            PROBE_COLOR,
+        )
+    plant.RegisterVisualGeometry(chaser, X_CP(scenario), Sphere(probe.tip_radius), "probe_tip", PROBE_COLOR)
+    plant.RegisterVisualGeometry(target, X_TD(scenario), drogue_shape(drogue_profile(scenario)), "drogue", DROGUE_COLOR)
+
+
+def add_frame_triads(plant, scene_graph, scenario) -> None:
+    """Triads (x red, y green, z blue) at F1 chaser, F2 probe_base, F3 probe_tip,
+    F4 target and F5 drogue_base; the body triads stick out of their cubes."""
+    small = 0.08  # [m]
+    for frame_name, length, radius in (
+        ("chaser", 1.35 * scenario.chaser.half_side, 0.012),  # Its x axis runs inside the probe rod.
+        ("probe_base", small, 0.002),
+        ("probe_tip", small, 0.002),
+        ("target", 1.25 * scenario.target.half_side, 0.004),  # Its x axis runs along the drogue axis.
+        ("drogue_base", small, 0.002),
+    ):
+        frame = plant.GetBodyByName(frame_name).body_frame() if plant.HasBodyNamed(frame_name) else plant.GetFrameByName(frame_name)
+        AddFrameTriadIllustration(
+            scene_graph=scene_graph, plant=plant, frame=frame, length=length, radius=radius, opacity=1.0, name=frame_name
+        )
+
+
+class DockingScene(NamedTuple):
+    """The scene diagram: what the pictures are drawn from, apart from the physics."""
+
+    diagram: object  # Inputs: contact_geometry (CONTACT_GEOMETRY), held_force (IMPACT layout).
+    plant: object  # The two spacecraft with their visual geometry; only its positions are used.
     contact: ContactVisualizer
+    period: float  # Frame period [s].
 
 
-def AddDockingVisualization(
-    builder,
-    scene_graph,
-    meshcat: Meshcat,
-    *,
-    body_poses_port,
-    contact_geometry_port,
-    contact_info_port,
-    chaser_body_index,
-    target_body_index,
-    p_CP: Sequence[float],
-    duration: float,
-    cameras: Optional[dict[str, CameraPose]] = None,
-) -> DockingVisualization:
-    """Adds the two views to `builder` (before Build).
+def MakeDockingScene(scenario, meshcat: Meshcat, cameras: Optional[dict[str, CameraPose]] = None) -> DockingScene:
+    """The scene of a docking run in its two views, as a diagram of its own: a plant
+    of the two spacecraft with visual geometry, SceneGraph, one MeshcatVisualizer per
+    view, the relative-view publisher and the ContactVisualizer.  It has no dynamics:
+    a caller sets the plant's positions and the two inputs and publishes (`SceneReplay`),
+    so that drawing a run never changes it.  Sets up the Meshcat scene: no grid (no
+    floor in orbit), the relative view hidden, the camera at `cameras["closeup"]`."""
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
 
-    The bodies come from `scene_graph`'s illustration geometry (whatever the plant
-    registered: more bodies, e.g. the rig's legs, appear without change here).  The
-    contact objects come from the detector's `contact_geometry`, the contact law's
-    `contact_info` and the plant's `body_poses`; the probe tip P is at `p_CP` in the
-    chaser.  `duration` [s] sizes the trail.  Sets up the scene: no grid (no floor in
-    orbit), the relative view hidden, the camera at `cameras["closeup"]`.  Every
-    visualizer publishes once per frame of the recording, `recording_period(duration)`."""
-    period = recording_period(duration)
+    from docksim_drake.numerical_diagram import add_spacecraft_pair
+    from docksim_drake.scenario import X_CP
+
+    period = recording_period(scenario.duration)
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+    plant.set_name("plant")
+    chaser, target = add_spacecraft_pair(plant, scenario)
+    register_spacecraft_geometry(plant, chaser, target, scenario)
+    add_frame_triads(plant, scene_graph, scenario)
+    plant.Finalize()
 
     def visualizer(prefix: str, name: str) -> MeshcatVisualizer:
         params = MeshcatVisualizerParams()
@@ -160,24 +219,23 @@ def AddDockingVisualization(
         system.set_name(name)
         return system
 
-    world = visualizer(f"{WORLD_VIEW}/bodies", "meshcat_world_view")
-    relative = visualizer(f"{RELATIVE_VIEW}/scene/bodies", "meshcat_relative_view")
+    visualizer(f"{WORLD_VIEW}/bodies", "meshcat_world_view")
+    visualizer(f"{RELATIVE_VIEW}/scene/bodies", "meshcat_relative_view")
     relative_view = builder.AddNamedSystem(
         "relative_view_publisher",
-        RelativeViewPublisher(
-            meshcat, target_body_index=target_body_index, path=f"{RELATIVE_VIEW}/scene", publish_period=period
-        ),
+        RelativeViewPublisher(meshcat, target_body_index=target.index(), path=f"{RELATIVE_VIEW}/scene", publish_period=period),
     )
-    builder.Connect(body_poses_port, relative_view.get_body_poses_input_port())
+    builder.Connect(plant.get_body_poses_output_port(), relative_view.get_body_poses_input_port())
+    duration = scenario.duration
     stride = max(int(math.ceil(TRAIL_MIN_PERIOD / period - 1e-9)), int(math.ceil(duration / (TRAIL_MAX_POINTS * period) - 1e-9)), 1)
     trail_points = min(TRAIL_MAX_POINTS, int(math.floor(duration / (stride * period) + 1e-9)) + 1)
     contact = builder.AddNamedSystem(
         "contact_visualizer",
         ContactVisualizer(
             meshcat,
-            chaser_body_index=chaser_body_index,
-            target_body_index=target_body_index,
-            p_CP=p_CP,
+            chaser_body_index=chaser.index(),
+            target_body_index=target.index(),
+            p_CP=X_CP(scenario).translation(),
             views=(
                 ContactView(f"{WORLD_VIEW}/contact", trail_in_target=False),
                 ContactView(f"{RELATIVE_VIEW}/scene/contact", trail_in_target=True),
@@ -189,9 +247,11 @@ def AddDockingVisualization(
             trail_points=trail_points,
         ),
     )
-    builder.Connect(contact_geometry_port, contact.get_contact_geometry_input_port())
-    builder.Connect(contact_info_port, contact.get_contact_info_input_port())
-    builder.Connect(body_poses_port, contact.get_body_poses_input_port())
+    builder.Connect(plant.get_body_poses_output_port(), contact.get_body_poses_input_port())
+    builder.ExportInput(contact.get_contact_geometry_input_port(), "contact_geometry")
+    builder.ExportInput(contact.get_held_force_input_port(), "held_force")
+    diagram = builder.Build()
+    diagram.set_name("docking_scene")
 
     meshcat.SetProperty("/Grid", "visible", False)
     meshcat.SetProperty("/Axes", "visible", False)
@@ -199,7 +259,93 @@ def AddDockingVisualization(
     if cameras:
         camera = cameras.get("closeup") or next(iter(cameras.values()))
         meshcat.SetCameraPose(np.array(camera.position_W), np.array(camera.target_W))
-    return DockingVisualization(world, relative, relative_view, contact)
+    return DockingScene(diagram, plant, contact, period)
+
+
+class SceneReplay:
+    """Draws states of a run in a DockingScene: `show(t, q, geometry, held)` sets the
+    scene's time, the plant's positions q (the plant state's first 14 numbers), the
+    contact geometry and the held force, and publishes every visualizer (recorded when
+    Meshcat is recording)."""
+
+    def __init__(self, scene: DockingScene):
+        self.scene = scene
+        self.context = scene.diagram.CreateDefaultContext()
+        self._plant_context = scene.plant.GetMyMutableContextFromRoot(self.context)
+        self._geometry_input = scene.diagram.GetInputPort("contact_geometry")
+        self._held_input = scene.diagram.GetInputPort("held_force")
+        self._initialized = False
+
+    def show(self, t: float, q: np.ndarray, geometry: np.ndarray, held: np.ndarray) -> None:
+        self.context.SetTime(float(t))
+        self.scene.plant.SetPositions(self._plant_context, np.asarray(q, dtype=float))
+        self._geometry_input.FixValue(self.context, np.asarray(geometry, dtype=float))
+        self._held_input.FixValue(self.context, np.asarray(held, dtype=float))
+        if not self._initialized:  # Creates the objects and latches the initial target pose.
+            self.scene.diagram.ExecuteInitializationEvents(self.context)
+            self._initialized = True
+        self.scene.diagram.ForcedPublish(self.context)
+
+
+def frame_times(t_end: float, period: float) -> np.ndarray:
+    """The recording's frame times: every `period` from 0, and the run's end [s]."""
+    n = int(math.floor(t_end / period + 1e-9))
+    t = np.arange(n + 1) * period
+    return t if abs(t[-1] - t_end) < 1e-9 else np.append(t, t_end)
+
+
+def record_run(meshcat: Meshcat, run, cameras: Optional[dict[str, CameraPose]] = None) -> DockingScene:
+    """Replays a finished run (a NumericalRun) into `meshcat` as a recording, frame by
+    frame from its logged steps: the physics ran without any visualizer, so the
+    recording cannot have changed it.  Leaves the recording published (a live browser
+    tab can play it) for `write_recording`."""
+    scene = MakeDockingScene(run.scenario, meshcat, cameras)
+    replay = SceneReplay(scene)
+    t_step = run.t_step
+    nq = scene.plant.num_positions()
+    held = held_force_history(
+        t_step,
+        run.geometry_step[:, CONTACT_GEOMETRY["penetration"]] > 0.0,
+        run.force_step[:, CONTACT_FORCE["F_W"]],
+        run.geometry_step[:, CONTACT_GEOMETRY["p_WC"]],
+        scene.period,
+    )
+    meshcat.DeleteRecording()  # A fresh recording, also when this Meshcat showed a run before.
+    meshcat.StartRecording(frames_per_second=1.0 / scene.period, set_visualizations_while_recording=True)
+    for t in frame_times(float(t_step[-1]), scene.period):
+        q = np.array([np.interp(t, t_step, col) for col in run.x_step[:, :nq].T])
+        geometry = np.array([np.interp(t, t_step, col) for col in run.geometry_step.T])
+        k = max(int(np.searchsorted(t_step, t, side="right")) - 1, 0)
+        replay.show(t, q, geometry, held[k])
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    return scene
+
+
+class LiveView:
+    """Shows a running simulation in Meshcat, once per frame of simulated time, as a
+    step hook of the runner (`DockingSim.run(hooks=[live])`): it reads the physics
+    diagram's exported outputs and draws them in a scene diagram of its own, so the
+    steps and results are those of a run without it."""
+
+    def __init__(self, meshcat: Meshcat, scenario, physics_diagram, cameras=None):
+        self.replay = SceneReplay(MakeDockingScene(scenario, meshcat, cameras))
+        self._state = physics_diagram.GetOutputPort("plant_state")
+        self._geometry = physics_diagram.GetOutputPort("contact_geometry")
+        self._force = physics_diagram.GetOutputPort("contact_force")
+        self._nq = self.replay.scene.plant.num_positions()
+        self._held = no_held_force()
+        self._next_frame = 0.0
+
+    def __call__(self, root_context) -> None:
+        t = root_context.get_time()
+        geometry = self._geometry.Eval(root_context)
+        in_contact = geometry[CONTACT_GEOMETRY["penetration"]] > 0.0
+        F_W = self._force.Eval(root_context)[CONTACT_FORCE["F_W"]]
+        self._held = update_held_force(self._held, t, in_contact, F_W, geometry[CONTACT_GEOMETRY["p_WC"]], self.replay.scene.period)
+        if t + 1e-12 >= self._next_frame:
+            self.replay.show(t, self._state.Eval(root_context)[: self._nq], geometry, self._held)
+            self._next_frame = (math.floor(t / self.replay.scene.period + 1e-9) + 1) * self.replay.scene.period
 
 
 # ---------------------------------------------------------------------------
@@ -455,53 +601,34 @@ def serve_run_forever(run_dir: Path, port: int = 0) -> int:
 # docksim numerical.
 
 
-def open_run_meshcat(scenario, live: bool) -> Optional[Meshcat]:
-    """The Meshcat of a `docksim numerical` run, or None (with a message) if none can
-    be started.  `live` (--meshcat): print its URL, wait until a browser connects
-    (Ctrl-C cancels the run: exit code 130), and pace the run at real time unless the
-    scenario sets a target_realtime_rate."""
-    import sys
-
-    try:
-        meshcat = StartLocalMeshcat(quiet=not live)
-    except RuntimeError as e:
-        print(f"docksim numerical: no recording.html: cannot start Meshcat: {str(e).splitlines()[0]}", file=sys.stderr)
-        return None
-    if live:
-        print(f"Meshcat: {meshcat.web_url()} (localhost only); the run starts when a browser connects (Ctrl-C cancels)", file=sys.stderr, flush=True)
-        try:
-            while meshcat.GetNumActiveConnections() < 1:
-                time.sleep(0.1)
-        except KeyboardInterrupt:
-            print("docksim numerical: cancelled", file=sys.stderr)
-            raise SystemExit(130) from None
-        if scenario.simulator_config.target_realtime_rate <= 0.0:
-            scenario.simulator_config.target_realtime_rate = 1.0
-    return meshcat
-
-
 def _size(path: Path) -> str:
     n = Path(path).stat().st_size
     return f"{n / 1e6:.1f} MB" if n >= 1e5 else f"{n / 1e3:.0f} kB"
 
 
-def write_run_visualization(meshcat: Meshcat, run, summary: dict, out_dir: Path, *, preview: bool = True) -> str:
-    """Writes recording.html and preview.png of a finished run into `out_dir`; returns
-    one line saying what was written (or why preview.png was skipped)."""
-    from docksim_drake.browser import BrowserError, find_chromium
+def run_cameras(scenario) -> dict[str, CameraPose]:
+    """The two cameras of a scenario's recording, from its initial poses."""
     from docksim_drake.scenario import X_TD, drogue_profile, initial_state
+
+    s0 = initial_state(scenario)
+    return docking_cameras(s0.X_WT @ X_TD(scenario), drogue_profile(scenario).depth, s0.X_WC.translation(), s0.X_WT.translation())
+
+
+def write_run_visualization(meshcat: Meshcat, run, summary: dict, out_dir: Path, *, preview: bool = True) -> str:
+    """Replays a finished run into `meshcat` and writes its recording.html and
+    preview.png into `out_dir`; returns one line saying what was written (or why
+    preview.png was skipped)."""
+    from docksim_drake.browser import BrowserError, find_chromium
 
     out_dir = Path(out_dir)
     scenario = run.scenario
-    s0 = initial_state(scenario)
-    cameras = docking_cameras(
-        s0.X_WT @ X_TD(scenario), drogue_profile(scenario).depth, s0.X_WC.translation(), s0.X_WT.translation()
-    )
+    cameras = run_cameras(scenario)
+    start = time.perf_counter()
+    record_run(meshcat, run, cameras)
     name = run.scenario_name or "scenario"
     status = summary["status"]
     if summary.get("docking_time_s") is not None:
         status += f" at {summary['docking_time_s']:.3f} s"
-    start = time.perf_counter()
     recording = write_recording(meshcat, out_dir / "recording.html", title=f"{name}: {status}", cameras=cameras)
     line = f"recording.html ({_size(recording)}, {time.perf_counter() - start:.1f} s)"
     if not preview:

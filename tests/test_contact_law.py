@@ -1,4 +1,4 @@
-"""Contact laws (SPEC §4) as pure functions."""
+"""Contact laws (docs/physics.md, "Contact force") as pure functions."""
 
 import math
 
@@ -7,7 +7,8 @@ import pytest
 
 from docksim_drake.contact_law import (
     DAMPING_LAWS,
-    ContactParameters,
+    ContactCoefficients,
+    ContactLaws,
     contact_force,
     effective_modulus,
     friction_coefficient,
@@ -86,13 +87,13 @@ def test_thesis_sine_shape():
 
 
 def test_friction_opposes_slip_in_any_direction():
-    params = ContactParameters(stiffness=K_C, damping_law="none")
+    laws, params = ContactLaws(damping="none"), ContactCoefficients(stiffness=K_C)
     n = (0.0, 0.0, 1.0)
     delta = 1e-4
     f_n_expected = K_C * delta**1.5
     for angle in np.linspace(0, 2 * math.pi, 7):
         v_t = 0.01 * np.array([math.cos(angle), math.sin(angle), 0.0])
-        F, f_n, f_t = contact_force(params, delta, n, tuple(v_t), 0.0)
+        F, f_n, f_t = contact_force(laws, params, delta, n, tuple(v_t), 0.0)
         F = np.array(F)
         assert f_n == pytest.approx(f_n_expected)
         assert F[2] == pytest.approx(f_n_expected)
@@ -101,10 +102,10 @@ def test_friction_opposes_slip_in_any_direction():
 
 
 def test_no_friction_without_slip_and_penetration_rate_sign():
-    params = ContactParameters(stiffness=K_C, damping_law="thesis")
+    laws, params = ContactLaws(damping="thesis"), ContactCoefficients(stiffness=K_C)
     # Approaching the wall (v_r · n < 0): δ̇ > 0, damping adds to the force.
-    F_in, f_in, f_t = contact_force(params, 1e-4, (1.0, 0.0, 0.0), (-0.05, 0.0, 0.0))
-    F_out, f_out, _ = contact_force(params, 1e-4, (1.0, 0.0, 0.0), (0.05, 0.0, 0.0))
+    F_in, f_in, f_t = contact_force(laws, params, 1e-4, (1.0, 0.0, 0.0), (-0.05, 0.0, 0.0))
+    F_out, f_out, _ = contact_force(laws, params, 1e-4, (1.0, 0.0, 0.0), (0.05, 0.0, 0.0))
     assert f_t == 0.0 and f_in > K_C * 1e-4**1.5 > f_out
 
 
@@ -118,15 +119,15 @@ def test_hertz_potential_is_the_integral_of_the_force():
 
 def test_unknown_law_is_refused():
     with pytest.raises(ValueError, match="damping law"):
-        ContactParameters(stiffness=1.0, damping_law="kelvin")
+        ContactLaws(damping="kelvin").check()
     with pytest.raises(ValueError, match="friction law"):
-        ContactParameters(stiffness=1.0, friction_law="coulomb")
+        ContactLaws(friction="coulomb").check()
 
 
 def test_force_is_capped_beyond_the_maximum_penetration():
-    params = ContactParameters(stiffness=K_C, damping_law="none", friction_law="none", max_penetration=0.025)
-    _, at_cap, _ = contact_force(params, 0.025, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    _, beyond, _ = contact_force(params, 1e100, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    laws, params = ContactLaws("none", "none"), ContactCoefficients(stiffness=K_C, max_penetration=0.025)
+    _, at_cap, _ = contact_force(laws, params, 0.025, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    _, beyond, _ = contact_force(laws, params, 1e100, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     assert beyond == at_cap == pytest.approx(K_C * 0.025**1.5)
-    _, below, _ = contact_force(params, 1e-4, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    _, below, _ = contact_force(laws, params, 1e-4, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     assert below == pytest.approx(K_C * 1e-4**1.5)

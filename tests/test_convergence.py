@@ -1,9 +1,10 @@
-"""The default integrator settings are converged (SPEC §5): halving `accuracy` and
+"""The default integrator settings are converged (docs/physics.md, "Integration"): halving `accuracy` and
 `max_step_size` moves the docking time and the peak loads by less than 0.5 %."""
 
 import pytest
 
-from docksim_drake.numerical_run import simulate, summarize
+from docksim_drake.numerical_run import summarize
+from docksim_drake.runner import simulate
 from docksim_drake.scenario import load_scenario
 
 QUANTITIES = {
@@ -22,8 +23,8 @@ def test_defaults_are_converged():
     halved = load_scenario(
         name="ThesisWorstCase",
         overrides=[
-            f"simulator_config.accuracy={config.accuracy / 2}",
-            f"simulator_config.max_step_size={config.max_step_size / 2}",
+            ("simulator_config.accuracy", config.accuracy / 2),
+            ("simulator_config.max_step_size", config.max_step_size / 2),
         ],
     )
     a, b = summarize(simulate(default)), summarize(simulate(halved))

@@ -21,28 +21,41 @@ def test_checked_in_render_matches_the_builder(name):
     )
 
 
-def test_render_is_deterministic_and_names_every_system():
-    first = deterministic_dot(DIAGRAMS["numerical"]())
-    second = deterministic_dot(DIAGRAMS["numerical"]())  # More systems exist now: other raw ids.
+@pytest.mark.parametrize(
+    "diagram, names",
+    [
+        (
+            "numerical",
+            ("plant", "frame_kinematics", "docking_contact", "cone_collision_detector", "hunt_crossley_contact",
+             "wrench_split", "applied_wrenches", "docking_monitor", "state_logger"),
+        ),
+        (
+            "docking_scene",
+            ("plant", "scene_graph", "contact_visualizer", "relative_view_publisher", "meshcat_world_view",
+             "meshcat_relative_view"),
+        ),
+    ],
+)
+def test_render_is_deterministic_and_names_every_system(diagram, names):
+    first = deterministic_dot(DIAGRAMS[diagram]())
+    second = deterministic_dot(DIAGRAMS[diagram]())  # More systems exist now: other raw ids.
     assert first == second
-    for name in (
-        "plant",
-        "scene_graph",
-        "cone_collision_detector",
-        "hunt_crossley_contact",
-        "docking_monitor",
-        "contact_visualizer",
-        "relative_view_publisher",
-        "meshcat_world_view",
-        "meshcat_relative_view",
-    ):
+    for name in names:
         assert f"name={name}" in first
     edges = [line for line in first.splitlines() if re.match(r"s\d+\S* -> ", line)]
-    assert edges == sorted(edges) and len(edges) > 10
+    assert edges == sorted(edges) and len(edges) > 5
+
+
+def test_the_numerical_diagram_has_no_visualizer():
+    """Pictures are drawn by the scene diagram, after the run: nothing in the physics
+    diagram publishes to Meshcat, so a recording cannot change a result."""
+    dot = deterministic_dot(DIAGRAMS["numerical"]())
+    for name in ("scene_graph", "meshcat", "contact_visualizer"):
+        assert f"name={name}" not in dot
 
 
 def test_svg_is_the_render_of_the_checked_in_dot():
     svg = (DIAGRAMS_DIR / "numerical.svg").read_text()
     assert svg.lstrip().startswith("<?xml") and "<svg" in svg
-    for name in ("cone_collision_detector", "hunt_crossley_contact", "contact_visualizer"):
+    for name in ("cone_collision_detector", "hunt_crossley_contact", "docking_contact"):
         assert f"name={name}" in svg

@@ -1,7 +1,6 @@
 """The drogue's visual mesh is the SPEC §3 profile, revolved, and models/drogue.obj is
 the generator's output for the thesis drogue."""
 
-import dataclasses
 
 import numpy as np
 from pydrake.geometry import Mesh
@@ -61,5 +60,5 @@ def test_shape_uses_the_file_for_the_thesis_drogue_and_memory_otherwise():
     thesis = drogue_profile(load_scenario())
     shape = drogue_shape(thesis)
     assert isinstance(shape, Mesh) and shape.source().is_path() and shape.source().path().name == "drogue.obj"
-    other = drogue_shape(dataclasses.replace(thesis, mouth_radius=0.125))
+    other = drogue_shape(thesis._replace(mouth_radius=0.125))
     assert other.source().is_in_memory()

@@ -1,5 +1,6 @@
 """The thesis worst case through `docksim numerical`, checked against the thesis's
-results (SPEC §2) and conservation laws, recomputed from the written files."""
+results (docs/physics.md, "The thesis worst case") and conservation laws, recomputed
+from the written files."""
 
 import csv
 import json
@@ -13,7 +14,8 @@ import numpy as np
 import pytest
 
 from docksim_drake.cli import main
-from docksim_drake.numerical_run import momentum, simulate, summarize
+from docksim_drake.numerical_run import momentum, summarize, unpack_body_properties
+from docksim_drake.runner import simulate
 from docksim_drake.scenario import load_scenario, scenario_names
 
 SUMMARY_KEYS = {
@@ -77,7 +79,11 @@ def test_motion_stays_in_the_xy_plane(thesis_run):
 def test_momentum_is_conserved_recomputed_from_the_timeseries(thesis_run):
     out, _, series = thesis_run
     scenario = load_scenario(name="ThesisWorstCase")
-    P, H = momentum(series, scenario)
+    mass, inertia = unpack_body_properties(series["body_properties"])  # As in the plant's Context ...
+    for body in ("chaser", "target"):  # ... which holds the scenario's values.
+        assert mass[body] == getattr(scenario, body).mass
+        np.testing.assert_allclose(inertia[body], getattr(scenario, body).inertia, rtol=1e-15)
+    P, H = momentum(series, mass, inertia)
     assert np.linalg.norm(P[-1] - P[0]) < 1e-9
     assert np.linalg.norm(H[-1] - H[0]) < 1e-7
     # Linear momentum is conserved at every sample, not only at the ends.
@@ -143,7 +149,7 @@ def test_no_temporary_files_left(thesis_run):
 
 @pytest.mark.parametrize("name", scenario_names())
 def test_every_named_scenario_runs(name):
-    scenario = load_scenario(name=name, overrides=["duration=0.4"])
+    scenario = load_scenario(name=name, overrides=[("duration", 0.4)])
     run = simulate(scenario, name)
     s = summarize(run)
     assert s["status"] in ("docked", "escaped", "timeout")

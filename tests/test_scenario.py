@@ -1,4 +1,4 @@
-"""Scenario files (SPEC §7): loading, overrides, both initial-condition forms, and
+"""Scenario files (README "Scenario files"): loading, overrides, both initial-condition forms, and
 one-line errors naming the field (exit code 2, no run folder)."""
 
 import math
@@ -17,6 +17,7 @@ from docksim_drake.scenario import (
     initial_state,
     initial_tip_in_drogue,
     load_scenario,
+    parse_set,
     scenario_names,
 )
 
@@ -52,16 +53,21 @@ def test_thesis_case_starts_20_mm_before_the_mouth_75_mm_off_axis():
     assert math.hypot(p_DP[1], p_DP[2]) == pytest.approx(0.075, abs=1e-4)
 
 
+def sets(*items):
+    """`--set` arguments as the CLI parses them."""
+    return [parse_set(item) for item in items]
+
+
 def test_approach_form_reproduces_the_thesis_world_poses():
     world = initial_state(load_scenario(name="ThesisWorstCase"))
     s = load_scenario(
         name="Defaults",
-        overrides=[
+        overrides=sets(
             "initial.axial_gap=0.0200135",
             "initial.lateral_offset=[-0.0750497, 0.0]",
             "initial.misalignment_deg=[0, 0, 7.5]",
             "initial.closing_speed=0.1",
-        ],
+        ),
     )
     approach = initial_state(s)
     np.testing.assert_allclose(approach.X_WC.translation(), world.X_WC.translation(), atol=1e-6)
@@ -72,7 +78,7 @@ def test_approach_form_reproduces_the_thesis_world_poses():
 
 def test_overrides_are_typed():
     s = load_scenario(
-        overrides=["simulator_config.accuracy=1e-7", "contact.damping=none", "stop_on_docking=false", "chaser.inertia[2]=100"]
+        overrides=sets("simulator_config.accuracy=1e-7", "contact.damping=none", "stop_on_docking=false", "chaser.inertia[2]=100")
     )
     assert s.simulator_config.accuracy == 1e-7
     assert s.contact.damping == "none"
@@ -101,7 +107,7 @@ def test_overrides_are_typed():
 )
 def test_bad_values_name_the_field(overrides, field):
     with pytest.raises(ScenarioError) as e:
-        load_scenario(overrides=overrides)
+        load_scenario(overrides=sets(*overrides))
     assert str(e.value).startswith(f"{field}:")
     assert "\n" not in str(e.value)
 

@@ -1,6 +1,7 @@
-"""Meshcat visualization (issue 5): the systems at Calc level with a recording fake
-Meshcat, the saved page and its preview, `docksim view`, and a real headless Chromium
-opening recording.html from disk (skipped only when chromium is not installed)."""
+"""Meshcat visualization (README "Seeing a run"): the systems at Calc level with a
+recording fake Meshcat, the replay of a finished run, the saved page and its preview,
+`docksim view`, and a real headless Chromium opening recording.html from disk (skipped
+only when chromium is not installed)."""
 
 import struct
 import threading
@@ -14,18 +15,20 @@ from pydrake.math import RigidTransform, RollPitchYaw
 
 from docksim_drake.browser import HeadlessChromium, find_chromium
 from docksim_drake.cli import main
-from docksim_drake.numerical_run import simulate, summarize
+from docksim_drake.numerical_run import summarize
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.runner import simulate
 from docksim_drake.scenario import X_CP, load_scenario
-from docksim_drake.systems.cone_collision_detector import GEOMETRY, GEOMETRY_SIZE
 from docksim_drake.systems.contact_visualizer import (
     IMPACT,
     ContactView,
     ContactVisualizer,
     force_arrow,
+    held_force_history,
+    no_held_force,
     trail_index,
     update_held_force,
 )
-from docksim_drake.systems.hunt_crossley_contact import INFO, INFO_SIZE
 from docksim_drake.systems.relative_view import RelativeViewPublisher, relative_view_pose
 from docksim_drake.visualization import (
     FORCE_ARROW_SCALE,
@@ -156,6 +159,19 @@ def test_held_force_keeps_the_peak_of_an_impact_and_restarts_with_the_next():
     assert held[IMPACT.peak] == pytest.approx(10.0)  # A long contact is followed.
 
 
+def test_held_force_history_is_the_per_step_update():
+    t = np.array([0.0, 1.0, 1.002, 1.2])
+    contact = np.array([False, True, True, False])
+    F = np.array([[0.0, 0, 0], [0, 100.0, 0], [0, 900.0, 0], [0, 0, 0]])
+    p = np.arange(12.0).reshape(4, 3)
+    history = held_force_history(t, contact, F, p, refresh=0.05)
+    held = no_held_force()
+    for k in range(4):
+        held = update_held_force(held, t[k], contact[k], F[k], p[k], refresh=0.05)
+        np.testing.assert_array_equal(history[k], held)
+    assert history[-1][IMPACT.peak] == 900.0
+
+
 def test_trail_index_places_a_point_every_stride_publishes():
     placed = [trail_index(n * PUBLISH_PERIOD, PUBLISH_PERIOD, 4) for n in range(10)]
     assert placed == [0, None, None, None, 1, None, None, None, 2, None]
@@ -238,28 +254,18 @@ def contact_visualizer(meshcat):
     return system, system.CreateDefaultContext()
 
 
-def fix_inputs(system, context, penetration, p_WC, F_W, X_WC=X_WC0, X_WT=X_WT0):
-    g = np.zeros(GEOMETRY_SIZE)
-    g[GEOMETRY.penetration] = penetration
-    g[GEOMETRY.p_WC] = p_WC
-    info = np.zeros(INFO_SIZE)
-    info[INFO.F_W] = F_W
+def fix_inputs(system, context, p_WC, held=None, X_WC=X_WC0, X_WT=X_WT0):
+    g = np.zeros(CONTACT_GEOMETRY.size)
+    g[CONTACT_GEOMETRY["p_WC"]] = p_WC
     system.get_contact_geometry_input_port().FixValue(context, g)
-    system.get_contact_info_input_port().FixValue(context, info)
+    system.get_held_force_input_port().FixValue(context, no_held_force() if held is None else held)
     system.get_body_poses_input_port().FixValue(context, poses(X_WC, X_WT))
-
-
-def step(system, context):
-    """What the simulator's per-step update does, through the forced update."""
-    state = system.AllocateDiscreteVariables()
-    system.CalcForcedDiscreteVariableUpdate(context, state)
-    context.SetDiscreteState(state.get_vector(0).CopyToVector())
 
 
 def test_contact_visualizer_creates_its_objects_in_every_view():
     meshcat = FakeMeshcat()
     system, context = contact_visualizer(meshcat)
-    fix_inputs(system, context, -0.01, [-1.0, 0.05, 0.0], np.zeros(3))
+    fix_inputs(system, context, [-1.0, 0.05, 0.0])
     system.ExecuteInitializationEvents(context)
     for view in ("world/contact", "relative/scene/contact"):
         assert f"{view}/contact_point" in meshcat.objects
@@ -272,13 +278,13 @@ def test_contact_visualizer_draws_the_held_impact_force_on_the_drogue():
     meshcat = FakeMeshcat()
     system, context = contact_visualizer(meshcat)
     p_WC, F_W = np.array([-1.0, 0.05, 0.0]), np.array([300.0, -3000.0, 0.0])
-    fix_inputs(system, context, 1e-4, p_WC, F_W)
+    fix_inputs(system, context, p_WC)
     system.ExecuteInitializationEvents(context)
-    context.SetTime(1.0)
-    step(system, context)  # In contact at t = 1 s ...
-    fix_inputs(system, context, -1e-3, [-1.0, 0.0, 0.02], np.zeros(3))
-    context.SetTime(1.0 + 4 * PUBLISH_PERIOD)  # ... and apart again at the next frames.
-    step(system, context)
+    # In contact at t = 1 s, and apart again at the next frames: the held force.
+    t = np.array([1.0, 1.0 + 4 * PUBLISH_PERIOD])
+    held = held_force_history(t, np.array([True, False]), np.array([F_W, np.zeros(3)]), np.array([p_WC, [-1.0, 0.0, 0.02]]), 0.05)
+    fix_inputs(system, context, [-1.0, 0.0, 0.02], held[-1])
+    context.SetTime(t[-1])
     system.ForcedPublish(context)
     for view in ("world/contact", "relative/scene/contact"):
         arrow = f"{view}/contact_force"
@@ -300,7 +306,7 @@ def test_contact_visualizer_trail_is_fixed_in_w_or_in_the_target():
     meshcat = FakeMeshcat()
     system, context = contact_visualizer(meshcat)
     X_WT = RigidTransform(RollPitchYaw(0.0, np.pi, 0.1), [0.2, 0.1, 0.0])
-    fix_inputs(system, context, -0.01, [-1.0, 0.05, 0.0], np.zeros(3), X_WT=X_WT)
+    fix_inputs(system, context, [-1.0, 0.05, 0.0], X_WT=X_WT)
     system.ExecuteInitializationEvents(context)
     context.SetTime(8 * PUBLISH_PERIOD)  # Trail point 2.
     system.ForcedPublish(context)
@@ -330,7 +336,7 @@ def test_contact_visualizer_trail_is_fixed_in_w_or_in_the_target():
 def thesis_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("thesis_run")
     meshcat = StartLocalMeshcat(quiet=True)
-    run = simulate(load_scenario(), "ThesisWorstCase", meshcat=meshcat)
+    run = simulate(load_scenario(), "ThesisWorstCase")
     summary = summarize(run)
     line = write_run_visualization(meshcat, run, summary, out, preview=CHROMIUM is not None)
     return {"out": out, "run": run, "summary": summary, "line": line, "meshcat": meshcat}

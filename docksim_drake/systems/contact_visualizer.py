@@ -1,5 +1,5 @@
 """ContactVisualizer: the contact point, the contact-force arrow and the probe-tip trail
-in Meshcat (SPEC §9)."""
+in Meshcat (docs/architecture.md, "Pictures")."""
 
 from typing import NamedTuple, Optional, Sequence
 
@@ -9,8 +9,7 @@ from pydrake.geometry import Cylinder, MeshcatCone, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from docksim_drake.systems.cone_collision_detector import GEOMETRY, GEOMETRY_SIZE
-from docksim_drake.systems.hunt_crossley_contact import INFO, INFO_SIZE
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
 
 CONTACT_POINT_COLOR = Rgba(0.90, 0.05, 0.10, 1.0)
 FORCE_ARROW_COLOR = Rgba(1.00, 0.50, 0.00, 1.0)
@@ -30,7 +29,7 @@ class ContactView(NamedTuple):
 
 
 class ImpactIndex(NamedTuple):
-    """Layout of the discrete state: the force the arrow shows."""
+    """Layout of the held force: the force the arrow shows."""
 
     in_contact: int = 0  # 1.0 when the previous step was in contact.
     peak: int = 1  # |F_W| of the held force [N].
@@ -43,6 +42,13 @@ class ImpactIndex(NamedTuple):
 IMPACT = ImpactIndex()
 IMPACT_SIZE = 10
 _NEVER = -1e30
+
+
+def no_held_force() -> np.ndarray:
+    """The held force before any contact (IMPACT layout)."""
+    held = np.zeros(IMPACT_SIZE)
+    held[IMPACT.peak_time] = held[IMPACT.last_contact_time] = _NEVER
+    return held
 
 
 def force_arrow(p_WC: np.ndarray, F_W: np.ndarray, scale: float) -> Optional[tuple[RigidTransform, float]]:
@@ -78,6 +84,18 @@ def update_held_force(held: np.ndarray, t: float, in_contact: bool, F_W, p_WC, r
     return out
 
 
+def held_force_history(t: np.ndarray, in_contact: np.ndarray, F_W: np.ndarray, p_WC: np.ndarray, refresh: float) -> np.ndarray:
+    """The held force (K, IMPACT_SIZE) after each of K integrator steps at times t,
+    from the steps' contact flags, forces on the chaser F_W (K, 3) and contact points
+    p_WC (K, 3): `update_held_force` applied step by step."""
+    out = np.empty((len(t), IMPACT_SIZE))
+    held = no_held_force()
+    for k in range(len(t)):
+        held = update_held_force(held, float(t[k]), bool(in_contact[k]), F_W[k], p_WC[k], refresh)
+        out[k] = held
+    return out
+
+
 def trail_index(t: float, publish_period: float, stride: int) -> Optional[int]:
     """Index of the trail point placed at the publish at time t, or None when that
     publish places none (one point every `stride` publishes, from t = 0)."""
@@ -99,21 +117,18 @@ class ContactVisualizer(LeafSystem):
         name: ContactVisualizer
         input_ports:
         - contact_geometry
-        - contact_info
+        - held_force
         - body_poses
 
-    The held force is updated at the start of every integrator step (and by
-    ``CalcForcedDiscreteVariableUpdate``); it does not feed back into the dynamics.
+    ``contact_geometry`` is the contact unit's output (CONTACT_GEOMETRY), ``held_force``
+    the force the arrow shows (IMPACT layout), ``body_poses`` a plant's
+    (``list[RigidTransform]``).  The probe tip P is fixed in body ``chaser_body_index``
+    at ``p_CP``.
 
-    ``contact_geometry`` is ConeCollisionDetector's output (``GEOMETRY`` layout),
-    ``contact_info`` HuntCrossleyContact's (``INFO`` layout), ``body_poses`` the
-    plant's (``list[RigidTransform]``).  The probe tip P is fixed in body
-    ``chaser_body_index`` at ``p_CP``.
-
-    Impacts last milliseconds, shorter than a frame: a per-step update keeps the
-    largest force of the current impact in the discrete state (``IMPACT`` layout; see
-    `update_held_force`), and the arrow shows it, at its contact point, while in
-    contact and for ``hold`` seconds after.  Every publish (periodic at
+    Impacts last milliseconds, shorter than a frame: the held force is the largest
+    force of the current impact, computed from every integrator step of the run (see
+    `update_held_force`, `held_force_history`), and the arrow shows it, at its contact
+    point, while in contact and for ``hold`` seconds after.  Every publish (periodic at
     ``publish_period``, and forced) updates the objects, recorded when Meshcat is
     recording; one trail point is placed every ``trail_stride`` publishes, at most
     ``trail_points`` (the trail index is a function of time).
@@ -153,14 +168,9 @@ class ContactVisualizer(LeafSystem):
         self._arrow_radius = arrow_radius
         self._trail_radius = trail_radius
         self._head_length = 6.0 * arrow_radius
-        self._geometry_input = self.DeclareVectorInputPort("contact_geometry", BasicVector(GEOMETRY_SIZE))
-        self._info_input = self.DeclareVectorInputPort("contact_info", BasicVector(INFO_SIZE))
+        self._geometry_input = self.DeclareVectorInputPort("contact_geometry", BasicVector(CONTACT_GEOMETRY.size))
+        self._held_input = self.DeclareVectorInputPort("held_force", BasicVector(IMPACT_SIZE))
         self._body_poses_input = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
-        initial = np.zeros(IMPACT_SIZE)
-        initial[IMPACT.peak_time] = initial[IMPACT.last_contact_time] = _NEVER
-        self._held_index = self.DeclareDiscreteState(initial)
-        self.DeclarePerStepDiscreteUpdateEvent(self._update_held)
-        self.DeclareForcedDiscreteUpdateEvent(self._update_held)  # For callers and tests.
         self.DeclareInitializationPublishEvent(self._initialize)
         self.DeclarePeriodicPublishEvent(publish_period, 0.0, self._publish)
         self.DeclareForcedPublishEvent(self._publish)
@@ -168,8 +178,8 @@ class ContactVisualizer(LeafSystem):
     def get_contact_geometry_input_port(self):
         return self._geometry_input
 
-    def get_contact_info_input_port(self):
-        return self._info_input
+    def get_held_force_input_port(self):
+        return self._held_input
 
     def get_body_poses_input_port(self):
         return self._body_poses_input
@@ -177,24 +187,6 @@ class ContactVisualizer(LeafSystem):
     @staticmethod
     def trail_point_path(view: ContactView, k: int) -> str:
         return f"{view.path}/probe_tip_trail/tip_{k:04d}"
-
-    def held_force(self, context) -> np.ndarray:
-        """The discrete state (IMPACT layout)."""
-        return context.get_discrete_state(self._held_index).get_value()
-
-    def _update_held(self, context, discrete_state):
-        g = self._geometry_input.Eval(context)
-        F_W = self._info_input.Eval(context)[INFO.F_W]
-        held = update_held_force(
-            self.held_force(context),
-            context.get_time(),
-            bool(g[GEOMETRY.penetration] > 0.0),
-            F_W,
-            g[GEOMETRY.p_WC],
-            self._publish_period,
-        )
-        discrete_state.get_mutable_vector(self._held_index).SetFromVector(held)
-        return EventStatus.Succeeded()
 
     def _initialize(self, context):
         m = self._meshcat
@@ -218,8 +210,8 @@ class ContactVisualizer(LeafSystem):
         poses = self._body_poses_input.Eval(context)
         X_WT = poses[self._target_body]
         p_WP = poses[self._chaser_body].multiply(self._p_CP)
-        p_WC = g[GEOMETRY.p_WC]
-        held = self.held_force(context)
+        p_WC = g[CONTACT_GEOMETRY["p_WC"]]
+        held = self._held_input.Eval(context)
         arrow = None
         if t - held[IMPACT.last_contact_time] <= self._hold:
             arrow = force_arrow(held[IMPACT.p_WC], -held[IMPACT.F_W], self._force_scale)

@@ -2,13 +2,25 @@
 
 import math
 
-from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
-from docksim_drake.systems.cone_collision_detector import GEOMETRY, GEOMETRY_SIZE
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.vectors import VectorLayout
 
 # Codes of the `outcome` output.
 RUNNING, DOCKED, ESCAPED = 0, 1, 2
 OUTCOME_NAMES = ("running", "docked", "escaped")
+
+MONITOR_PARAMETERS = VectorLayout(
+    "DockingMonitorParameters",
+    [
+        ("escape_x", 1),  # x_D beyond which a probe that has touched has escaped [m].
+        ("stop_on_docking", 1),  # 1.0: end the run when docked.
+    ],
+)
+_PENETRATION = CONTACT_GEOMETRY["penetration"]
+_DOCKED = CONTACT_GEOMETRY["docked"]
+_X_D = CONTACT_GEOMETRY["p_DP_D"].start
 
 
 class DockingMonitor(LeafSystem):
@@ -27,14 +39,16 @@ class DockingMonitor(LeafSystem):
     mouth plane (x_D > ``mouth_x`` + ``escape_distance``).  A per-step publish returns
     ``EventStatus.ReachedTermination`` on DOCKED when ``stop_on_docking`` and always on
     ESCAPED, so ``Simulator.AdvanceTo`` returns early.  Whether a contact has happened
-    is discrete state (updated every step), not a Python attribute.
+    is discrete state (updated every step), not a Python attribute; the escape plane
+    and ``stop_on_docking`` are numeric parameters (MONITOR_PARAMETERS).
     """
 
     def __init__(self, mouth_x: float, escape_distance: float, stop_on_docking: bool = True):
         super().__init__()
-        self._escape_x = mouth_x + escape_distance
-        self._stop_on_docking = stop_on_docking
-        self._geometry_input = self.DeclareVectorInputPort("contact_geometry", GEOMETRY_SIZE)
+        self._parameters_index = self.DeclareNumericParameter(
+            BasicVector(self.parameter_vector(mouth_x, escape_distance, stop_on_docking))
+        )
+        self._geometry_input = self.DeclareVectorInputPort("contact_geometry", CONTACT_GEOMETRY.size)
         self._contact_seen_index = self.DeclareDiscreteState(1)
         self._outcome_output = self.DeclareVectorOutputPort(
             "outcome",
@@ -43,10 +57,21 @@ class DockingMonitor(LeafSystem):
             prerequisites_of_calc={
                 self._geometry_input.ticket(),
                 self.discrete_state_ticket(self._contact_seen_index),
+                self.numeric_parameter_ticket(NumericParameterIndex(self._parameters_index)),
             },
         )
         self.DeclarePerStepDiscreteUpdateEvent(self._update_contact_seen)
         self.DeclarePerStepPublishEvent(self._check_termination)
+
+    @staticmethod
+    def parameter_vector(mouth_x: float, escape_distance: float, stop_on_docking: bool):
+        return [mouth_x + escape_distance, 1.0 if stop_on_docking else 0.0]
+
+    def SetParameters(self, context, mouth_x: float, escape_distance: float, stop_on_docking: bool) -> None:
+        """Writes the monitor's parameters into `context` (this system's context)."""
+        context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(
+            self.parameter_vector(mouth_x, escape_distance, stop_on_docking)
+        )
 
     def get_contact_geometry_input_port(self):
         return self._geometry_input
@@ -60,25 +85,27 @@ class DockingMonitor(LeafSystem):
     def _calc_outcome(self, context, output):
         g = self._geometry_input.Eval(context)
         seen = context.get_discrete_state(self._contact_seen_index).GetAtIndex(0) > 0.5
-        if g[GEOMETRY.docked] > 0.5:
+        escape_x = context.get_numeric_parameter(self._parameters_index).GetAtIndex(0)
+        if g[_DOCKED] > 0.5:
             code = DOCKED
-        elif (seen or g[GEOMETRY.penetration] > 0.0) and g[GEOMETRY.p_DP_D][0] > self._escape_x:
+        elif (seen or g[_PENETRATION] > 0.0) and g[_X_D] > escape_x:
             code = ESCAPED
         else:
             code = RUNNING
         output.SetAtIndex(0, code)
 
     def _update_contact_seen(self, context, discrete_state):
-        if self._geometry_input.Eval(context)[GEOMETRY.penetration] > 0.0:
+        if self._geometry_input.Eval(context)[_PENETRATION] > 0.0:
             discrete_state.get_mutable_vector(self._contact_seen_index).SetAtIndex(0, 1.0)
 
     def _check_termination(self, context):
-        if not math.isfinite(self._geometry_input.Eval(context)[GEOMETRY.penetration]):
+        if not math.isfinite(self._geometry_input.Eval(context)[_PENETRATION]):
             # A non-finite state never recovers; stop instead of letting error control
             # shrink the next step forever.  (Raised, not EventStatus.Failed, which
             # crashes pydrake 1.51 when the Simulator reports it.)
             raise RuntimeError("the state is no longer finite: the integration diverged")
         code = self.outcome(context)
-        if code == ESCAPED or (code == DOCKED and self._stop_on_docking):
+        stop_on_docking = context.get_numeric_parameter(self._parameters_index).GetAtIndex(1) > 0.5
+        if code == ESCAPED or (code == DOCKED and stop_on_docking):
             return EventStatus.ReachedTermination(self, OUTCOME_NAMES[code])
         return EventStatus.Succeeded()

@@ -1,0 +1,193 @@
+"""The build-once simulation runner (docs/architecture.md, "The runner").
+
+`DockingSim` builds the numerical diagram once for a structure (the contact laws) and
+runs any number of scenarios of that structure through it: `reset(scenario)` puts the
+Context back (default context, every numeric parameter, the plant's masses, inertias
+and frame offsets, the free-body states), re-applies the scenario's `SimulatorConfig`
+(a fresh integrator) and clears the logs; `run()` simulates and returns a
+`NumericalRun`.  A run after a reset is bit-identical to the same run in a freshly
+built diagram, and building once keeps the memory of a sweep flat.
+
+    sim = DockingSim(scenario)
+    sim.reset(scenario, "ThesisWorstCase")
+    run = sim.run()
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import EventStatus
+
+from docksim_drake.numerical_diagram import (
+    BODIES,
+    MakeNumericalDiagram,
+    contact_laws,
+    docking_contact_parameters,
+    spatial_inertia,
+)
+from docksim_drake.numerical_run import NumericalRun, finish_run
+from docksim_drake.scenario import X_CP, X_CPb, X_TD, NumericalScenario, drogue_profile, initial_state
+from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED
+
+# A hook called after every integrator step with the root context (progress bars,
+# the live view); it must not change the context.
+StepHook = Callable[[object], None]
+
+
+class StructureError(ValueError):
+    """A scenario whose structure (its contact laws) differs from the built diagram's:
+    it needs another DockingSim."""
+
+
+class DockingSim:
+    """The numerical diagram, its Context and its Simulator, built once."""
+
+    def __init__(self, scenario: NumericalScenario):
+        built = MakeNumericalDiagram(scenario)
+        self.diagram = built.diagram
+        self.plant = built.plant
+        self.contact = built.contact
+        self.monitor = built.monitor
+        self.loggers = built.loggers
+        self.laws = contact_laws(scenario)
+        self.context = self.diagram.CreateDefaultContext()
+        self.simulator = Simulator(self.diagram, self.context)
+        self._bodies = {name: self.plant.GetBodyByName(name) for name in BODIES}
+        self._frames = {name: self.plant.GetFrameByName(name) for name in ("probe_base", "probe_tip", "drogue_base")}
+        self.body_layout = {
+            name: (body.floating_positions_start(), self.plant.num_positions() + body.floating_velocities_start_in_v())
+            for name, body in self._bodies.items()
+        }
+        self.scenario: Optional[NumericalScenario] = None
+        self.scenario_name = ""
+
+    @staticmethod
+    def structure(scenario: NumericalScenario):
+        """What must agree for two scenarios to share one DockingSim."""
+        return contact_laws(scenario)
+
+    def accepts(self, scenario: NumericalScenario) -> bool:
+        return self.structure(scenario) == self.laws
+
+    def reset(self, scenario: NumericalScenario, name: str = "") -> None:
+        """Puts the Context, the integrator and the logs back for `scenario`."""
+        if not self.accepts(scenario):
+            raise StructureError(
+                f"contact laws {tuple(self.structure(scenario))} differ from the built diagram's {tuple(self.laws)}"
+            )
+        context, plant = self.context, self.plant
+        self.diagram.SetDefaultContext(context)
+        context.SetTime(0.0)
+        plant_context = plant.GetMyMutableContextFromRoot(context)
+        for body_name, body in self._bodies.items():
+            M = spatial_inertia(getattr(scenario, body_name))
+            body.SetMass(plant_context, M.get_mass())
+            body.SetSpatialInertiaInBodyFrame(plant_context, M)
+        for frame_name, X in (
+            ("probe_base", X_CPb(scenario)),
+            ("probe_tip", X_CP(scenario)),
+            ("drogue_base", X_TD(scenario)),
+        ):
+            self._frames[frame_name].SetPoseInParentFrame(plant_context, X)
+        self.contact.SetParameters(context, docking_contact_parameters(scenario))
+        self.monitor.SetParameters(
+            self.monitor.GetMyMutableContextFromRoot(context),
+            drogue_profile(scenario).depth,
+            scenario.escape_distance,
+            scenario.stop_on_docking,
+        )
+        s = initial_state(scenario)
+        for body_name, X_WB, w, v in (("chaser", s.X_WC, s.w_WC, s.v_WC), ("target", s.X_WT, s.w_WT, s.v_WT)):
+            body = self._bodies[body_name]
+            plant.SetFreeBodyPose(plant_context, body, X_WB)
+            plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(w=w, v=v))
+        ApplySimulatorConfig(scenario.simulator_config, self.simulator)  # A new integrator.
+        self.simulator.ResetStatistics()
+        for logger in self.loggers:
+            logger.FindMutableLog(context).Clear()
+        self.scenario = scenario
+        self.scenario_name = name
+
+    def run(self, hooks: Sequence[StepHook] = ()) -> NumericalRun:
+        """Simulates the scenario of the last `reset` until docked, escaped or its
+        `duration`.  Ctrl-C (KeyboardInterrupt) and an integrator failure end the run
+        early with status `interrupted` or `diverged`; everything simulated until then
+        is kept.  `hooks` are called after every step."""
+        if self.scenario is None:
+            raise RuntimeError("DockingSim.run: call reset(scenario) first")
+        scenario = self.scenario
+        simulator = self.simulator
+        if hooks:
+
+            def monitor(root_context):
+                for hook in hooks:
+                    hook(root_context)
+                return EventStatus.DidNothing()
+
+            simulator.set_monitor(monitor)
+        else:
+            simulator.clear_monitor()
+        status, message = "timeout", ""
+        wall_start = time.perf_counter()
+        try:
+            simulator.Initialize()
+            simulator.AdvanceTo(scenario.duration)
+            # Finish the last log period, so that the last sample is an integrator step
+            # (each AdvanceTo takes at least one step before the monitor stops it again).
+            t_last = math.ceil(self.context.get_time() / scenario.log_period - 1e-9) * scenario.log_period
+            t_last = min(t_last, scenario.duration)
+            while self.context.get_time() < t_last - 1e-12:
+                simulator.AdvanceTo(t_last)
+            outcome = self.monitor.outcome(self.monitor.GetMyContextFromRoot(self.context))
+            if outcome == ESCAPED:
+                status = "escaped"
+            elif outcome == DOCKED:
+                status = "docked"
+        except KeyboardInterrupt:
+            status = "interrupted"
+        except (RuntimeError, ValueError, ArithmeticError) as e:
+            status, message = "diverged", str(e).splitlines()[0]
+        wall = time.perf_counter() - wall_start
+        simulator.clear_monitor()
+        logs = [logger.FindLog(self.context) for logger in self.loggers]
+        n = min(log.num_samples() for log in logs)
+        t_step = logs[0].sample_times()[:n].copy()
+        x_step, geometry_step, force_step = (log.data()[:, :n].T.copy() for log in logs)
+        plant_context = self.plant.GetMyContextFromRoot(self.context)
+        mass, inertia = {}, {}
+        for body_name, body in self._bodies.items():  # The truth, from the Context.
+            mass[body_name] = body.get_mass(plant_context)
+            inertia[body_name] = body.CalcSpatialInertiaInBodyFrame(plant_context).CalcRotationalInertia().get_moments()
+        run = NumericalRun(
+            scenario_name=self.scenario_name,
+            scenario=scenario,
+            status=status,
+            message=message,
+            t_step=t_step,
+            x_step=x_step,
+            geometry_step=geometry_step,
+            force_step=force_step,
+            wall_time_s=wall,
+            steps=simulator.get_integrator().get_num_steps_taken(),
+            body_layout=dict(self.body_layout),
+            mass=mass,
+            inertia=inertia,
+            docking_threshold=scenario.probe.tip_radius + scenario.contact.docking_tolerance,
+            capture_threshold=scenario.drogue.cylinder_length,
+            stiffness=self.contact.coefficients(self.context).stiffness,
+            exponent=self.contact.coefficients(self.context).exponent,
+        )
+        return finish_run(run)
+
+
+def simulate(scenario: NumericalScenario, scenario_name: str = "", *, hooks: Sequence[StepHook] = ()) -> NumericalRun:
+    """Runs one scenario in a diagram built for it (`DockingSim` for many)."""
+    sim = DockingSim(scenario)
+    sim.reset(scenario, scenario_name)
+    return sim.run(hooks)
