@@ -101,22 +101,21 @@ def validate_force_torque_sensor(sensor: ForceTorqueSensor, loop_period: float, 
     if sensor.ideal:
         return
 
-    def six(name: str, values, *, non_negative: bool, positive: bool = False, allow_inf: bool = False):
+    def six(name: str, values, lowest: str = "", allow_inf: bool = False):
+        # lowest: "" any finite value, "≥ 0" or "> 0".
         if len(values) != WRENCH_SIZE:
             raise ValueError(f"{prefix}{name}: needs {WRENCH_SIZE} values [tx, ty, tz, fx, fy, fz], got {len(values)}")
         for i, v in enumerate(values):
             if math.isnan(v) or (math.isinf(v) and not allow_inf):
                 raise ValueError(f"{prefix}{name}[{i}]: must be finite, got {v}")
-            if non_negative and v < 0.0:
-                raise ValueError(f"{prefix}{name}[{i}]: must be ≥ 0, got {v}")
-            if positive and not v > 0.0:
-                raise ValueError(f"{prefix}{name}[{i}]: must be > 0, got {v}")
+            if (lowest == "≥ 0" and v < 0.0) or (lowest == "> 0" and not v > 0.0):
+                raise ValueError(f"{prefix}{name}[{i}]: must be {lowest}, got {v}")
 
-    six("bias", sensor.bias, non_negative=False)
-    six("noise_std", sensor.noise_std, non_negative=True)
-    six("resolution", sensor.resolution, non_negative=True)
+    six("bias", sensor.bias)
+    six("noise_std", sensor.noise_std, "≥ 0")
+    six("resolution", sensor.resolution, "≥ 0")
     if sensor.range is not None:
-        six("range", sensor.range, non_negative=True, positive=True, allow_inf=True)
+        six("range", sensor.range, "> 0", allow_inf=True)
     nyquist = 0.5 / loop_period
     if sensor.cutoff_hz is not None:
         fc = sensor.cutoff_hz
@@ -219,8 +218,16 @@ def MakeForceTorqueTable(sensor: ForceTorqueSensor, loop_period: float) -> Diagr
             builder.Connect(noise, total.get_input_port(2))
     else:
         identity = np.eye(WRENCH_SIZE)
-        lowpass = LinearSystem(A=pole * identity, B=(1.0 - pole) * identity, C=identity, D=0.0 * identity, time_period=loop_period)
-        lowpass = builder.AddNamedSystem(ANTI_ALIAS_FILTER, lowpass)
+        lowpass = builder.AddNamedSystem(
+            ANTI_ALIAS_FILTER,
+            LinearSystem(
+                A=pole * identity,
+                B=(1.0 - pole) * identity,
+                C=identity,
+                D=np.zeros((WRENCH_SIZE, WRENCH_SIZE)),
+                time_period=loop_period,
+            ),
+        )
         if noise is not None:
             gauges = builder.AddNamedSystem(GAUGE_SUM, Adder(2, WRENCH_SIZE))
             builder.ExportInput(gauges.get_input_port(0), "true_wrench_S")
