@@ -20,16 +20,17 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import PiecewisePolynomial
 
-from docksim_drake.systems.adc_quantizer import AdcQuantizer, adc_reading, at_full_scale, quantize
 from docksim_drake.systems.force_torque_table import (
-    ADC,
     ANTI_ALIAS_FILTER,
     DIAGRAM_NAME,
     ForceTorqueSensor,
     LatchForceTorqueTable,
+    MakeAdc,
     MakeForceTorqueTable,
+    at_full_scale,
     lowpass_noise_ratio,
     lowpass_pole,
+    quantize,
     set_bias,
 )
 
@@ -229,38 +230,41 @@ def test_quantize_rounds_to_the_nearest_level(value, resolution):
     assert quantize(q, resolution) == pytest.approx(q, rel=1e-12, abs=1e-12)
 
 
-def test_quantize_passes_non_finite_values_and_zero_resolution():
+def test_quantize_ties_round_up_and_non_finite_values_pass():
+    assert quantize(1.25, 0.5) == 1.5 and quantize(-1.25, 0.5) == -1.0
     assert quantize(0.123456789, 0.0) == 0.123456789
     assert quantize(math.inf, 0.5) == math.inf
     assert quantize(-math.inf, 0.5) == -math.inf
     assert math.isnan(quantize(math.nan, 0.5))
-    assert quantize(1e300, 1e-300) == 1e300  # value / resolution overflows.
     assert at_full_scale([1.0, -2.0], [1.0, math.inf])
     assert at_full_scale([0.0, -2.0], [1.0, 2.0])
     assert not at_full_scale([0.999, -2.0], [1.0, math.inf])
     assert not at_full_scale([math.nan], [1.0])
 
 
-@pytest.mark.parametrize(
-    "values",
-    [
-        [1.234, -2.345, 3.456, 100.1, -200.2, 300.3],
-        [1.234, math.inf, 3.456, math.nan, -200.2, -math.inf],
-        [0.0, -0.0, 1e-12, 5.0, -5.0, 1e6],
-    ],
-)
-def test_adc_reading_is_quantize_per_channel_then_the_flag(values):
+def test_adc_system_computes_quantize_and_the_flag_bit_for_bit():
     resolution = [0.01, 0.0, 0.02, 0.5, 0.5, 1.0]
-    full_scale = (5.0, 5.0, 10.0, 100.0, 100.0, math.inf)
-    reading = adc_reading(values, resolution, full_scale)
-    expected = [quantize(v, r) for v, r in zip(values, resolution)]
-    np.testing.assert_array_equal(reading[:6], expected)
-    assert reading[6] == (1.0 if at_full_scale(expected, full_scale) else 0.0)
-    # The leaf writes exactly that.
-    adc = AdcQuantizer(resolution, full_scale)
+    full_scale = [5.0, 5.0, 10.0, 100.0, math.inf, math.inf]
+    adc = MakeAdc(resolution, full_scale)
     context = adc.CreateDefaultContext()
-    adc.get_u_input_port().FixValue(context, values)
-    np.testing.assert_array_equal(adc.get_reading_output_port().Eval(context), reading)
+    rng = np.random.default_rng(2)
+    cases = [rng.uniform(-1.2, 1.2, 6) * np.array(full_scale[:4] + [300.0, 300.0]) for _ in range(500)]
+    cases += [
+        np.array([0.005, -0.005, 0.01, 0.25, -0.25, 0.5]),  # Ties.
+        np.array([0.0, -0.0, 5e-324, 100.0, -100.0, 1e300]),
+        np.array([math.inf, math.nan, -math.inf, math.nan, math.inf, -math.inf]),
+    ]
+    for u in cases:
+        adc.get_input_port().FixValue(context, u)
+        reading = np.array(adc.get_output_port().Eval(context))
+        expected = [quantize(v, r) for v, r in zip(u, resolution)]
+        np.testing.assert_array_equal(reading[:6], expected)
+        assert reading[6] == (1.0 if at_full_scale(expected, full_scale) else 0.0)
+    # No finite full scale: never flagged.
+    adc = MakeAdc(resolution, [math.inf] * 6)
+    context = adc.CreateDefaultContext()
+    adc.get_input_port().FixValue(context, np.full(6, 1e300))
+    assert adc.get_output_port().Eval(context)[6] == 0.0
 
 
 def adc_sensor():
@@ -273,7 +277,7 @@ def test_quantisation_is_exact_within_range():
     for _ in range(200):
         u = rng.uniform(-0.95, 0.95, 6) * RANGE
         measured, saturated = eval_table(table, u)
-        np.testing.assert_array_equal(measured, RESOLUTION * np.round(u / RESOLUTION))
+        np.testing.assert_array_equal(measured, RESOLUTION * np.floor(u / RESOLUTION + 0.5))
         assert saturated[0] == (1.0 if np.any(np.abs(measured) >= RANGE) else 0.0)
 
 
@@ -282,7 +286,7 @@ def test_quantisation_is_exact_within_range():
 def test_saturation_clips_exactly_and_flags_exactly_then(channel, sign):
     table = MakeForceTorqueTable(adc_sensor(), T)
     inside = 0.5 * RANGE + 0.3 * RESOLUTION  # Well inside, not on a level.
-    expected_inside = RESOLUTION * np.round(inside / RESOLUTION)
+    expected_inside = RESOLUTION * np.floor(inside / RESOLUTION + 0.5)
     measured, saturated = eval_table(table, inside)
     np.testing.assert_array_equal(measured, expected_inside)
     assert saturated[0] == 0.0
@@ -313,16 +317,6 @@ def test_range_alone_clips_and_flags_without_quantising():
     u[5] = -10.5
     measured, saturated = eval_table(table, u)
     assert measured[5] == -10.0 and saturated[0] == 1.0
-
-
-def test_resolution_is_a_context_parameter():
-    table = MakeForceTorqueTable(adc_sensor(), T)
-    context = table.CreateDefaultContext()
-    adc = table.GetSubsystemByName(ADC)
-    assert isinstance(adc, AdcQuantizer)
-    adc.get_mutable_resolution(adc.GetMyMutableContextFromRoot(context)).SetFromVector(np.full(6, 0.25))
-    measured, _ = eval_table(table, np.full(6, 1.13), context)
-    np.testing.assert_array_equal(measured, np.full(6, 1.25))
 
 
 # --- the sensor's own sample rate ----------------------------------------------------

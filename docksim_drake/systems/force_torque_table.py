@@ -13,15 +13,20 @@ sensor as a small diagram, its stages in the order the physical sensor has them:
    after it, and adding it after the filter spares the start-up transient a zero
    initial filter state would give it;
 4. **ADC**: the sensor samples at its own rate (``ZeroOrderHold``), rounds to its
-   resolution and flags a reading at full scale (``AdcQuantizer``, the one LeafSystem,
-   for what Drake lacks; a ``Demultiplexer`` splits its reading from its flag), and
-   clips to ±range (``Saturation``): a reading beyond the range is exactly ±range.
-   Rounding and clipping are memoryless, so after the hold they run only when it
-   takes a sample.
+   resolution and flags a reading at full scale (a ``SymbolicVectorSystem`` of
+   ``quantize`` and ``at_full_scale``, split by a ``Demultiplexer``), and clips to
+   ±range (``Saturation``): a reading beyond the range is exactly ±range. Rounding and
+   clipping are memoryless, so after the hold they run only when it takes a sample.
+
+No stage is a Python LeafSystem: in the 10 kHz loop each Python callback costs several
+µs, and Drake's C++ primitives (the symbolic system evaluates in C++) do the job.
 
 A stage exists only when the sensor has that imperfection (the bias stage always, so
 that its parameter is there to set); ``ideal`` gives a bare pass-through. The only
-state is the filter's, the hold's and the random source's, all in the Context.
+state is the filter's, the hold's and the random source's, all in the Context. The
+bias is the one numeric parameter in the Context; the other numbers set the primitives'
+constants (gain, filter matrices, hold period, ADC expressions, limits) and whether a
+stage exists, so a sweep over them builds a table per value.
 
 ``noise_std`` is the standard deviation of the noise in the *measured* wrench (the
 figure a datasheet gives, what the sensor shows at rest): with a filter, the gauge noise
@@ -41,6 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common import RandomDistribution
+from pydrake.symbolic import Expression, Variable, floor, if_then_else, logical_or
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     Adder,
@@ -51,10 +57,10 @@ from pydrake.systems.primitives import (
     PassThrough,
     RandomSource,
     Saturation,
+    SymbolicVectorSystem,
     ZeroOrderHold,
 )
 
-from docksim_drake.systems.adc_quantizer import AdcQuantizer
 from docksim_drake.vectors import WRENCH_SIZE
 
 DIAGRAM_NAME = "force_torque_table"
@@ -159,6 +165,44 @@ def lowpass_noise_ratio(pole: float) -> float:
     return math.sqrt((1.0 - pole) / (1.0 + pole))
 
 
+def quantize(value: float, resolution: float) -> float:
+    """``value`` rounded to the nearest whole multiple of ``resolution``, ties upward:
+    ``resolution · floor(value / resolution + 1/2)``, as the ADC stage computes it.
+
+    A ``resolution`` of 0 means no quantisation; a non-finite ``value`` (±inf, NaN) is
+    returned as it is, for the interlocks downstream to see.
+    """
+    if resolution == 0.0 or not math.isfinite(value):
+        return value
+    return resolution * math.floor(value / resolution + 0.5)
+
+
+def at_full_scale(values, full_scale) -> bool:
+    """True when any channel's magnitude has reached its full scale (``inf``: none).
+
+    A reading at full scale cannot tell whether the true value was at it or beyond it,
+    so it is flagged either way. NaN is never at full scale.
+    """
+    return any(abs(v) >= s for v, s in zip(values, full_scale))
+
+
+def MakeAdc(resolution, full_scale) -> SymbolicVectorSystem:
+    """The ADC's rounding and full-scale flag as a Drake ``SymbolicVectorSystem``.
+
+    For n channels, input ``u`` (n) and one output of n + 1: ``quantize(u_i,
+    resolution_i)`` per channel, then 1.0 when ``at_full_scale`` of those, else 0.0.
+    Stateless, evaluated in C++.
+    """
+    u = [Variable(f"u{i}") for i in range(len(resolution))]
+    reading = [Expression(v) if r == 0.0 else r * floor(v / r + 0.5) for v, r in zip(u, resolution)]
+    limits = [abs(q) >= s for q, s in zip(reading, full_scale) if math.isfinite(s)]
+    if not limits:
+        flag = Expression(0.0)
+    else:
+        flag = if_then_else(limits[0] if len(limits) == 1 else logical_or(*limits), 1.0, 0.0)
+    return SymbolicVectorSystem(input=u, output=reading + [flag])
+
+
 def MakeForceTorqueTable(sensor: ForceTorqueSensor, loop_period: float) -> Diagram:
     """The F/T sensor as a Diagram named "force_torque_table" (stages: module docstring).
 
@@ -251,10 +295,10 @@ def MakeForceTorqueTable(sensor: ForceTorqueSensor, loop_period: float) -> Diagr
     full_scale = [math.inf] * WRENCH_SIZE if sensor.range is None else [float(r) for r in sensor.range]
     limited = any(math.isfinite(r) for r in full_scale)
     if limited or any(r > 0.0 for r in sensor.resolution):
-        adc = builder.AddNamedSystem(ADC, AdcQuantizer(sensor.resolution, full_scale))
-        builder.Connect(signal, adc.get_u_input_port())
+        adc = builder.AddNamedSystem(ADC, MakeAdc([float(r) for r in sensor.resolution], full_scale))
+        builder.Connect(signal, adc.get_input_port())
         split = builder.AddNamedSystem(ADC_SPLIT, Demultiplexer([WRENCH_SIZE, 1]))
-        builder.Connect(adc.get_reading_output_port(), split.get_input_port())
+        builder.Connect(adc.get_output_port(), split.get_input_port())
         signal = split.get_output_port(0)
         builder.ExportOutput(split.get_output_port(1), "saturated")
     else:
