@@ -260,11 +260,14 @@ def test_adc_system_computes_quantize_and_the_flag_bit_for_bit():
         expected = [quantize(v, r) for v, r in zip(u, resolution)]
         np.testing.assert_array_equal(reading[:6], expected)
         assert reading[6] == (1.0 if at_full_scale(expected, full_scale) else 0.0)
-    # No finite full scale: never flagged.
-    adc = MakeAdc(resolution, [math.inf] * 6)
-    context = adc.CreateDefaultContext()
-    adc.get_input_port().FixValue(context, np.full(6, 1e300))
-    assert adc.get_output_port().Eval(context)[6] == 0.0
+    # One finite full scale, or none: flagged by that channel alone, or never.
+    for full_scale, flagged in (([math.inf] * 5 + [2.0], 1.0), ([math.inf] * 6, 0.0)):
+        adc = MakeAdc(resolution, full_scale)
+        context = adc.CreateDefaultContext()
+        adc.get_input_port().FixValue(context, np.full(6, 1e300))
+        assert adc.get_output_port().Eval(context)[6] == flagged
+        adc.get_input_port().FixValue(context, [1e300] * 5 + [1.0])
+        assert adc.get_output_port().Eval(context)[6] == 0.0
 
 
 def adc_sensor():

@@ -196,10 +196,7 @@ def MakeAdc(resolution, full_scale) -> SymbolicVectorSystem:
     u = [Variable(f"u{i}") for i in range(len(resolution))]
     reading = [Expression(v) if r == 0.0 else r * floor(v / r + 0.5) for v, r in zip(u, resolution)]
     limits = [abs(q) >= s for q, s in zip(reading, full_scale) if math.isfinite(s)]
-    if not limits:
-        flag = Expression(0.0)
-    else:
-        flag = if_then_else(limits[0] if len(limits) == 1 else logical_or(*limits), 1.0, 0.0)
+    flag = if_then_else(logical_or(*limits), 1.0, 0.0) if limits else Expression(0.0)
     return SymbolicVectorSystem(input=u, output=reading + [flag])
 
 
