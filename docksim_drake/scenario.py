@@ -287,7 +287,9 @@ UNRELIABLE_SCHEMES = ("runge_kutta5", "bogacki_shampine3")
 
 
 def validate(s: NumericalScenario) -> None:
-    """Raise ScenarioError naming the first field that makes the scenario unrunnable."""
+    """Raise ScenarioError naming the first field that makes the scenario unrunnable.
+    A schema that extends NumericalScenario checks its own sections in a
+    `validate_extension(self)` method, called last."""
     _check_finite(s, "")
     _check_spacecraft(s.chaser, "chaser")
     _check_spacecraft(s.target, "target")
@@ -368,6 +370,9 @@ def validate(s: NumericalScenario) -> None:
         "initial",
         f"the probe tip starts {contact.penetration * 1e3:.3f} mm inside the drogue surface",
     )
+    extension = getattr(s, "validate_extension", None)
+    if extension is not None:
+        extension()
 
 
 # ---------------------------------------------------------------------------
@@ -503,21 +508,25 @@ def load_scenario(
     filename: typing.Union[Path, str] = DEFAULT_SCENARIO_FILE,
     name: str = DEFAULT_SCENARIO_NAME,
     overrides: typing.Sequence[tuple[str, typing.Any]] = (),
+    schema: type = None,
 ) -> NumericalScenario:
-    """Load scenario `name` from `filename` over the defaults, apply `overrides`
-    ((path, value) pairs, see `with_overrides`), and validate.  Raises ScenarioError."""
+    """Load scenario `name` from `filename` over the defaults of `schema` (a
+    NumericalScenario, or a dataclass that extends it, such as the HIL scenario), apply
+    `overrides` ((path, value) pairs, see `with_overrides`), and validate.  Raises
+    ScenarioError."""
+    schema = schema or NumericalScenario
     filename = Path(filename)
     if not filename.is_file():
         raise ScenarioError("--scenario-file", f"no such file {filename}")
     raw = _raw_entries(filename)
     if name not in raw:
         raise ScenarioError("--scenario", f"no scenario {name!r} in {filename}; choose from {', '.join(raw)}")
-    unknown = _unknown_key(raw[name] or {}, NumericalScenario, name)
+    unknown = _unknown_key(raw[name] or {}, schema, name)
     if unknown:
         raise ScenarioError(unknown, "unknown field")
     try:
         scenario = yaml_load_typed(
-            schema=NumericalScenario, filename=str(filename), child_name=name, defaults=NumericalScenario()
+            schema=schema, filename=str(filename), child_name=name, defaults=schema()
         )
     except (RuntimeError, ValueError, TypeError) as e:
         raise ScenarioError(name, str(e).splitlines()[0]) from None
