@@ -1,0 +1,528 @@
+"""Kinematics of the HIL rig's 6-6 Stewart platform (hexapod): pure functions, no Drake systems.
+
+Frames of the HIL rig (vector layouts as in `docksim_drake/vectors.py`):
+
+- ``H`` the hexapod base: z up, origin at the centre of the base-joint circle;
+- ``Pl`` the moving platform: z up (at home), origin at the centre of the
+  platform-joint circle.  The home pose is X_HPl = translation (0, 0, neutral_height).
+
+Joint layout (rotary symmetric, the usual "crossed" 6-6 arrangement).  Angles are
+measured about z from +x.  The base joints sit on a circle of radius ``base_radius`` in
+three pairs centred at 0°, 120° and 240°, each pair at ±``base_half_angle`` about its
+centre.  The platform joints sit on a circle of radius ``platform_radius`` in three
+pairs centred at 60°, 180° and 300° (rotated 60° from the base pairs), at
+±``platform_half_angle``.  Leg ``2k`` joins the base joint at 120°k − α_b to the
+platform joint at 120°k − 60° + α_p; leg ``2k + 1`` joins the base joint at
+120°k + α_b to the platform joint at 120°k + 60° − α_p.  So the two legs of a base
+pair diverge to two different platform pairs, and every platform pair is reached from
+two neighbouring base pairs: the legs, seen from above, form the familiar zig-zag
+("crossed") pattern.  With the default geometry (below) the leg order, by base-joint
+angle, is
+
+    leg   base joint   platform joint
+     0      −20°           −40°
+     1      +20°           +40°
+     2     100°            80°
+     3     140°           160°
+     4     220°           200°
+     5     260°           280°
+
+Each leg goes to the *nearest* joint of the neighbouring platform pair (20° away with
+the defaults), the zig-zag of industrial hexapods.  Its Jacobian at home is well
+conditioned (`scaled_condition_number` ≈ 5.7 for the defaults, below 8 over the
+workspace).  The other pairings are no good: each base joint to the *far* joint of the
+neighbouring pair makes legs 2k+1 and 2k+2 mirror images about the plane between them,
+so they intersect; platform pairs not rotated from the base pairs put every leg in a
+radial plane, and nothing resists a turn about z: singular.
+
+Default geometry (`StewartGeometry()`, and `DEFAULT_STROKE`): public figures of a
+mid-size hexapod of the class the thesis's Table 5.1 asks for (Bondoky 2014, §5.2.3:
+300 mm travel per axis, a 30° rotation range): base radius 0.60 m, platform radius
+0.35 m, joint pairs at ±20°, neutral height 0.80 m, leg stroke ±0.15 m about the
+neutral leg length (0.853 m).
+
+Velocities.  V_HPl = [w; v] is the platform's spatial velocity in H, expressed in H, at
+the origin of Pl (Drake's order, `SpatialVelocityVector`).  A leg's rate is
+l̇_i = u_i · (v + w × r_i) = (r_i × u_i) · w + u_i · v, with r_i = R_HPl p_PlA_i the
+platform joint from the platform origin and u_i the leg's unit vector (base joint to
+platform joint), both in H: the 6×6 Jacobian row i is [(r_i × u_i)ᵀ, u_iᵀ].
+
+Hot path.  The `StewartPlatform` LeafSystem calls these kinematics 10 000 times per
+simulated second, so the functions that take a ``pose`` work on plain floats: a pose is
+the 7-tuple ``(qw, qx, qy, qz, x, y, z)`` of X_HPl (the `PoseVector` layout) and a
+Jacobian is a row-major list of 36 floats.  The `RigidTransform` functions
+(`inverse_kinematics`, `jacobian`, `forward_kinematics`) wrap the same code.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import NamedTuple, Sequence
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+from docksim_drake.vectors import pose_vector, quaternion_from_rows, rigid_transform, rotation_rows
+
+try:  # The LAPACK gufuncs behind np.linalg.solve and inv, without their ~3 µs of
+    # Python-side checks (a third of a 10 kHz step's share); singular gives non-finite.
+    from numpy.linalg._umath_linalg import inv as _lapack_inv
+    from numpy.linalg._umath_linalg import solve1 as _lapack_solve1
+except ImportError:  # pragma: no cover - a numpy without them: the public functions.
+    _lapack_inv = _lapack_solve1 = None
+
+DEFAULT_STROKE = 0.15  # [m] ± about the neutral leg length (default geometry's legs).
+
+
+class StewartGeometryError(ValueError):
+    """A StewartGeometry that cannot be built (the message names the field)."""
+
+
+class WorkspaceError(ValueError):
+    """A commanded platform path leaves the hexapod's workspace (the message says where)."""
+
+
+@dataclass(frozen=True)
+class StewartGeometry:
+    """A 6-6 rotary-symmetric hexapod (see the module docstring for the joint layout)."""
+
+    base_radius: float = 0.60  # [m] radius of the base-joint circle.
+    platform_radius: float = 0.35  # [m] radius of the platform-joint circle.
+    base_half_angle: float = math.radians(20.0)  # [rad] half the angle between a base pair's joints.
+    platform_half_angle: float = math.radians(20.0)  # [rad] same for a platform pair.
+    neutral_height: float = 0.80  # [m] height of Pl's origin above H's at home.
+
+    def __post_init__(self):
+        for name in ("base_radius", "platform_radius", "neutral_height"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise StewartGeometryError(f"{name} must be a positive length, got {value!r}")
+        for name in ("base_half_angle", "platform_half_angle"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.0 < value < math.pi / 3.0):
+                raise StewartGeometryError(
+                    f"{name} must be in (0, 60°) so that the joint pairs do not overlap, got {value!r} rad"
+                )
+
+    @functools.cached_property
+    def base_joints(self) -> np.ndarray:
+        """p_HB_i: the six base joints in H, (6, 3) [m], in leg order."""
+        return _circle_points(self.base_radius, _base_angles(self.base_half_angle))
+
+    @functools.cached_property
+    def platform_joints(self) -> np.ndarray:
+        """p_PlA_i: the six platform joints in Pl, (6, 3) [m], in leg order."""
+        return _circle_points(self.platform_radius, _platform_angles(self.platform_half_angle))
+
+    @functools.cached_property
+    def joints(self) -> tuple[tuple[float, float, float, float, float, float], ...]:
+        """Per leg, (ax, ay, az, bx, by, bz) = p_PlA_i and p_HB_i as floats (the hot path's form)."""
+        return tuple(
+            tuple(float(c) for c in (*a, *b)) for a, b in zip(self.platform_joints, self.base_joints)
+        )
+
+    @property
+    def home_pose(self) -> RigidTransform:
+        """X_HPl at home: the platform level, neutral_height above the base."""
+        return RigidTransform([0.0, 0.0, self.neutral_height])
+
+    @functools.cached_property
+    def neutral_leg_length(self) -> float:
+        """The legs' length at home [m] (all six are equal by symmetry)."""
+        return float(pose_leg_lengths(self.joints, tuple(pose_vector(self.home_pose).tolist()))[0])
+
+
+def _base_angles(half_angle: float) -> list[float]:
+    angles = []
+    for k in range(3):
+        c = 2.0 * math.pi * k / 3.0
+        angles += [c - half_angle, c + half_angle]
+    return angles
+
+
+def _platform_angles(half_angle: float) -> list[float]:
+    # Leg 2k to the pair centred 60° before base pair k, leg 2k+1 to the one 60° after.
+    angles = []
+    for k in range(3):
+        c = 2.0 * math.pi * k / 3.0
+        angles += [c - math.pi / 3.0 + half_angle, c + math.pi / 3.0 - half_angle]
+    return angles
+
+
+def _circle_points(radius: float, angles: Sequence[float]) -> np.ndarray:
+    return np.array([(radius * math.cos(a), radius * math.sin(a), 0.0) for a in angles])
+
+
+# ---------------------------------------------------------------------------------------
+# Hot-path kinematics on plain floats.
+
+
+def pose_leg_lengths(joints, pose) -> list[float]:
+    """Inverse kinematics: the six leg lengths [m] for the pose 7-tuple of X_HPl.
+
+    ``joints`` is `StewartGeometry.joints`; the quaternion is normalised here.
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_rows(pose[0], pose[1], pose[2], pose[3])
+    px, py, pz = pose[4], pose[5], pose[6]
+    sqrt = math.sqrt
+    out = []
+    for ax, ay, az, bx, by, bz in joints:
+        sx = r00 * ax + r01 * ay + r02 * az + px - bx
+        sy = r10 * ax + r11 * ay + r12 * az + py - by
+        sz = r20 * ax + r21 * ay + r22 * az + pz - bz
+        out.append(sqrt(sx * sx + sy * sy + sz * sz))
+    return out
+
+
+def pose_legs_and_jacobian(joints, pose) -> tuple[list[float], list[float]]:
+    """The six leg lengths [m] and the Jacobian (row-major, 36 floats) at the pose 7-tuple
+    of X_HPl: l̇ = J · V_HPl with V_HPl = [w; v] in H at the Pl origin."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_rows(pose[0], pose[1], pose[2], pose[3])
+    px, py, pz = pose[4], pose[5], pose[6]
+    sqrt = math.sqrt
+    lengths = []
+    J = []
+    for ax, ay, az, bx, by, bz in joints:
+        rx = r00 * ax + r01 * ay + r02 * az
+        ry = r10 * ax + r11 * ay + r12 * az
+        rz = r20 * ax + r21 * ay + r22 * az
+        sx, sy, sz = rx + px - bx, ry + py - by, rz + pz - bz
+        length = sqrt(sx * sx + sy * sy + sz * sz)
+        k = 1.0 / length
+        ux, uy, uz = sx * k, sy * k, sz * k
+        lengths.append(length)
+        J += (ry * uz - rz * uy, rz * ux - rx * uz, rx * uy - ry * ux, ux, uy, uz)
+    return lengths, J
+
+
+def jacobian_times(J, V) -> list[float]:
+    """J · V for a row-major 6×6 matrix (36 floats) and a 6-vector V: the legs' rates for a
+    twist with the Jacobian, the twist for the legs' rates with its inverse."""
+    v0, v1, v2, v3, v4, v5 = V
+    return [
+        J[i] * v0 + J[i + 1] * v1 + J[i + 2] * v2 + J[i + 3] * v3 + J[i + 4] * v4 + J[i + 5] * v5
+        for i in range(0, 36, 6)
+    ]
+
+
+def solve6(J, b) -> np.ndarray:
+    """x with J x = b for a row-major 6×6 J (36 floats or an array): LU with partial
+    pivoting (LAPACK).  A singular J gives non-finite entries (numpy may warn), never an
+    exception."""
+    A = np.array(J, dtype=float).reshape(6, 6)
+    b = np.array(b, dtype=float)
+    if _lapack_solve1 is not None:
+        return _lapack_solve1(A, b)
+    try:  # pragma: no cover - only without the gufunc.
+        return np.linalg.solve(A, b)
+    except np.linalg.LinAlgError:  # pragma: no cover
+        return np.full(6, math.nan)
+
+
+def apply_twist(pose, delta) -> tuple[float, ...]:
+    """The pose 7-tuple of X_HPl moved by the twist increment ``delta`` = [Δθ; Δp] (in H, at
+    the Pl origin): R ← exp(Δθ×) R (a rotation by the angle-axis vector Δθ, no Euler
+    angles, no singularity), p ← p + Δp.  The quaternion is renormalised, with qw ≥ 0."""
+    tx, ty, tz = delta[0], delta[1], delta[2]
+    theta2 = tx * tx + ty * ty + tz * tz
+    if theta2 < 1e-8:  # sin(θ/2)/θ by its series: exact to double precision here.
+        c = 1.0 - theta2 / 8.0 + theta2 * theta2 / 384.0
+        s = 0.5 - theta2 / 48.0 + theta2 * theta2 / 3840.0
+    else:
+        theta = math.sqrt(theta2)
+        c = math.cos(0.5 * theta)
+        s = math.sin(0.5 * theta) / theta
+    dw, dx, dy, dz = c, s * tx, s * ty, s * tz
+    qw, qx, qy, qz = pose[0], pose[1], pose[2], pose[3]
+    # q ← q_Δ ⊗ q (the increment is expressed in H, so it multiplies from the left).
+    w = dw * qw - dx * qx - dy * qy - dz * qz
+    x = dw * qx + dx * qw + dy * qz - dz * qy
+    y = dw * qy - dx * qz + dy * qw + dz * qx
+    z = dw * qz + dx * qy - dy * qx + dz * qw
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0.0:
+        n = -n
+    return (
+        w / n, x / n, y / n, z / n,
+        pose[4] + delta[3], pose[5] + delta[4], pose[6] + delta[5],
+    )  # fmt: skip
+
+
+def matrix_inverse6(J) -> list[float]:
+    """J⁻¹ (row-major, 36 floats) of a row-major 6×6 J; non-finite entries when singular."""
+    A = np.array(J, dtype=float).reshape(6, 6)
+    if _lapack_inv is not None:
+        return _lapack_inv(A).ravel().tolist()
+    try:  # pragma: no cover - only without the gufunc.
+        return np.linalg.inv(A).ravel().tolist()
+    except np.linalg.LinAlgError:  # pragma: no cover
+        return [math.nan] * 36
+
+
+class PoseSolution(NamedTuple):
+    """Forward kinematics on the hot path's floats (see `forward_kinematics_pose`)."""
+
+    pose: tuple  # (qw, qx, qy, qz, x, y, z) of X_HPl.
+    iterations: int  # Newton steps taken (0: the warm start already fitted).
+    converged: bool  # max |l(pose) − l_measured| ≤ tolerance.
+    residual: float  # max |l(pose) − l_measured| [m] at the returned pose.
+
+
+def forward_kinematics_pose(
+    joints, lengths, pose, tolerance: float, max_iterations: int, warm_start=None
+) -> PoseSolution:
+    """Forward kinematics: the pose whose leg lengths are ``lengths``, by Newton-Raphson on
+    the Jacobian, warm-started from the pose 7-tuple ``pose``.
+
+    Each step solves J Δ = l_measured − l(pose) and moves the pose by the twist Δ
+    (`apply_twist`).  It stops when the largest leg-length residual is ≤ ``tolerance``
+    [m] (converged) or after ``max_iterations`` steps, or when J is singular (not
+    converged; the last finite pose is returned).  ``warm_start``, when given, is
+    (l(pose), J⁻¹(pose) row-major) already known at the starting pose: the first step
+    then costs a matrix-vector product instead of the kinematics and a solve.
+    """
+    iterations = 0
+    if warm_start is None:
+        fitted, J = pose_legs_and_jacobian(joints, pose)
+        J_inverse = None
+    else:
+        fitted, J_inverse = warm_start
+        J = None
+    while True:
+        e = [m - f for m, f in zip(lengths, fitted)]
+        residual = max(abs(e[0]), abs(e[1]), abs(e[2]), abs(e[3]), abs(e[4]), abs(e[5]))
+        if residual <= tolerance:
+            return PoseSolution(pose, iterations, True, residual)
+        if iterations >= max_iterations:
+            return PoseSolution(pose, iterations, False, residual)
+        if J_inverse is not None:
+            delta = jacobian_times(J_inverse, e)
+        else:
+            if J is None:
+                fitted, J = pose_legs_and_jacobian(joints, pose)
+            delta = solve6(J, e).tolist()
+        if not math.isfinite(sum(delta)):
+            return PoseSolution(pose, iterations, False, residual)
+        pose = apply_twist(pose, delta)
+        iterations += 1
+        # Only the residual is needed to stop; J is computed when another step is.
+        fitted, J, J_inverse = pose_leg_lengths(joints, pose), None, None
+
+
+# ---------------------------------------------------------------------------------------
+# The same kinematics on Drake types, for callers off the hot path.
+
+
+def inverse_kinematics(geometry: StewartGeometry, X_HPl: RigidTransform) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-form inverse kinematics: the leg vectors s_i = p_HA_i − p_HB_i, (6, 3) in H
+    [m] (from each base joint to its platform joint), and the leg lengths |s_i|, (6,) [m]."""
+    p_HA = X_HPl.multiply(geometry.platform_joints.T).T
+    s_H = p_HA - geometry.base_joints
+    return s_H, np.linalg.norm(s_H, axis=1)
+
+
+def jacobian(geometry: StewartGeometry, X_HPl: RigidTransform) -> np.ndarray:
+    """The 6×6 Jacobian J at X_HPl: l̇ = J · V_HPl, V_HPl = [w; v] in H at the Pl origin."""
+    return np.array(pose_legs_and_jacobian(geometry.joints, tuple(pose_vector(X_HPl).tolist()))[1]).reshape(6, 6)
+
+
+def scaled_condition_number(geometry: StewartGeometry, X_HPl: RigidTransform) -> float:
+    """Condition number of J with its angular columns multiplied by 1/platform_radius, so
+    that rotations and translations are compared in one unit (a rotation of
+    1/platform_radius rad moves the platform joints by about 1 m).  Infinite at a
+    singular pose; the default geometry has ≈ 5.7 at home."""
+    J = jacobian(geometry, X_HPl).copy()
+    J[:, :3] /= geometry.platform_radius
+    s = np.linalg.svd(J, compute_uv=False)
+    return math.inf if s[-1] == 0.0 else float(s[0] / s[-1])
+
+
+class ForwardKinematicsResult(NamedTuple):
+    X_HPl: RigidTransform  # The platform pose found.
+    iterations: int  # Newton steps taken.
+    converged: bool  # Largest leg-length residual ≤ tolerance.
+    residual: float  # Largest leg-length residual at X_HPl [m].
+
+
+def forward_kinematics(
+    geometry: StewartGeometry,
+    lengths: Sequence[float],
+    X_HPl_guess: RigidTransform,
+    tolerance: float = 1e-9,
+    max_iterations: int = 20,
+) -> ForwardKinematicsResult:
+    """Forward kinematics by warm-started Newton-Raphson (`forward_kinematics_pose`):
+    the platform pose X_HPl whose legs have the lengths ``lengths`` [m], starting
+    from ``X_HPl_guess``; ``tolerance`` [m] on the largest leg-length residual."""
+    solution = forward_kinematics_pose(
+        geometry.joints,
+        [float(x) for x in lengths],
+        tuple(pose_vector(X_HPl_guess).tolist()),
+        tolerance,
+        max_iterations,
+    )
+    return ForwardKinematicsResult(
+        rigid_transform(np.array(solution.pose)), solution.iterations, solution.converged, solution.residual
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# Workspace.
+
+
+def leg_length_limits(geometry: StewartGeometry, stroke: float) -> tuple[float, float]:
+    """(l_min, l_max) [m]: the legs' stops at ± ``stroke`` about the neutral leg length."""
+    if not stroke > 0.0:
+        raise ValueError(f"stroke must be positive, got {stroke!r}")
+    l0 = geometry.neutral_leg_length
+    return l0 - stroke, l0 + stroke
+
+
+def within_stroke(geometry: StewartGeometry, lengths: Sequence[float], stroke: float) -> bool:
+    """True when every leg length is within the stroke (stops included)."""
+    lo, hi = leg_length_limits(geometry, stroke)
+    lengths = np.asarray(lengths, dtype=float)
+    return bool(np.all((lengths >= lo) & (lengths <= hi)))
+
+
+@dataclass(frozen=True)
+class PathCheck:
+    """What `check_path` found along a sampled platform path (SI units)."""
+
+    ok: bool  # Every sample within every limit checked.
+    min_stroke_margin: float  # [m] smallest distance of a leg from its stop (< 0: beyond it).
+    worst_sample: int  # Sample index of min_stroke_margin.
+    worst_leg: int  # Leg index of min_stroke_margin.
+    leg_length_range: tuple[float, float]  # [m] shortest and longest leg length along the path.
+    max_leg_speed: float  # [m/s] largest |l̇| (J · V) over the path; nan when no velocities.
+    max_condition_number: float  # Largest `scaled_condition_number` along the path.
+    message: str  # Empty when ok; otherwise the first violation, in words.
+
+    def raise_if_outside(self) -> None:
+        """Raise WorkspaceError with `message` unless ok."""
+        if not self.ok:
+            raise WorkspaceError(self.message)
+
+
+def check_path(
+    geometry: StewartGeometry,
+    X_HPl_path: Sequence[RigidTransform],
+    stroke: float,
+    *,
+    V_HPl_path: Sequence[Sequence[float]] | None = None,
+    velocity_limit: float | None = None,
+    max_condition_number: float | None = None,
+    times: Sequence[float] | None = None,
+) -> PathCheck:
+    """Checks a sampled commanded path X_HPl(t) against the hexapod's workspace before a
+    run: every leg within its stroke; with ``V_HPl_path`` (6-vectors [w; v] in H at the Pl
+    origin) and ``velocity_limit`` [m/s], every leg rate J·V within the limit; with
+    ``max_condition_number``, the path kept away from singular poses
+    (`scaled_condition_number`).  ``times`` [s] only labels the first violation in the
+    message.  Returns a PathCheck; call ``raise_if_outside()`` to refuse the path."""
+    if len(X_HPl_path) == 0:
+        raise ValueError("the path has no samples")
+    if V_HPl_path is not None and len(V_HPl_path) != len(X_HPl_path):
+        raise ValueError("V_HPl_path must have one velocity per pose")
+    lo, hi = leg_length_limits(geometry, stroke)
+    joints = geometry.joints
+
+    def where(k: int) -> str:
+        return f"sample {k}" + (f" (t = {float(times[k]):.6g} s)" if times is not None else "")
+
+    message = ""
+    min_margin, worst_sample, worst_leg = math.inf, -1, -1
+    shortest, longest = math.inf, -math.inf
+    max_speed = math.nan if V_HPl_path is None else 0.0
+    max_cond = 0.0
+    for k, X_HPl in enumerate(X_HPl_path):
+        pose = tuple(pose_vector(X_HPl).tolist())
+        lengths, J = pose_legs_and_jacobian(joints, pose)
+        for i, length in enumerate(lengths):
+            margin = min(length - lo, hi - length)
+            if margin < min_margin:
+                min_margin, worst_sample, worst_leg = margin, k, i
+            if not message and margin < 0.0:
+                message = (
+                    f"leg {i} would be {length:.6f} m long at {where(k)}, outside its stroke "
+                    f"[{lo:.6f}, {hi:.6f}] m by {-margin * 1e3:.3f} mm"
+                )
+        shortest, longest = min(shortest, min(lengths)), max(longest, max(lengths))
+        if V_HPl_path is not None:
+            rates = jacobian_times(J, [float(v) for v in V_HPl_path[k]])
+            speed = max(abs(r) for r in rates)
+            max_speed = max(max_speed, speed)
+            if not message and velocity_limit is not None and speed > velocity_limit:
+                i = max(range(6), key=lambda j: abs(rates[j]))
+                message = (
+                    f"leg {i} would move at {rates[i]:.6g} m/s at {where(k)}, beyond the leg "
+                    f"velocity limit {velocity_limit:.6g} m/s"
+                )
+        if max_condition_number is not None:
+            cond = scaled_condition_number(geometry, X_HPl)
+            max_cond = max(max_cond, cond)
+            if not message and not cond <= max_condition_number:
+                message = (
+                    f"the platform would pass near a singular pose at {where(k)}: scaled "
+                    f"Jacobian condition number {cond:.4g} > {max_condition_number:.4g}"
+                )
+    if max_condition_number is None:
+        max_cond = max(scaled_condition_number(geometry, X) for X in X_HPl_path)
+    return PathCheck(
+        ok=not message,
+        min_stroke_margin=float(min_margin),
+        worst_sample=worst_sample,
+        worst_leg=worst_leg,
+        leg_length_range=(float(shortest), float(longest)),
+        max_leg_speed=float(max_speed),
+        max_condition_number=float(max_cond),
+        message=message,
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# The legs' servo.
+
+
+def servo_discretization(natural_frequency: float, damping_ratio: float, period: float) -> tuple[float, ...]:
+    """Exact zero-order-hold discretisation of one leg's closed loop
+
+        l̈ = ω_n² (l_cmd − l) − 2 ζ ω_n l̇,   ω_n = 2π · natural_frequency [Hz],
+
+    at ``period`` [s]: x = (l, l̇), x_{k+1} = A_d x_k + B_d l_cmd,k with A_d = exp(A T)
+    and B_d = (I − A_d)(1, 0)ᵀ (the input is held over the step; (l_cmd, 0) is the
+    equilibrium).  Returns (a00, a01, a10, a11, b0, b1).
+
+    The exponential is closed form: with σ = −ζ ω_n and N = A − σ I, N² = μ² I,
+    μ² = (ζ² − 1) ω_n², so exp(A T) = e^{σT} (c I + s N), where c = cosh(μT) and
+    s = sinh(μT)/μ (cos and sin for ζ < 1; their series near ζ = 1, so critical damping
+    is not a special case).
+    """
+    if not natural_frequency > 0.0:
+        raise ValueError(f"the servo natural frequency must be positive, got {natural_frequency!r} Hz")
+    if not damping_ratio >= 0.0:
+        raise ValueError(f"the servo damping ratio must be non-negative, got {damping_ratio!r}")
+    if not period > 0.0:
+        raise ValueError(f"the period must be positive, got {period!r} s")
+    w = 2.0 * math.pi * natural_frequency
+    T = period
+    q = (damping_ratio * damping_ratio - 1.0) * (w * T) ** 2  # (μT)², signed.
+    if abs(q) < 1e-3:  # Series of cosh(√q) and sinh(√q)/√q: truncation < 1e-16.
+        c = 1.0 + q / 2.0 + q * q / 24.0 + q**3 / 720.0 + q**4 / 40320.0
+        s = T * (1.0 + q / 6.0 + q * q / 120.0 + q**3 / 5040.0 + q**4 / 362880.0)
+    elif q > 0.0:
+        x = math.sqrt(q)
+        c, s = math.cosh(x), T * math.sinh(x) / x
+    else:
+        x = math.sqrt(-q)
+        c, s = math.cos(x), T * math.sin(x) / x
+    e = math.exp(-damping_ratio * w * T)
+    zw = damping_ratio * w
+    # N = A − σI = [[ζω, 1], [−ω², −ζω]].
+    a00 = e * (c + s * zw)
+    a01 = e * s
+    a10 = -e * s * w * w
+    a11 = e * (c - s * zw)
+    return a00, a01, a10, a11, 1.0 - a00, -a10
