@@ -64,14 +64,13 @@ from typing import NamedTuple, Sequence
 import numpy as np
 from pydrake.math import RigidTransform
 
-from docksim_drake.vectors import pose_vector, quaternion_from_rows, rigid_transform, rotation_rows
+from docksim_drake.vectors import pose_vector, rigid_transform, rotation_rows
 
-try:  # The LAPACK gufuncs behind np.linalg.solve and inv, without their ~3 µs of
-    # Python-side checks (a third of a 10 kHz step's share); singular gives non-finite.
-    from numpy.linalg._umath_linalg import inv as _lapack_inv
+try:  # The LAPACK gufunc behind np.linalg.solve, without its ~3 µs of Python-side
+    # checks (paid twice per 10 kHz step); a singular matrix gives non-finite values.
     from numpy.linalg._umath_linalg import solve1 as _lapack_solve1
-except ImportError:  # pragma: no cover - a numpy without them: the public functions.
-    _lapack_inv = _lapack_solve1 = None
+except ImportError:  # pragma: no cover - a numpy without it: the public function.
+    _lapack_solve1 = None
 
 DEFAULT_STROKE = 0.15  # [m] ± about the neutral leg length (default geometry's legs).
 
@@ -117,10 +116,12 @@ class StewartGeometry:
         return _circle_points(self.platform_radius, _platform_angles(self.platform_half_angle))
 
     @functools.cached_property
-    def joints(self) -> tuple[tuple[float, float, float, float, float, float], ...]:
-        """Per leg, (ax, ay, az, bx, by, bz) = p_PlA_i and p_HB_i as floats (the hot path's form)."""
+    def joints(self) -> tuple[tuple[float, float, float, float], ...]:
+        """Per leg, (ax, ay, bx, by): the x, y of p_PlA_i and of p_HB_i as floats, the hot
+        path's form (both joint circles lie in their frame's z = 0 plane)."""
         return tuple(
-            tuple(float(c) for c in (*a, *b)) for a, b in zip(self.platform_joints, self.base_joints)
+            (float(a[0]), float(a[1]), float(b[0]), float(b[1]))
+            for a, b in zip(self.platform_joints, self.base_joints)
         )
 
     @property
@@ -152,7 +153,9 @@ def _platform_angles(half_angle: float) -> list[float]:
 
 
 def _circle_points(radius: float, angles: Sequence[float]) -> np.ndarray:
-    return np.array([(radius * math.cos(a), radius * math.sin(a), 0.0) for a in angles])
+    points = np.array([(radius * math.cos(a), radius * math.sin(a), 0.0) for a in angles])
+    points.setflags(write=False)  # Cached on a frozen geometry: not to be edited.
+    return points
 
 
 # ---------------------------------------------------------------------------------------
@@ -164,14 +167,14 @@ def pose_leg_lengths(joints, pose) -> list[float]:
 
     ``joints`` is `StewartGeometry.joints`; the quaternion is normalised here.
     """
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_rows(pose[0], pose[1], pose[2], pose[3])
+    r00, r01, _, r10, r11, _, r20, r21, _ = rotation_rows(pose[0], pose[1], pose[2], pose[3])
     px, py, pz = pose[4], pose[5], pose[6]
     sqrt = math.sqrt
     out = []
-    for ax, ay, az, bx, by, bz in joints:
-        sx = r00 * ax + r01 * ay + r02 * az + px - bx
-        sy = r10 * ax + r11 * ay + r12 * az + py - by
-        sz = r20 * ax + r21 * ay + r22 * az + pz - bz
+    for ax, ay, bx, by in joints:  # Joints at z = 0 in Pl and in H.
+        sx = r00 * ax + r01 * ay + px - bx
+        sy = r10 * ax + r11 * ay + py - by
+        sz = r20 * ax + r21 * ay + pz
         out.append(sqrt(sx * sx + sy * sy + sz * sz))
     return out
 
@@ -179,16 +182,16 @@ def pose_leg_lengths(joints, pose) -> list[float]:
 def pose_legs_and_jacobian(joints, pose) -> tuple[list[float], list[float]]:
     """The six leg lengths [m] and the Jacobian (row-major, 36 floats) at the pose 7-tuple
     of X_HPl: l̇ = J · V_HPl with V_HPl = [w; v] in H at the Pl origin."""
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_rows(pose[0], pose[1], pose[2], pose[3])
+    r00, r01, _, r10, r11, _, r20, r21, _ = rotation_rows(pose[0], pose[1], pose[2], pose[3])
     px, py, pz = pose[4], pose[5], pose[6]
     sqrt = math.sqrt
     lengths = []
     J = []
-    for ax, ay, az, bx, by, bz in joints:
-        rx = r00 * ax + r01 * ay + r02 * az
-        ry = r10 * ax + r11 * ay + r12 * az
-        rz = r20 * ax + r21 * ay + r22 * az
-        sx, sy, sz = rx + px - bx, ry + py - by, rz + pz - bz
+    for ax, ay, bx, by in joints:  # Joints at z = 0 in Pl and in H.
+        rx = r00 * ax + r01 * ay
+        ry = r10 * ax + r11 * ay
+        rz = r20 * ax + r21 * ay
+        sx, sy, sz = rx + px - bx, ry + py - by, rz + pz
         length = sqrt(sx * sx + sy * sy + sz * sz)
         k = 1.0 / length
         ux, uy, uz = sx * k, sy * k, sz * k
@@ -198,8 +201,8 @@ def pose_legs_and_jacobian(joints, pose) -> tuple[list[float], list[float]]:
 
 
 def jacobian_times(J, V) -> list[float]:
-    """J · V for a row-major 6×6 matrix (36 floats) and a 6-vector V: the legs' rates for a
-    twist with the Jacobian, the twist for the legs' rates with its inverse."""
+    """J · V for a row-major 6×6 Jacobian (36 floats) and a 6-vector V: the legs' rates
+    for the twist V."""
     v0, v1, v2, v3, v4, v5 = V
     return [
         J[i] * v0 + J[i + 1] * v1 + J[i + 2] * v2 + J[i + 3] * v3 + J[i + 4] * v4 + J[i + 5] * v5
@@ -250,17 +253,6 @@ def apply_twist(pose, delta) -> tuple[float, ...]:
     )  # fmt: skip
 
 
-def matrix_inverse6(J) -> list[float]:
-    """J⁻¹ (row-major, 36 floats) of a row-major 6×6 J; non-finite entries when singular."""
-    A = np.array(J, dtype=float).reshape(6, 6)
-    if _lapack_inv is not None:
-        return _lapack_inv(A).ravel().tolist()
-    try:  # pragma: no cover - only without the gufunc.
-        return np.linalg.inv(A).ravel().tolist()
-    except np.linalg.LinAlgError:  # pragma: no cover
-        return [math.nan] * 36
-
-
 class PoseSolution(NamedTuple):
     """Forward kinematics on the hot path's floats (see `forward_kinematics_pose`)."""
 
@@ -268,47 +260,33 @@ class PoseSolution(NamedTuple):
     iterations: int  # Newton steps taken (0: the warm start already fitted).
     converged: bool  # max |l(pose) − l_measured| ≤ tolerance.
     residual: float  # max |l(pose) − l_measured| [m] at the returned pose.
+    jacobian: list  # J at the returned pose (row-major, 36 floats): for the twist.
 
 
-def forward_kinematics_pose(
-    joints, lengths, pose, tolerance: float, max_iterations: int, warm_start=None
-) -> PoseSolution:
+def forward_kinematics_pose(joints, lengths, pose, tolerance: float, max_iterations: int) -> PoseSolution:
     """Forward kinematics: the pose whose leg lengths are ``lengths``, by Newton-Raphson on
     the Jacobian, warm-started from the pose 7-tuple ``pose``.
 
     Each step solves J Δ = l_measured − l(pose) and moves the pose by the twist Δ
     (`apply_twist`).  It stops when the largest leg-length residual is ≤ ``tolerance``
     [m] (converged) or after ``max_iterations`` steps, or when J is singular (not
-    converged; the last finite pose is returned).  ``warm_start``, when given, is
-    (l(pose), J⁻¹(pose) row-major) already known at the starting pose: the first step
-    then costs a matrix-vector product instead of the kinematics and a solve.
+    converged; the last finite pose is returned).  The Jacobian at the returned pose
+    comes with it, so that a caller gets the twist from the legs' rates with one solve.
     """
     iterations = 0
-    if warm_start is None:
-        fitted, J = pose_legs_and_jacobian(joints, pose)
-        J_inverse = None
-    else:
-        fitted, J_inverse = warm_start
-        J = None
     while True:
+        fitted, J = pose_legs_and_jacobian(joints, pose)
         e = [m - f for m, f in zip(lengths, fitted)]
         residual = max(abs(e[0]), abs(e[1]), abs(e[2]), abs(e[3]), abs(e[4]), abs(e[5]))
         if residual <= tolerance:
-            return PoseSolution(pose, iterations, True, residual)
+            return PoseSolution(pose, iterations, True, residual, J)
         if iterations >= max_iterations:
-            return PoseSolution(pose, iterations, False, residual)
-        if J_inverse is not None:
-            delta = jacobian_times(J_inverse, e)
-        else:
-            if J is None:
-                fitted, J = pose_legs_and_jacobian(joints, pose)
-            delta = solve6(J, e).tolist()
+            return PoseSolution(pose, iterations, False, residual, J)
+        delta = solve6(J, e).tolist()
         if not math.isfinite(sum(delta)):
-            return PoseSolution(pose, iterations, False, residual)
+            return PoseSolution(pose, iterations, False, residual, J)
         pose = apply_twist(pose, delta)
         iterations += 1
-        # Only the residual is needed to stop; J is computed when another step is.
-        fitted, J, J_inverse = pose_leg_lengths(joints, pose), None, None
 
 
 # ---------------------------------------------------------------------------------------
@@ -483,7 +461,17 @@ def check_path(
 
 
 # ---------------------------------------------------------------------------------------
-# The legs' servo.
+# The legs' servo and encoders.
+
+
+def encoder_reading(lengths, resolution: float) -> list[float]:
+    """What a leg encoder of step ``resolution`` [m] reads for the true ``lengths`` [m]: the
+    nearest multiple of the step (halves round up); ``resolution`` 0 = exact."""
+    if resolution > 0.0:
+        floor = math.floor
+        return [resolution * floor(x / resolution + 0.5) for x in lengths]
+    return list(lengths)
+
 
 
 def servo_discretization(natural_frequency: float, damping_ratio: float, period: float) -> tuple[float, ...]:

@@ -9,7 +9,7 @@ from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from docksim_drake import stewart as st
-from docksim_drake.vectors import pose_vector
+from docksim_drake.vectors import pose_vector, rigid_transform
 
 GEOMETRY = st.StewartGeometry()  # Base 0.60 m, platform 0.35 m, pairs ±20°, neutral height 0.80 m.
 STROKE = st.DEFAULT_STROKE  # ±0.15 m.
@@ -191,15 +191,10 @@ def test_warm_started_forward_kinematics_needs_at_most_three_iterations_on_a_smo
         pose = solution.pose
     assert max(iterations) <= 3
     assert len(iterations) == 9999
-    # And the warm start with (l, J⁻¹) at the start pose takes the same steps to the same pose.
-    X = RigidTransform(RollPitchYaw(1e-4, 0.0, -2e-4), [1e-5, 0.0, GEOMETRY.neutral_height + 1e-5])
-    lengths = st.pose_leg_lengths(joints, pose7(X))
-    start = pose7(GEOMETRY.home_pose)
-    fitted, J = st.pose_legs_and_jacobian(joints, start)
-    cold = st.forward_kinematics_pose(joints, lengths, start, 1e-12, 10)
-    warm = st.forward_kinematics_pose(joints, lengths, start, 1e-12, 10, (fitted, st.matrix_inverse6(J)))
-    assert warm.converged and warm.iterations == cold.iterations
-    np.testing.assert_allclose(warm.pose, cold.pose, atol=1e-14)
+    # The Jacobian comes at the returned pose (for the twist from the legs' rates).
+    np.testing.assert_allclose(
+        np.reshape(solution.jacobian, (6, 6)), st.jacobian(GEOMETRY, rigid_transform(np.array(pose))), atol=1e-15
+    )
 
 
 def test_forward_kinematics_reports_non_convergence():
@@ -211,12 +206,11 @@ def test_forward_kinematics_reports_non_convergence():
     assert not bad.converged and np.all(np.isfinite(bad.X_HPl.GetAsMatrix34()))
 
 
-def test_solvers_agree_with_numpy():
+def test_solve6_agrees_with_numpy():
     rng = np.random.default_rng(4)
     A = rng.normal(size=(6, 6))
     b = rng.normal(size=6)
     np.testing.assert_allclose(st.solve6(A.ravel().tolist(), b.tolist()), np.linalg.solve(A, b), rtol=1e-12)
-    np.testing.assert_allclose(st.matrix_inverse6(A.ravel().tolist()), np.linalg.inv(A).ravel(), rtol=1e-12)
     with warnings.catch_warnings():  # numpy may warn of the invalid value.
         warnings.simplefilter("ignore", RuntimeWarning)
         assert not np.all(np.isfinite(st.solve6(np.zeros(36), b)))  # Singular: non-finite, no exception.
@@ -246,7 +240,9 @@ def test_check_path_accepts_a_path_inside_and_refuses_one_that_leaves():
     rising = [RigidTransform([0.0, 0.0, GEOMETRY.neutral_height + 0.2 * t]) for t in times]
     check = st.check_path(GEOMETRY, rising, STROKE, times=times)
     assert not check.ok and check.min_stroke_margin < 0.0 and check.worst_sample == 100
-    first = next(k for k, X in enumerate(rising) if not st.within_stroke(GEOMETRY, st.inverse_kinematics(GEOMETRY, X)[1], STROKE))
+    first = next(
+        k for k, X in enumerate(rising) if not st.within_stroke(GEOMETRY, st.inverse_kinematics(GEOMETRY, X)[1], STROKE)
+    )
     assert f"sample {first} (t = {times[first]:.6g} s)" in check.message and "outside its stroke" in check.message
     with pytest.raises(st.WorkspaceError, match="outside its stroke"):
         check.raise_if_outside()
@@ -299,3 +295,15 @@ def test_servo_discretization_rejects_bad_values():
         st.servo_discretization(100.0, -0.1, 1e-4)
     with pytest.raises(ValueError, match="period"):
         st.servo_discretization(100.0, 0.7, 0.0)
+
+
+def test_encoder_reading_is_the_nearest_step():
+    resolution = 1e-6
+    rng = np.random.default_rng(5)
+    lengths = 0.85 + rng.uniform(-0.1, 0.1, 1000)
+    read = np.array(st.encoder_reading(lengths, resolution))
+    steps = read / resolution
+    np.testing.assert_allclose(steps, np.round(steps), rtol=0, atol=1e-6)  # Whole steps.
+    assert np.all(np.abs(read - lengths) <= resolution / 2 * (1 + 1e-9))
+    assert st.encoder_reading([1.25, -1.25], 0.5) == [1.5, -1.0]  # Halves round up.
+    assert st.encoder_reading(list(lengths), 0.0) == list(lengths)  # 0 = exact.

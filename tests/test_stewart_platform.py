@@ -12,13 +12,12 @@ from pydrake.systems.analysis import Simulator
 
 from docksim_drake import stewart as st
 from docksim_drake.systems.stewart_platform import (
-    STATE,
     StewartLimitFlags,
     StewartParameters,
     StewartParametersVector,
     StewartPlatform,
 )
-from docksim_drake.vectors import PoseVector, pose_vector, rigid_transform
+from docksim_drake.vectors import pose_vector, rigid_transform
 
 GEOMETRY = st.StewartGeometry()
 PERIOD = 1e-4
@@ -53,8 +52,14 @@ def step(system, context, n=1):
         context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
 
 
-def state(system, context) -> np.ndarray:
-    return context.get_discrete_state(system.discrete_state_index()).get_value().copy()
+def state(system, context, group) -> np.ndarray:
+    index = getattr(system.state_groups, group)
+    return context.get_discrete_state(index).get_value().copy()
+
+
+def legs(system, context) -> tuple[np.ndarray, np.ndarray]:
+    """The servo state: true leg lengths (before the encoders) and rates."""
+    return state(system, context, "true_leg_lengths"), state(system, context, "leg_velocities")
 
 
 def out(system, context, name) -> np.ndarray:
@@ -140,11 +145,11 @@ def test_servo_step_response_is_the_analytic_second_order_response(f_n, zeta):
     np.testing.assert_allclose(out(system, context, "leg_length_commands"), l_cmd, rtol=1e-15)
     delta = l_cmd - l0
     n = 600
-    lengths, rates = [state(system, context)[STATE.leg_lengths]], [state(system, context)[STATE.leg_velocities]]
+    lengths, rates = [legs(system, context)[0]], [legs(system, context)[1]]
     for _ in range(n):
         step(system, context)
-        lengths.append(state(system, context)[STATE.leg_lengths])
-        rates.append(state(system, context)[STATE.leg_velocities])
+        lengths.append(legs(system, context)[0])
+        rates.append(legs(system, context)[1])
     lengths, rates = np.array(lengths), np.array(rates)
     w = 2 * math.pi * f_n
     t = PERIOD * np.arange(n + 1)
@@ -167,19 +172,20 @@ def test_simulator_steps_match_single_updates():
     system, context = make()
     command(system, context, step_command())
     step(system, context, 50)
-    expected = state(system, context)
+    expected = np.concatenate([state(system, context, name) for name in system.state_groups._fields])
     simulator = Simulator(system)
     sim_context = simulator.get_mutable_context()
     command(system, sim_context, step_command())
     simulator.AdvanceTo(50 * PERIOD)  # Updates at t = 0, T, ..., 49 T.
-    np.testing.assert_array_equal(state(system, sim_context), expected)
+    got = np.concatenate([state(system, sim_context, name) for name in system.state_groups._fields])
+    np.testing.assert_array_equal(got, expected)
 
 
 def test_changed_parameters_take_effect_without_a_rebuild():
     system, context = make()
     command(system, context, step_command())
     step(system, context, 20)
-    slow = state(system, context)[STATE.leg_lengths]
+    slow = legs(system, context)[0]
     fast_parameters = StewartParameters(servo_frequency=300.0, encoder_resolution=0.0,
                                         velocity_limit=math.inf, acceleration_limit=math.inf)  # fmt: skip
     context = system.CreateDefaultContext()
@@ -187,7 +193,7 @@ def test_changed_parameters_take_effect_without_a_rebuild():
     assert system.GetPlatformParameters(context) == fast_parameters
     command(system, context, step_command())
     step(system, context, 20)
-    fast = state(system, context)[STATE.leg_lengths]
+    fast = legs(system, context)[0]
     delta = st.inverse_kinematics(GEOMETRY, step_command())[1] - GEOMETRY.neutral_leg_length
     y_fast, _ = analytic_step(20 * PERIOD, 0.7, 2 * math.pi * 300.0)
     y_slow, _ = analytic_step(20 * PERIOD, 0.7, 2 * math.pi * 100.0)
@@ -215,9 +221,8 @@ def run_legs(system, context, n):
     lengths, rates, flags = [], [], []
     for _ in range(n):
         step(system, context)
-        x = state(system, context)
-        lengths.append(x[STATE.leg_lengths])
-        rates.append(x[STATE.leg_velocities])
+        lengths.append(legs(system, context)[0])
+        rates.append(legs(system, context)[1])
         flags.append(out(system, context, "limit_flags"))
     return np.array(lengths), np.array(rates), np.array(flags)
 
@@ -285,7 +290,7 @@ def test_encoder_quantisation_is_exact_and_feeds_the_forward_kinematics():
     system, context = make(parameters=StewartParameters(encoder_resolution=resolution, fk_tolerance=1e-12))
     command(system, context, step_command(dz=3.3e-3))
     step(system, context, 37)
-    true_lengths = state(system, context)[STATE.leg_lengths]
+    true_lengths = legs(system, context)[0]
     read = out(system, context, "leg_lengths")
     np.testing.assert_array_equal(read, resolution * np.floor(true_lengths / resolution + 0.5))
     assert np.all(np.abs(read - true_lengths) <= resolution / 2)
@@ -322,7 +327,8 @@ def test_forward_kinematics_along_a_smooth_commanded_path(resolution):
         velocities.append(out(system, context, "platform_velocity"))
     assert 1 <= max(iterations) <= 3
     # Servo lag, for the record: a ramp lags by 2ζ v/ω_n (≈ 0.22 mm at 0.1 m/s, 100 Hz, 0.7).
-    lag = np.linalg.norm(X_LH.inverse().multiply(rigid_transform(poses[-1]).translation()) - X(999 * PERIOD).translation())
+    p_HPl = X_LH.inverse().multiply(rigid_transform(poses[-1]).translation())
+    lag = np.linalg.norm(p_HPl - X(999 * PERIOD).translation())
     assert lag == pytest.approx(2 * 0.7 * 0.1 / (2 * math.pi * 100.0), rel=0.1)
     if resolution > 0.0:
         return  # The encoders' 1 µm steps make a 0.2 ms finite difference meaningless.
@@ -338,7 +344,7 @@ def test_forward_kinematics_along_a_smooth_commanded_path(resolution):
         np.testing.assert_allclose(velocities[k][:3], w_fd, atol=1e-4)
     # Exactly: V_LPl = R_LH J⁻¹ l̇ at the achieved pose.
     X_HPl = X_LH.inverse() @ rigid_transform(out(system, context, "platform_pose"))
-    V_HPl = np.linalg.solve(st.jacobian(GEOMETRY, X_HPl), state(system, context)[STATE.leg_velocities])
+    V_HPl = np.linalg.solve(st.jacobian(GEOMETRY, X_HPl), legs(system, context)[1])
     np.testing.assert_allclose(out(system, context, "platform_velocity"), lab_velocity(V_HPl), atol=1e-12)
 
 
@@ -347,9 +353,9 @@ def test_set_initial_state_starts_with_no_transient():
     X0 = RigidTransform(RollPitchYaw(0.05, -0.03, 0.1), [0.04, -0.02, 0.83])
     V0 = np.array([0.02, -0.03, 0.05, 0.1, -0.05, 0.02])  # [w; v] in H.
     system.SetInitialState(context, X_LH @ X0, lab_velocity(V0))
-    x = state(system, context)
-    np.testing.assert_allclose(x[STATE.leg_lengths], st.inverse_kinematics(GEOMETRY, X0)[1], rtol=1e-15)
-    np.testing.assert_allclose(x[STATE.leg_velocities], st.jacobian(GEOMETRY, X0) @ V0, atol=1e-15)
+    lengths, rates = legs(system, context)
+    np.testing.assert_allclose(lengths, st.inverse_kinematics(GEOMETRY, X0)[1], rtol=1e-15)
+    np.testing.assert_allclose(rates, st.jacobian(GEOMETRY, X0) @ V0, atol=1e-15)
     np.testing.assert_allclose(out(system, context, "platform_pose"), lab_pose(X0), atol=1e-15)
     np.testing.assert_allclose(out(system, context, "platform_velocity"), lab_velocity(V0), atol=1e-14)
     assert np.all(out(system, context, "limit_flags") == 0.0)
@@ -358,7 +364,7 @@ def test_set_initial_state_starts_with_no_transient():
     command(system, context, X0)
     before = out(system, context, "platform_pose")
     step(system, context, 100)
-    np.testing.assert_allclose(state(system, context)[STATE.leg_lengths], st.inverse_kinematics(GEOMETRY, X0)[1],
+    np.testing.assert_allclose(legs(system, context)[0], st.inverse_kinematics(GEOMETRY, X0)[1],
                                atol=1e-15)  # fmt: skip
     np.testing.assert_allclose(out(system, context, "platform_pose"), before, atol=1e-12)
     np.testing.assert_allclose(out(system, context, "platform_velocity"), 0.0, atol=1e-12)
@@ -377,7 +383,7 @@ def test_a_fresh_context_has_no_memory_of_a_run():
     step(system, context, 30)
     fresh = system.CreateDefaultContext()
     np.testing.assert_allclose(out(system, fresh, "platform_pose"), lab_pose(GEOMETRY.home_pose), atol=1e-15)
-    np.testing.assert_array_equal(state(system, fresh)[STATE.leg_velocities], np.zeros(6))
+    np.testing.assert_array_equal(legs(system, fresh)[1], np.zeros(6))
 
 
 # -- Ideal mode ---------------------------------------------------------------------------------
@@ -399,11 +405,10 @@ def test_ideal_mode_reproduces_the_command_with_no_lag():
             out(system, context, "leg_velocities"), st.jacobian(GEOMETRY, X_HPl) @ V_HPl, atol=1e-15
         )
         assert out(system, context, "fk_iterations")[0] == 0.0
-    # The state follows the command too (so a later non-ideal reading would start there).
+    # The only state is the legs' rates, for the acceleration flag.
     step(system, context)
-    np.testing.assert_allclose(state(system, context)[STATE.leg_lengths], lengths, rtol=1e-15)
-    np.testing.assert_allclose(PoseVector(state(system, context)[STATE.pose_HPl])[:],
-                               pose_vector(X_HPl), atol=1e-15)  # fmt: skip
+    np.testing.assert_array_equal(state(system, context, "leg_velocities"), out(system, context, "leg_velocities"))
+    assert system.state_groups.platform_pose is None and context.num_discrete_state_groups() == 2
 
 
 def test_ideal_mode_still_flags_the_limits():
@@ -420,4 +425,3 @@ def test_ideal_mode_still_flags_the_limits():
     assert list(out(system, context, "limit_flags")) == [0.0, 1.0, 1.0, 0.0]
     step(system, context)  # Now the legs already move at that rate: no acceleration.
     assert list(out(system, context, "limit_flags")) == [0.0, 1.0, 0.0, 0.0]
-    assert list(state(system, context)[STATE.limit_flags]) == [0.0, 1.0, 1.0, 0.0]  # The last update's.

@@ -11,17 +11,24 @@ from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
-from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex, ValueProducer
+from pydrake.systems.framework import (
+    BasicVector,
+    DiscreteStateIndex,
+    LeafSystem,
+    NumericParameterIndex,
+    ValueProducer,
+)
 
 from docksim_drake.stewart import (
     DEFAULT_STROKE,
     StewartGeometry,
+    encoder_reading,
     forward_kinematics_pose,
     jacobian_times,
-    matrix_inverse6,
     pose_leg_lengths,
     pose_legs_and_jacobian,
     servo_discretization,
+    solve6,
 )
 from docksim_drake.vectors import POSE_SIZE, VELOCITY_SIZE, pose_vector, rotation_rows
 
@@ -80,7 +87,8 @@ class StewartParameters:
             raise ValueError(f"StewartParameters.damping_ratio must be non-negative, got {self.damping_ratio!r}")
         if not (math.isfinite(self.encoder_resolution) and self.encoder_resolution >= 0.0):
             raise ValueError(
-                f"StewartParameters.encoder_resolution must be non-negative (0 = exact), got {self.encoder_resolution!r}"
+                "StewartParameters.encoder_resolution must be non-negative (0 = exact), "
+                f"got {self.encoder_resolution!r}"
             )
         if not (self.fk_max_iterations >= 1 and float(self.fk_max_iterations).is_integer()):
             raise ValueError(
@@ -99,18 +107,19 @@ class StewartParameters:
         return cls(**kwargs)
 
 
-class StewartStateIndex(NamedTuple):
-    """Layout of the discrete state vector (SI units)."""
+class StewartStateGroups(NamedTuple):
+    """The discrete state groups (their DiscreteStateIndex; SI units).  The last six are
+    also the outputs of the same name in the non-ideal mode.  The ideal mode keeps only
+    ``leg_velocities`` (for its acceleration flag) and ``fk_iterations`` (always 0); its
+    other fields are None."""
 
-    leg_lengths: slice = slice(0, 6)  # True leg lengths [m] (before the encoders).
-    leg_velocities: slice = slice(6, 12)  # Leg rates [m/s].
-    pose_HPl: slice = slice(12, 19)  # Achieved X_HPl, PoseVector layout (the FK warm start).
-    fk_iterations: int = 19  # Newton steps of the last forward kinematics.
-    limit_flags: slice = slice(20, 24)  # StewartLimitFlags of the last update.
-
-
-STATE = StewartStateIndex()
-STATE_SIZE = 24
+    true_leg_lengths: DiscreteStateIndex  # (6) the legs' lengths [m], before the encoders.
+    leg_velocities: DiscreteStateIndex  # (6) the legs' rates [m/s].
+    leg_lengths: DiscreteStateIndex  # (6) what the encoders read [m].
+    platform_pose: DiscreteStateIndex  # (7) achieved X_LPl (PoseVector); the FK warm start.
+    platform_velocity: DiscreteStateIndex  # (6) achieved V_LPl (SpatialVelocityVector).
+    fk_iterations: DiscreteStateIndex  # (1) Newton steps of the last forward kinematics.
+    limit_flags: DiscreteStateIndex  # (4) StewartLimitFlags of the last update.
 
 
 class StewartPlatform(LeafSystem):
@@ -153,21 +162,25 @@ class StewartPlatform(LeafSystem):
     lengths to multiples of ``encoder_resolution`` (round to nearest); forward kinematics
     of those, warm-started from the last achieved pose, gives the achieved pose, and the
     achieved twist is J⁻¹ at that pose times the leg rates.  All of it is discrete state
-    (`STATE` layout), so the outputs depend on the state only: no direct feedthrough
-    except ``leg_length_commands``, and the hexapod breaks algebraic loops.  The velocity
-    command is not used by the servo (`SetInitialState` starts the legs at its rates).
-    If the forward kinematics does not converge (or meets a singular Jacobian) the
-    ``fk_not_converged`` flag is set and the last finite iterate is kept.
+    (`StewartStateGroups`), and the outputs but ``leg_length_commands`` are state output
+    ports (no Python per evaluation, no direct feedthrough): the hexapod breaks algebraic
+    loops, and its outputs at a time are those of the last update (one period behind
+    the command, as a sampled rig is).  The servo does not use the velocity command (the
+    ideal mode does; `SetInitialState` takes the initial twist as an argument).  If the
+    forward kinematics does not converge (or meets a singular Jacobian) the
+    ``fk_not_converged`` flag is set and the last finite iterate (and the last finite
+    twist) is kept.
 
     Ideal (``ideal=True``): the legs follow the command exactly with no lag, as direct
     feedthrough: ``platform_pose`` and ``platform_velocity`` are the commands,
-    ``leg_lengths`` their inverse kinematics, ``leg_velocities`` J · V.  The flags are
-    still computed, from the command: stroke (a leg outside it), velocity (|l̇| above the
-    limit) and acceleration (the change of l̇ since the last update, over the period).
+    ``leg_lengths`` their inverse kinematics (no encoders), ``leg_velocities`` J · V.  The
+    flags are still computed, from the command: stroke (a leg outside it), velocity
+    (|l̇| above the limit) and acceleration (the change of l̇ since the last update, over
+    the period); the only state is the legs' rates of the last update.
 
     Numeric parameters (`StewartParameters`, `StewartParametersVector` layout) are read
     from the Context: `SetPlatformParameters` writes them.  `SetInitialState` puts the
-    legs at rest on a given pose and twist, so that a run starts with no servo transient.
+    legs on a given pose and twist, so that a run starts with no servo transient.
     """
 
     def __init__(
@@ -199,12 +212,27 @@ class StewartPlatform(LeafSystem):
         self._pose_input = self.DeclareVectorInputPort("platform_pose_command", POSE_SIZE)
         self._velocity_input = self.DeclareVectorInputPort("platform_velocity_command", VELOCITY_SIZE)
         self._parameter_index = self.DeclareNumericParameter(BasicVector(parameters.to_vector()))
-        home = pose_vector(geometry.home_pose).tolist()
-        default_state = [self._l0] * 6 + [0.0] * 6 + home + [0.0] + [0.0] * LIMIT_FLAGS_SIZE
-        self._state_index = self.DeclareDiscreteState(np.array(default_state))
+        # Default: at home, at rest.
+        l0 = [self._l0] * 6
+        defaults = StewartStateGroups(
+            true_leg_lengths=l0,
+            leg_velocities=[0.0] * 6,
+            leg_lengths=encoder_reading(l0, parameters.encoder_resolution),
+            platform_pose=self._pose_in_L(pose_vector(geometry.home_pose).tolist()),
+            platform_velocity=[0.0] * 6,
+            fk_iterations=[0.0],
+            limit_flags=[0.0] * LIMIT_FLAGS_SIZE,
+        )
+        kept = StewartStateGroups._fields if not ideal else ("leg_velocities", "fk_iterations")
+        self._groups = StewartStateGroups(
+            *(
+                self.DeclareDiscreteState(np.array(value, dtype=float)) if name in kept else None
+                for name, value in zip(StewartStateGroups._fields, defaults)
+            )
+        )
+        g = self._groups
 
         parameter_ticket = self.numeric_parameter_ticket(NumericParameterIndex(self._parameter_index))
-        state_ticket = self.discrete_state_ticket(self._state_index)
         pose_ticket = self._pose_input.ticket()
         velocity_ticket = self._velocity_input.ticket()
         self._servo_cache = self.DeclareCacheEntry(
@@ -213,46 +241,44 @@ class StewartPlatform(LeafSystem):
             ValueProducer(allocate=lambda: AbstractValue.Make((0.0,) * 13), calc=self._calc_servo),
             prerequisites_of_calc={parameter_ticket},
         )
-        self._achieved_cache = self.DeclareCacheEntry(
-            "kinematics at the achieved pose (leg lengths, J⁻¹ row-major, V_HPl)",
-            ValueProducer(allocate=lambda: AbstractValue.Make((None, None, None)), calc=self._calc_achieved),
-            prerequisites_of_calc={state_ticket},
-        )
         self._command_cache = self.DeclareCacheEntry(
             "command kinematics (pose_HPl, leg lengths, Jacobian or None)",
             ValueProducer(allocate=lambda: AbstractValue.Make((None, None, None)), calc=self._calc_command),
             prerequisites_of_calc={pose_ticket},
         )
+        commands = {self._command_cache.ticket()}
 
         def vector_output(name, size, calc, prerequisites):
             return self.DeclareVectorOutputPort(name, size, calc, prerequisites_of_calc=prerequisites)
 
-        commands = {self._command_cache.ticket()}
         if self._ideal:
-            pose_calc, pose_prerequisites = self._calc_pose_ideal, {pose_ticket}
-            velocity_calc, velocity_prerequisites = self._calc_velocity_ideal, {velocity_ticket}
-            lengths_calc, lengths_prerequisites = self._calc_leg_commands, commands
-            rates_calc, rates_prerequisites = self._calc_rates_ideal, commands | {velocity_ticket}
-            flags_calc = self._calc_flags_ideal
-            flags_prerequisites = commands | {velocity_ticket, self._servo_cache.ticket(), state_ticket}
-            update = self._follow_update
+            self._pose_output = vector_output("platform_pose", POSE_SIZE, self._calc_pose_ideal, {pose_ticket})
+            self._velocity_output = vector_output(
+                "platform_velocity", VELOCITY_SIZE, self._calc_velocity_ideal, {velocity_ticket}
+            )
+            self._lengths_output = vector_output("leg_lengths", 6, self._calc_leg_commands, commands)
+            self._rates_output = vector_output(
+                "leg_velocities", 6, self._calc_rates_ideal, commands | {velocity_ticket}
+            )
         else:
-            pose_calc, pose_prerequisites = self._calc_pose, {state_ticket}
-            velocity_calc, velocity_prerequisites = self._calc_velocity, {self._achieved_cache.ticket()}
-            lengths_calc, lengths_prerequisites = self._calc_encoder_lengths, {state_ticket, parameter_ticket}
-            rates_calc, rates_prerequisites = self._calc_rates, {state_ticket}
-            flags_calc, flags_prerequisites = self._calc_flags, {state_ticket}
-            update = self._servo_update
-        self._pose_output = vector_output("platform_pose", POSE_SIZE, pose_calc, pose_prerequisites)
-        self._velocity_output = vector_output(
-            "platform_velocity", VELOCITY_SIZE, velocity_calc, velocity_prerequisites
-        )
-        self._lengths_output = vector_output("leg_lengths", 6, lengths_calc, lengths_prerequisites)
-        self._rates_output = vector_output("leg_velocities", 6, rates_calc, rates_prerequisites)
+            self._pose_output = self.DeclareStateOutputPort("platform_pose", g.platform_pose)
+            self._velocity_output = self.DeclareStateOutputPort("platform_velocity", g.platform_velocity)
+            self._lengths_output = self.DeclareStateOutputPort("leg_lengths", g.leg_lengths)
+            self._rates_output = self.DeclareStateOutputPort("leg_velocities", g.leg_velocities)
         self._leg_commands_output = vector_output("leg_length_commands", 6, self._calc_leg_commands, commands)
-        self._iterations_output = vector_output("fk_iterations", 1, self._calc_iterations, {state_ticket})
-        self._flags_output = vector_output("limit_flags", LIMIT_FLAGS_SIZE, flags_calc, flags_prerequisites)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, update)
+        self._iterations_output = self.DeclareStateOutputPort("fk_iterations", g.fk_iterations)
+        if self._ideal:
+            self._flags_output = vector_output(
+                "limit_flags",
+                LIMIT_FLAGS_SIZE,
+                self._calc_flags_ideal,
+                commands
+                | {velocity_ticket, self._servo_cache.ticket(), self.discrete_state_ticket(g.leg_velocities)},
+            )
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._follow_update)
+        else:
+            self._flags_output = self.DeclareStateOutputPort("limit_flags", g.limit_flags)
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._servo_update)
 
     # -- Accessors ------------------------------------------------------------------
 
@@ -271,6 +297,11 @@ class StewartPlatform(LeafSystem):
     @property
     def X_LH(self) -> RigidTransform:
         return RigidTransform(self._X_LH)
+
+    @property
+    def state_groups(self) -> StewartStateGroups:
+        """The DiscreteStateIndex of each state group."""
+        return self._groups
 
     def get_platform_pose_command_input_port(self):
         return self._pose_input
@@ -299,10 +330,6 @@ class StewartPlatform(LeafSystem):
     def get_limit_flags_output_port(self):
         return self._flags_output
 
-    def discrete_state_index(self):
-        """The index of the discrete state group (laid out as `STATE`)."""
-        return self._state_index
-
     def SetPlatformParameters(self, context, parameters: StewartParameters) -> None:
         """Writes the numeric parameters into ``context`` (validated by StewartParameters)."""
         context.get_mutable_numeric_parameter(self._parameter_index).SetFromVector(parameters.to_vector())
@@ -315,18 +342,19 @@ class StewartPlatform(LeafSystem):
         """Puts the hexapod at ``X_LPl0`` moving with ``V_LPl0`` (a SpatialVelocity or a
         6-vector [w; v] in L at the Pl origin; default at rest): legs at the inverse
         kinematics, rates J · V, the achieved pose and twist equal to the given ones, so a
-        run starts with no servo transient.  The stroke and velocity flags are set if the
-        pose or the twist is already beyond them (the caller decides whether to refuse)."""
+        run starts with no servo transient (set the parameters first: the encoders'
+        reading uses them).  The stroke and velocity flags are set if the pose or the
+        twist is already beyond them (the caller decides whether to refuse)."""
         if V_LPl0 is None:
             V_L = [0.0] * 6
         elif isinstance(V_LPl0, SpatialVelocity):
             V_L = V_LPl0.get_coeffs().tolist()
         else:
             V_L = [float(v) for v in V_LPl0]
-        pose_HPl = self._pose_in_H(pose_vector(X_LPl0).tolist())
-        lengths, J = pose_legs_and_jacobian(self._joints, pose_HPl)
+        pose_L = pose_vector(X_LPl0).tolist()
+        lengths, J = pose_legs_and_jacobian(self._joints, self._pose_in_H(pose_L))
         rates = jacobian_times(J, self._rotate6(self._R_HL, V_L))
-        p = StewartParametersVector(context.get_numeric_parameter(self._parameter_index).get_value())
+        p = self.GetPlatformParameters(context)
         lo, hi = self._l0 - p.stroke, self._l0 + p.stroke
         flags = [
             float(any(not lo <= x <= hi for x in lengths)),
@@ -334,8 +362,18 @@ class StewartPlatform(LeafSystem):
             0.0,
             0.0,
         ]
-        state = lengths + rates + list(pose_HPl) + [0.0] + flags
-        context.SetDiscreteState(self._state_index, np.array(state))
+        g = self._groups
+        for index, value in (
+            (g.true_leg_lengths, lengths),
+            (g.leg_velocities, rates),
+            (g.leg_lengths, encoder_reading(lengths, p.encoder_resolution)),
+            (g.platform_pose, pose_L),
+            (g.platform_velocity, V_L),
+            (g.fk_iterations, [0.0]),
+            (g.limit_flags, flags),
+        ):
+            if index is not None:
+                context.SetDiscreteState(index, np.array(value))
 
     # -- Frame changes on floats ----------------------------------------------------
 
@@ -361,7 +399,7 @@ class StewartPlatform(LeafSystem):
         )  # fmt: skip
 
     def _pose_in_L(self, pose_H) -> list:
-        """X_LPl = X_LH · X_HPl for a pose 7-list of X_HPl."""
+        """X_LPl = X_LH · X_HPl for a pose 7-list of X_HPl (qw ≥ 0)."""
         aw, ax, ay, az = self._q_LH
         bw, bx, by, bz, px, py, pz = pose_H
         w = aw * bw - ax * bx - ay * by - az * bz
@@ -409,12 +447,6 @@ class StewartPlatform(LeafSystem):
             )
         )
 
-    def _calc_achieved(self, context, value):
-        x = self._state(context).tolist()
-        lengths, J = pose_legs_and_jacobian(self._joints, x[STATE.pose_HPl])
-        J_inverse = matrix_inverse6(J)
-        value.set_value((lengths, J_inverse, jacobian_times(J_inverse, x[STATE.leg_velocities])))
-
     def _calc_command(self, context, value):
         pose_HPl = self._pose_in_H(self._pose_input.Eval(context).tolist())
         if self._ideal:
@@ -426,18 +458,20 @@ class StewartPlatform(LeafSystem):
     # -- Discrete updates ---------------------------------------------------------------
 
     def _servo_update(self, context, discrete_state):
-        # Hot path (10 000 per simulated second): plain floats, one state write.
+        # Hot path (10 000 per simulated second): plain floats; discrete_state comes
+        # pre-initialised with the current state.
         a00, a01, a10, a11, b0, b1, v_max, dv_max, lo, hi, resolution, tolerance, max_iterations = (
             self._servo_cache.Eval(context)
         )
-        x = discrete_state.value(self._state_index).tolist()  # Pre-initialised to the state.
+        g = self._groups
+        lengths_now = discrete_state.value(g.true_leg_lengths).tolist()
+        rates_now = discrete_state.value(g.leg_velocities).tolist()
         commands = self._command_cache.Eval(context)[1]
         half_T = 0.5 * self._period
         stroke_hit = velocity_hit = acceleration_hit = False
         lengths = []
         rates = []
-        for i in range(6):
-            l, v, c = x[i], x[6 + i], commands[i]
+        for l, v, c in zip(lengths_now, rates_now, commands):
             l_next = a00 * l + a01 * v + b0 * c
             v_next = a10 * l + a11 * v + b1 * c
             limited = False
@@ -457,64 +491,32 @@ class StewartPlatform(LeafSystem):
                 l_next, v_next, stroke_hit = lo, 0.0, True
             lengths.append(l_next)
             rates.append(v_next)
-        if resolution > 0.0:
-            floor = math.floor
-            measured = [resolution * floor(l / resolution + 0.5) for l in lengths]
-        else:
-            measured = lengths
-        # Warm start: the last achieved pose, with its legs and J⁻¹ (cached, and usually
-        # already evaluated this step for the platform_velocity output).
-        fitted, J_inverse, _ = self._achieved_cache.Eval(context)
+        read = encoder_reading(lengths, resolution)
+        # Warm start: the last achieved pose.
         solution = forward_kinematics_pose(
-            self._joints, measured, x[STATE.pose_HPl], tolerance, max_iterations, (fitted, J_inverse)
+            self._joints, read, self._pose_in_H(discrete_state.value(g.platform_pose).tolist()),
+            tolerance, max_iterations,
+        )  # fmt: skip
+        V_HPl = solve6(solution.jacobian, rates).tolist()
+        set_value = discrete_state.set_value
+        if math.isfinite(sum(V_HPl)):
+            set_value(g.platform_velocity, np.array(self._rotate6(self._R_LH, V_HPl)))
+        set_value(g.true_leg_lengths, np.array(lengths))
+        set_value(g.leg_velocities, np.array(rates))
+        set_value(g.leg_lengths, np.array(read))
+        set_value(g.platform_pose, np.array(self._pose_in_L(solution.pose)))
+        set_value(g.fk_iterations, np.array((float(solution.iterations),)))
+        set_value(
+            g.limit_flags,
+            np.array((float(stroke_hit), float(velocity_hit), float(acceleration_hit), float(not solution.converged))),
         )
-        state = lengths + rates
-        state += solution.pose
-        state += (
-            float(solution.iterations),
-            float(stroke_hit),
-            float(velocity_hit),
-            float(acceleration_hit),
-            float(not solution.converged),
-        )
-        discrete_state.set_value(self._state_index, np.array(state))
 
     def _follow_update(self, context, discrete_state):
-        pose_HPl, lengths, _ = self._command_cache.Eval(context)
-        rates = self._rates_output.Eval(context).tolist()
-        previous = discrete_state.value(self._state_index)[STATE.leg_velocities].tolist()
-        flags = self._ideal_flags(self._servo_cache.Eval(context), lengths, rates, previous)
-        state = lengths + rates + list(pose_HPl) + [0.0] + flags
-        discrete_state.set_value(self._state_index, np.array(state))
+        # The legs are the command; only their rates are remembered, for the next
+        # update's acceleration flag.
+        discrete_state.set_value(self._groups.leg_velocities, self._rates_output.Eval(context))
 
-    # -- Outputs, non-ideal (from the state) --------------------------------------------
-
-    def _state(self, context) -> np.ndarray:
-        return context.get_discrete_state(self._state_index).get_value()
-
-    def _calc_pose(self, context, output):
-        output.SetFromVector(self._pose_in_L(self._state(context)[STATE.pose_HPl].tolist()))
-
-    def _calc_velocity(self, context, output):
-        output.SetFromVector(self._rotate6(self._R_LH, self._achieved_cache.Eval(context)[2]))
-
-    def _calc_encoder_lengths(self, context, output):
-        lengths = self._state(context)[STATE.leg_lengths]
-        resolution = context.get_numeric_parameter(self._parameter_index).get_value()[5]
-        if resolution > 0.0:
-            lengths = resolution * np.floor(lengths / resolution + 0.5)
-        output.SetFromVector(lengths)
-
-    def _calc_rates(self, context, output):
-        output.SetFromVector(self._state(context)[STATE.leg_velocities])
-
-    def _calc_iterations(self, context, output):
-        output.SetAtIndex(0, self._state(context)[STATE.fk_iterations])
-
-    def _calc_flags(self, context, output):
-        output.SetFromVector(self._state(context)[STATE.limit_flags])
-
-    # -- Outputs, both modes and ideal (direct feedthrough of the command) ----------------
+    # -- Outputs: the command's legs, and the ideal mode's direct feedthrough -------------
 
     def _calc_leg_commands(self, context, output):
         output.SetFromVector(self._command_cache.Eval(context)[1])
@@ -533,7 +535,7 @@ class StewartPlatform(LeafSystem):
     def _calc_flags_ideal(self, context, output):
         _, lengths, _ = self._command_cache.Eval(context)
         rates = self._rates_output.Eval(context).tolist()
-        previous = self._state(context)[STATE.leg_velocities].tolist()
+        previous = context.get_discrete_state(self._groups.leg_velocities).get_value().tolist()
         output.SetFromVector(self._ideal_flags(self._servo_cache.Eval(context), lengths, rates, previous))
 
     @staticmethod
