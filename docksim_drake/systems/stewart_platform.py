@@ -1,0 +1,551 @@
+"""StewartPlatform: the HIL rig's hexapod, from the commanded platform pose to the achieved one."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import astuple, dataclass, fields
+from typing import NamedTuple
+
+import numpy as np
+from pydrake.common.containers import namedview
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.systems.framework import (
+    BasicVector,
+    DiscreteStateIndex,
+    LeafSystem,
+    NumericParameterIndex,
+    ValueProducer,
+)
+
+from docksim_drake.stewart import (
+    DEFAULT_STROKE,
+    StewartGeometry,
+    encoder_reading,
+    forward_kinematics_pose,
+    jacobian_times,
+    pose_leg_lengths,
+    pose_legs_and_jacobian,
+    servo_discretization,
+    solve6,
+)
+from docksim_drake.vectors import POSE_SIZE, VELOCITY_SIZE, pose_vector, rotation_rows
+
+# The numeric parameters, in the order of the Context's parameter vector.
+StewartParametersVector = namedview(
+    "StewartParametersVector",
+    (
+        "servo_frequency",
+        "damping_ratio",
+        "velocity_limit",
+        "acceleration_limit",
+        "stroke",
+        "encoder_resolution",
+        "fk_tolerance",
+        "fk_max_iterations",
+    ),
+)
+
+# The `limit_flags` output: 1.0 when the limit was active at the last update.
+StewartLimitFlags = namedview("StewartLimitFlags", ("stroke", "velocity", "acceleration", "fk_not_converged"))
+LIMIT_FLAGS_SIZE = 4
+
+
+@dataclass(frozen=True)
+class StewartParameters:
+    """The hexapod's numeric parameters (a sweep changes them in the Context, no rebuild).
+
+    The thesis gives no servo figures; the defaults are assumptions for a high-dynamic
+    electromechanical hexapod, to be replaced by the chosen hardware's data.
+    """
+
+    servo_frequency: float = 100.0  # [Hz] leg servo closed-loop natural frequency (assumption).
+    damping_ratio: float = 0.7  # [-] leg servo damping ratio (assumption).
+    # [m/s] per leg: twice the thesis's Table 5.1 TCP speed of 0.1 m/s (assumption).
+    velocity_limit: float = 0.2
+    # [m/s²] per leg, not in Table 5.1: ~2 g, above the ≈17 m/s² of the thesis's 4 kN
+    # peak shear on the ≈240 kg reduced mass (assumption).
+    acceleration_limit: float = 20.0
+    stroke: float = DEFAULT_STROKE  # [m] ± about the neutral leg length.
+    encoder_resolution: float = 1e-6  # [m] leg encoder step, 0 = exact (assumption: a 1 µm encoder).
+    fk_tolerance: float = 1e-9  # [m] largest leg-length residual of the forward kinematics.
+    fk_max_iterations: int = 10  # [-] Newton steps allowed per update.
+
+    def __post_init__(self):
+        def positive(name, allow_inf=False):
+            value = getattr(self, name)
+            if not (value > 0.0 and (allow_inf or math.isfinite(value))):
+                raise ValueError(f"StewartParameters.{name} must be positive, got {value!r}")
+
+        positive("servo_frequency")
+        positive("velocity_limit", allow_inf=True)
+        positive("acceleration_limit", allow_inf=True)
+        positive("stroke")
+        positive("fk_tolerance")
+        if not (math.isfinite(self.damping_ratio) and self.damping_ratio >= 0.0):
+            raise ValueError(f"StewartParameters.damping_ratio must be non-negative, got {self.damping_ratio!r}")
+        if not (math.isfinite(self.encoder_resolution) and self.encoder_resolution >= 0.0):
+            raise ValueError(
+                "StewartParameters.encoder_resolution must be non-negative (0 = exact), "
+                f"got {self.encoder_resolution!r}"
+            )
+        if not (self.fk_max_iterations >= 1 and float(self.fk_max_iterations).is_integer()):
+            raise ValueError(
+                f"StewartParameters.fk_max_iterations must be a positive integer, got {self.fk_max_iterations!r}"
+            )
+
+    def to_vector(self) -> np.ndarray:
+        """The Context's parameter vector (`StewartParametersVector` layout)."""
+        return np.array(astuple(self), dtype=float)
+
+    @classmethod
+    def from_vector(cls, vector) -> StewartParameters:
+        values = list(np.asarray(vector, dtype=float))
+        kwargs = {f.name: v for f, v in zip(fields(cls), values)}
+        kwargs["fk_max_iterations"] = int(kwargs["fk_max_iterations"])
+        return cls(**kwargs)
+
+
+class StewartStateGroups(NamedTuple):
+    """The discrete state groups (their DiscreteStateIndex; SI units).  The last six are
+    also the outputs of the same name in the non-ideal mode.  The ideal mode keeps only
+    ``leg_velocities`` (for its acceleration flag) and ``fk_iterations`` (always 0); its
+    other fields are None."""
+
+    true_leg_lengths: DiscreteStateIndex  # (6) the legs' lengths [m], before the encoders.
+    leg_velocities: DiscreteStateIndex  # (6) the legs' rates [m/s].
+    leg_lengths: DiscreteStateIndex  # (6) what the encoders read [m].
+    platform_pose: DiscreteStateIndex  # (7) achieved X_LPl (PoseVector); the FK warm start.
+    platform_velocity: DiscreteStateIndex  # (6) achieved V_LPl (SpatialVelocityVector).
+    fk_iterations: DiscreteStateIndex  # (1) Newton steps of the last forward kinematics.
+    limit_flags: DiscreteStateIndex  # (4) StewartLimitFlags of the last update.
+
+
+class StewartPlatform(LeafSystem):
+    """The HIL rig's 6-6 Stewart platform (the kinematics of `docksim_drake/stewart.py`),
+    periodic at ``period``: per-leg servos with limits and encoders, and forward kinematics
+    for the achieved platform pose.
+
+    .. pydrake_system::
+
+        name: StewartPlatform
+        input_ports:
+        - platform_pose_command
+        - platform_velocity_command
+        output_ports:
+        - platform_pose
+        - platform_velocity
+        - leg_lengths
+        - leg_velocities
+        - leg_length_commands
+        - fk_iterations
+        - limit_flags
+
+    Ports (SI units; L is the lab, H the hexapod base fixed in L at ``X_LH``, Pl the
+    platform): ``platform_pose_command`` is the commanded X_LPl (PoseVector, 7) and
+    ``platform_velocity_command`` the commanded V_LPl (SpatialVelocityVector, 6: in L, at
+    the Pl origin, expressed in L).  ``platform_pose`` and ``platform_velocity`` are the
+    achieved X_LPl and V_LPl in the same layouts; ``leg_lengths`` (6) [m] are what the leg
+    encoders read; ``leg_velocities`` (6) [m/s]; ``leg_length_commands`` (6) [m] the
+    inverse kinematics of the command; ``fk_iterations`` (1) the Newton steps of the last
+    forward kinematics; ``limit_flags`` (4, `StewartLimitFlags`) 1.0 where a limit was
+    active.
+
+    Non-ideal (``ideal=False``), at every period each leg's closed loop
+    l̈ = ω_n² (l_cmd − l) − 2ζ ω_n l̇, l_cmd the inverse kinematics of the pose command, is
+    advanced by its exact zero-order-hold discretisation (`servo_discretization`, cached
+    on the parameters).  Then the limits, in this order: the change of rate over the step
+    is clipped to ± acceleration_limit · period, the rate to ± velocity_limit (a clipped leg
+    moves by the trapezoid of its rates, i.e. at constant acceleration over the step), and
+    a leg beyond its stroke stops at the stop with zero rate.  The encoders quantise the
+    lengths to multiples of ``encoder_resolution`` (round to nearest); forward kinematics
+    of those, warm-started from the last achieved pose, gives the achieved pose, and the
+    achieved twist is J⁻¹ at that pose times the leg rates.  All of it is discrete state
+    (`StewartStateGroups`), and the outputs but ``leg_length_commands`` are state output
+    ports (no Python per evaluation, no direct feedthrough): the hexapod breaks algebraic
+    loops, and its outputs at a time are those of the last update (one period behind
+    the command, as a sampled rig is).  The servo does not use the velocity command (the
+    ideal mode does; `SetInitialState` takes the initial twist as an argument).  If the
+    forward kinematics does not converge (or meets a singular Jacobian) the
+    ``fk_not_converged`` flag is set and the last finite iterate (and the last finite
+    twist) is kept.
+
+    Ideal (``ideal=True``): the legs follow the command exactly with no lag, as direct
+    feedthrough: ``platform_pose`` and ``platform_velocity`` are the commands,
+    ``leg_lengths`` their inverse kinematics (no encoders), ``leg_velocities`` J · V.  The
+    flags are still computed, from the command: stroke (a leg outside it), velocity
+    (|l̇| above the limit) and acceleration (the change of l̇ since the last update, over
+    the period); the only state is the legs' rates of the last update.
+
+    Numeric parameters (`StewartParameters`, `StewartParametersVector` layout) are read
+    from the Context: `SetPlatformParameters` writes them.  `SetInitialState` puts the
+    legs on a given pose and twist, so that a run starts with no servo transient.
+    """
+
+    def __init__(
+        self,
+        geometry: StewartGeometry = StewartGeometry(),
+        period: float = 1e-4,
+        X_LH: RigidTransform = RigidTransform(),
+        ideal: bool = False,
+        parameters: StewartParameters = StewartParameters(),
+    ):
+        super().__init__()
+        if not period > 0.0:
+            raise ValueError(f"the period must be positive, got {period!r} s")
+        self._geometry = geometry
+        self._period = float(period)
+        self._ideal = bool(ideal)
+        self._X_LH = RigidTransform(X_LH)
+        self._joints = geometry.joints
+        self._l0 = geometry.neutral_leg_length
+        q = pose_vector(X_LH).tolist()
+        self._q_LH = tuple(q[:4])
+        self._p_LH = tuple(q[4:])
+        self._R_LH = rotation_rows(*self._q_LH)
+        w, x, y, z = self._q_LH
+        self._q_HL = (w, -x, -y, -z)
+        r = self._R_LH
+        self._R_HL = (r[0], r[3], r[6], r[1], r[4], r[7], r[2], r[5], r[8])
+
+        self._pose_input = self.DeclareVectorInputPort("platform_pose_command", POSE_SIZE)
+        self._velocity_input = self.DeclareVectorInputPort("platform_velocity_command", VELOCITY_SIZE)
+        self._parameter_index = self.DeclareNumericParameter(BasicVector(parameters.to_vector()))
+        # Default: at home, at rest.
+        l0 = [self._l0] * 6
+        defaults = StewartStateGroups(
+            true_leg_lengths=l0,
+            leg_velocities=[0.0] * 6,
+            leg_lengths=encoder_reading(l0, parameters.encoder_resolution),
+            platform_pose=self._pose_in_L(pose_vector(geometry.home_pose).tolist()),
+            platform_velocity=[0.0] * 6,
+            fk_iterations=[0.0],
+            limit_flags=[0.0] * LIMIT_FLAGS_SIZE,
+        )
+        kept = StewartStateGroups._fields if not ideal else ("leg_velocities", "fk_iterations")
+        self._groups = StewartStateGroups(
+            *(
+                self.DeclareDiscreteState(np.array(value, dtype=float)) if name in kept else None
+                for name, value in zip(StewartStateGroups._fields, defaults)
+            )
+        )
+        g = self._groups
+
+        parameter_ticket = self.numeric_parameter_ticket(NumericParameterIndex(self._parameter_index))
+        pose_ticket = self._pose_input.ticket()
+        velocity_ticket = self._velocity_input.ticket()
+        self._servo_cache = self.DeclareCacheEntry(
+            "servo constants (a00, a01, a10, a11, b0, b1, v_max, dv_max, l_min, l_max, resolution,"
+            " fk_tolerance, fk_max_iterations)",
+            ValueProducer(allocate=lambda: AbstractValue.Make((0.0,) * 13), calc=self._calc_servo),
+            prerequisites_of_calc={parameter_ticket},
+        )
+        self._command_cache = self.DeclareCacheEntry(
+            "command kinematics (pose_HPl, leg lengths, Jacobian or None)",
+            ValueProducer(allocate=lambda: AbstractValue.Make((None, None, None)), calc=self._calc_command),
+            prerequisites_of_calc={pose_ticket},
+        )
+        commands = {self._command_cache.ticket()}
+
+        def vector_output(name, size, calc, prerequisites):
+            return self.DeclareVectorOutputPort(name, size, calc, prerequisites_of_calc=prerequisites)
+
+        if self._ideal:
+            self._pose_output = vector_output("platform_pose", POSE_SIZE, self._calc_pose_ideal, {pose_ticket})
+            self._velocity_output = vector_output(
+                "platform_velocity", VELOCITY_SIZE, self._calc_velocity_ideal, {velocity_ticket}
+            )
+            self._lengths_output = vector_output("leg_lengths", 6, self._calc_leg_commands, commands)
+            self._rates_output = vector_output(
+                "leg_velocities", 6, self._calc_rates_ideal, commands | {velocity_ticket}
+            )
+        else:
+            self._pose_output = self.DeclareStateOutputPort("platform_pose", g.platform_pose)
+            self._velocity_output = self.DeclareStateOutputPort("platform_velocity", g.platform_velocity)
+            self._lengths_output = self.DeclareStateOutputPort("leg_lengths", g.leg_lengths)
+            self._rates_output = self.DeclareStateOutputPort("leg_velocities", g.leg_velocities)
+        self._leg_commands_output = vector_output("leg_length_commands", 6, self._calc_leg_commands, commands)
+        self._iterations_output = self.DeclareStateOutputPort("fk_iterations", g.fk_iterations)
+        if self._ideal:
+            self._flags_output = vector_output(
+                "limit_flags",
+                LIMIT_FLAGS_SIZE,
+                self._calc_flags_ideal,
+                commands
+                | {velocity_ticket, self._servo_cache.ticket(), self.discrete_state_ticket(g.leg_velocities)},
+            )
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._follow_update)
+        else:
+            self._flags_output = self.DeclareStateOutputPort("limit_flags", g.limit_flags)
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._servo_update)
+
+    # -- Accessors ------------------------------------------------------------------
+
+    @property
+    def geometry(self) -> StewartGeometry:
+        return self._geometry
+
+    @property
+    def period(self) -> float:
+        return self._period
+
+    @property
+    def ideal(self) -> bool:
+        return self._ideal
+
+    @property
+    def X_LH(self) -> RigidTransform:
+        return RigidTransform(self._X_LH)
+
+    @property
+    def state_groups(self) -> StewartStateGroups:
+        """The DiscreteStateIndex of each state group."""
+        return self._groups
+
+    def get_platform_pose_command_input_port(self):
+        return self._pose_input
+
+    def get_platform_velocity_command_input_port(self):
+        return self._velocity_input
+
+    def get_platform_pose_output_port(self):
+        return self._pose_output
+
+    def get_platform_velocity_output_port(self):
+        return self._velocity_output
+
+    def get_leg_lengths_output_port(self):
+        return self._lengths_output
+
+    def get_leg_velocities_output_port(self):
+        return self._rates_output
+
+    def get_leg_length_commands_output_port(self):
+        return self._leg_commands_output
+
+    def get_fk_iterations_output_port(self):
+        return self._iterations_output
+
+    def get_limit_flags_output_port(self):
+        return self._flags_output
+
+    def SetPlatformParameters(self, context, parameters: StewartParameters) -> None:
+        """Writes the numeric parameters into ``context`` (validated by StewartParameters)."""
+        context.get_mutable_numeric_parameter(self._parameter_index).SetFromVector(parameters.to_vector())
+
+    def GetPlatformParameters(self, context) -> StewartParameters:
+        """The numeric parameters in ``context``."""
+        return StewartParameters.from_vector(context.get_numeric_parameter(self._parameter_index).get_value())
+
+    def SetInitialState(self, context, X_LPl0: RigidTransform, V_LPl0=None) -> None:
+        """Puts the hexapod at ``X_LPl0`` moving with ``V_LPl0`` (a SpatialVelocity or a
+        6-vector [w; v] in L at the Pl origin; default at rest): legs at the inverse
+        kinematics, rates J · V, the achieved pose and twist equal to the given ones, so a
+        run starts with no servo transient (set the parameters first: the encoders'
+        reading uses them).  The stroke and velocity flags are set if the pose or the
+        twist is already beyond them (the caller decides whether to refuse)."""
+        if V_LPl0 is None:
+            V_L = [0.0] * 6
+        elif isinstance(V_LPl0, SpatialVelocity):
+            V_L = V_LPl0.get_coeffs().tolist()
+        else:
+            V_L = [float(v) for v in V_LPl0]
+        pose_L = pose_vector(X_LPl0).tolist()
+        lengths, J = pose_legs_and_jacobian(self._joints, self._pose_in_H(pose_L))
+        rates = jacobian_times(J, self._rotate6(self._R_HL, V_L))
+        p = self.GetPlatformParameters(context)
+        lo, hi = self._l0 - p.stroke, self._l0 + p.stroke
+        flags = [
+            float(any(not lo <= x <= hi for x in lengths)),
+            float(any(abs(x) > p.velocity_limit for x in rates)),
+            0.0,
+            0.0,
+        ]
+        g = self._groups
+        for index, value in (
+            (g.true_leg_lengths, lengths),
+            (g.leg_velocities, rates),
+            (g.leg_lengths, encoder_reading(lengths, p.encoder_resolution)),
+            (g.platform_pose, pose_L),
+            (g.platform_velocity, V_L),
+            (g.fk_iterations, [0.0]),
+            (g.limit_flags, flags),
+        ):
+            if index is not None:
+                context.SetDiscreteState(index, np.array(value))
+
+    # -- Frame changes on floats ----------------------------------------------------
+
+    def _pose_in_H(self, pose_L) -> tuple:
+        """X_HPl = X_HL · X_LPl for a pose 7-list of X_LPl (quaternion normalised, qw ≥ 0)."""
+        aw, ax, ay, az = self._q_HL
+        bw, bx, by, bz, px, py, pz = pose_L
+        w = aw * bw - ax * bx - ay * by - az * bz
+        x = aw * bx + ax * bw + ay * bz - az * by
+        y = aw * by - ax * bz + ay * bw + az * bx
+        z = aw * bz + ax * by - ay * bx + az * bw
+        n = math.sqrt(w * w + x * x + y * y + z * z)
+        if w < 0.0:
+            n = -n
+        ox, oy, oz = self._p_LH
+        dx, dy, dz = px - ox, py - oy, pz - oz
+        r = self._R_HL
+        return (
+            w / n, x / n, y / n, z / n,
+            r[0] * dx + r[1] * dy + r[2] * dz,
+            r[3] * dx + r[4] * dy + r[5] * dz,
+            r[6] * dx + r[7] * dy + r[8] * dz,
+        )  # fmt: skip
+
+    def _pose_in_L(self, pose_H) -> list:
+        """X_LPl = X_LH · X_HPl for a pose 7-list of X_HPl (qw ≥ 0)."""
+        aw, ax, ay, az = self._q_LH
+        bw, bx, by, bz, px, py, pz = pose_H
+        w = aw * bw - ax * bx - ay * by - az * bz
+        x = aw * bx + ax * bw + ay * bz - az * by
+        y = aw * by - ax * bz + ay * bw + az * bx
+        z = aw * bz + ax * by - ay * bx + az * bw
+        if w < 0.0:
+            w, x, y, z = -w, -x, -y, -z
+        ox, oy, oz = self._p_LH
+        r = self._R_LH
+        return [
+            w, x, y, z,
+            ox + r[0] * px + r[1] * py + r[2] * pz,
+            oy + r[3] * px + r[4] * py + r[5] * pz,
+            oz + r[6] * px + r[7] * py + r[8] * pz,
+        ]  # fmt: skip
+
+    @staticmethod
+    def _rotate6(r, V) -> list:
+        """Both halves of a 6-vector [w; v] re-expressed by the row-major rotation r."""
+        wx, wy, wz, vx, vy, vz = V
+        return [
+            r[0] * wx + r[1] * wy + r[2] * wz,
+            r[3] * wx + r[4] * wy + r[5] * wz,
+            r[6] * wx + r[7] * wy + r[8] * wz,
+            r[0] * vx + r[1] * vy + r[2] * vz,
+            r[3] * vx + r[4] * vy + r[5] * vz,
+            r[6] * vx + r[7] * vy + r[8] * vz,
+        ]
+
+    # -- Cache entries ----------------------------------------------------------------
+
+    def _calc_servo(self, context, value):
+        p = StewartParametersVector(context.get_numeric_parameter(self._parameter_index).get_value().tolist())
+        value.set_value(
+            servo_discretization(p.servo_frequency, p.damping_ratio, self._period)
+            + (
+                p.velocity_limit,
+                p.acceleration_limit * self._period,
+                self._l0 - p.stroke,
+                self._l0 + p.stroke,
+                p.encoder_resolution,
+                p.fk_tolerance,
+                int(p.fk_max_iterations),
+            )
+        )
+
+    def _calc_command(self, context, value):
+        pose_HPl = self._pose_in_H(self._pose_input.Eval(context).tolist())
+        if self._ideal:
+            lengths, J = pose_legs_and_jacobian(self._joints, pose_HPl)
+        else:
+            lengths, J = pose_leg_lengths(self._joints, pose_HPl), None
+        value.set_value((pose_HPl, lengths, J))
+
+    # -- Discrete updates ---------------------------------------------------------------
+
+    def _servo_update(self, context, discrete_state):
+        # Hot path (10 000 per simulated second): plain floats; discrete_state comes
+        # pre-initialised with the current state.
+        a00, a01, a10, a11, b0, b1, v_max, dv_max, lo, hi, resolution, tolerance, max_iterations = (
+            self._servo_cache.Eval(context)
+        )
+        g = self._groups
+        lengths_now = discrete_state.value(g.true_leg_lengths).tolist()
+        rates_now = discrete_state.value(g.leg_velocities).tolist()
+        commands = self._command_cache.Eval(context)[1]
+        half_T = 0.5 * self._period
+        stroke_hit = velocity_hit = acceleration_hit = False
+        lengths = []
+        rates = []
+        for l, v, c in zip(lengths_now, rates_now, commands):
+            l_next = a00 * l + a01 * v + b0 * c
+            v_next = a10 * l + a11 * v + b1 * c
+            limited = False
+            if v_next - v > dv_max:
+                v_next, limited, acceleration_hit = v + dv_max, True, True
+            elif v - v_next > dv_max:
+                v_next, limited, acceleration_hit = v - dv_max, True, True
+            if v_next > v_max:
+                v_next, limited, velocity_hit = v_max, True, True
+            elif v_next < -v_max:
+                v_next, limited, velocity_hit = -v_max, True, True
+            if limited:
+                l_next = l + half_T * (v + v_next)
+            if l_next > hi:
+                l_next, v_next, stroke_hit = hi, 0.0, True
+            elif l_next < lo:
+                l_next, v_next, stroke_hit = lo, 0.0, True
+            lengths.append(l_next)
+            rates.append(v_next)
+        read = encoder_reading(lengths, resolution)
+        # Warm start: the last achieved pose.
+        solution = forward_kinematics_pose(
+            self._joints, read, self._pose_in_H(discrete_state.value(g.platform_pose).tolist()),
+            tolerance, max_iterations,
+        )  # fmt: skip
+        V_HPl = solve6(solution.jacobian, rates).tolist()
+        set_value = discrete_state.set_value
+        if math.isfinite(sum(V_HPl)):
+            set_value(g.platform_velocity, np.array(self._rotate6(self._R_LH, V_HPl)))
+        set_value(g.true_leg_lengths, np.array(lengths))
+        set_value(g.leg_velocities, np.array(rates))
+        set_value(g.leg_lengths, np.array(read))
+        set_value(g.platform_pose, np.array(self._pose_in_L(solution.pose)))
+        set_value(g.fk_iterations, np.array((float(solution.iterations),)))
+        set_value(
+            g.limit_flags,
+            np.array((float(stroke_hit), float(velocity_hit), float(acceleration_hit), float(not solution.converged))),
+        )
+
+    def _follow_update(self, context, discrete_state):
+        # The legs are the command; only their rates are remembered, for the next
+        # update's acceleration flag.
+        discrete_state.set_value(self._groups.leg_velocities, self._rates_output.Eval(context))
+
+    # -- Outputs: the command's legs, and the ideal mode's direct feedthrough -------------
+
+    def _calc_leg_commands(self, context, output):
+        output.SetFromVector(self._command_cache.Eval(context)[1])
+
+    def _calc_pose_ideal(self, context, output):
+        output.SetFromVector(self._pose_input.Eval(context))
+
+    def _calc_velocity_ideal(self, context, output):
+        output.SetFromVector(self._velocity_input.Eval(context))
+
+    def _calc_rates_ideal(self, context, output):
+        J = self._command_cache.Eval(context)[2]
+        V_H = self._rotate6(self._R_HL, self._velocity_input.Eval(context).tolist())
+        output.SetFromVector(jacobian_times(J, V_H))
+
+    def _calc_flags_ideal(self, context, output):
+        _, lengths, _ = self._command_cache.Eval(context)
+        rates = self._rates_output.Eval(context).tolist()
+        previous = context.get_discrete_state(self._groups.leg_velocities).get_value().tolist()
+        output.SetFromVector(self._ideal_flags(self._servo_cache.Eval(context), lengths, rates, previous))
+
+    @staticmethod
+    def _ideal_flags(constants, lengths, rates, previous) -> list:
+        """The flags of legs that follow the command: stroke, velocity, and acceleration as the
+        change of rate since the last update (``previous``)."""
+        v_max, dv_max, lo, hi = constants[6:10]
+        return [
+            float(any(not lo <= x <= hi for x in lengths)),
+            float(any(abs(x) > v_max for x in rates)),
+            float(any(abs(r - q) > dv_max for r, q in zip(rates, previous))),
+            0.0,
+        ]
