@@ -137,7 +137,7 @@ def closest_point_meridian(
             best_d2 = d2
             best = (cx, cr, dx, dr, i, on_vertex, zone)
     cx, cr, dx, dr, seg, on_vertex, zone = best
-    dist = math.sqrt(best_d2)
+    dist = math.hypot(dx, dr)  # Not sqrt(best_d2): the squares of tiny offsets underflow.
     sign = 1.0 if is_free(profile, x, rho) else -1.0
     if on_vertex and dist > 0.0:
         nx, nr = sign * dx / dist, sign * dr / dist
