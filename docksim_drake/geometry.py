@@ -140,7 +140,12 @@ def closest_point_meridian(
     dist = math.hypot(dx, dr)  # Not sqrt(best_d2): the squares of tiny offsets underflow.
     sign = 1.0 if is_free(profile, x, rho) else -1.0
     if on_vertex and dist > 0.0:
-        nx, nr = sign * dx / dist, sign * dr / dist
+        # Scaled first, so that the direction stays a unit vector even for subnormal
+        # offsets, whose quotient by their (rounded) norm is not.
+        m = max(abs(dx), abs(dr))
+        ux, ur = dx / m, dr / m
+        h = math.hypot(ux, ur)
+        nx, nr = sign * ux / h, sign * ur / h
     else:
         # On a wall the normal is the wall's own: exact, and defined at d = 0.  (Inside
         # the material, q − c points away from the free side and `sign` flips it back.)
