@@ -8,32 +8,26 @@ Units are SI in every field; angles in YAML are degrees where the field says so.
 
 import copy
 import dataclasses
+import functools
 import math
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 from pydrake.common.schema import Rotation, Transform
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from docksim_drake.contact_law import DAMPING_LAWS, FRICTION_LAWS, hertz_stiffness
 from docksim_drake.geometry import DrogueProfile, detect
 from docksim_drake.resources import data_path
+from docksim_drake.typed_yaml import ScenarioError, YamlText, load_node, read_document, set_path
+from docksim_drake.watchdog import STEPS_PER_CONTACT_PERIOD, contact_timescale
 
 DEFAULT_SCENARIO_FILE = data_path("diagrams", "numerical.yaml")
 DEFAULT_SCENARIO_NAME = "ThesisWorstCase"
-
-
-class ScenarioError(ValueError):
-    """A scenario that cannot be run; the message names the offending field."""
-
-    def __init__(self, path: str, message: str):
-        super().__init__(f"{path}: {message}" if path else message)
-        self.path = path
 
 
 @dataclass
@@ -131,6 +125,16 @@ def _default_simulator_config() -> SimulatorConfig:
 
 
 @dataclass
+class Watchdog:
+    """Limits of the physics watchdog, which ends a run as `diverged` when one breaks
+    (README, "When things go wrong")."""
+
+    energy_tolerance: float = 1e-3  # Kinetic + Hertz energy may exceed its initial value E0 by this fraction of E0 [-] ...
+    energy_floor: float = 1e-9  # ... plus this, for a pair that starts at rest [J].
+    max_penetration_fraction: float = 0.1  # Penetration δ may not exceed this fraction of the tip radius R_p [-].
+
+
+@dataclass
 class NumericalScenario:
     chaser: Spacecraft = field(default_factory=Spacecraft)
     target: Spacecraft = field(default_factory=_default_target)
@@ -143,6 +147,7 @@ class NumericalScenario:
     stop_on_docking: bool = True  # End the run when docked.
     escape_distance: float = 0.05  # Escaped when, after a contact, the tip centre is this far in front of the mouth plane [m].
     log_period: float = 1e-4  # Sample period of timeseries.npz [s].
+    watchdog: Watchdog = field(default_factory=Watchdog)  # Limits of the physics watchdog.
 
 
 # ---------------------------------------------------------------------------
@@ -233,31 +238,112 @@ def initial_tip_in_drogue(scenario: NumericalScenario) -> np.ndarray:
 # ---------------------------------------------------------------------------
 # Validation.
 
+# Bounds on a scenario's numbers, so that no value overflows or underflows the
+# arithmetic downstream (README, "When things go wrong").
+MAX_MAGNITUDE = 1e15  # Largest magnitude of any number, in its SI unit.
+MIN_MAGNITUDE = 1e-300  # Smallest magnitude of a non-zero number (no subnormals).
+MASS_RANGE = (1e-3, 1e9)  # A body's mass [kg].
+INERTIA_RANGE = (1e-9, 1e15)  # A principal moment of inertia [kg m²].
+MAX_POSITION = 1e5  # A body's distance from the origin of W [m].
+MIN_AXIS_NORM = 1e-9  # The shortest !AngleAxis axis taken for a direction [-].
+MAX_ACCURACY = 1e-2  # simulator_config.accuracy beyond this is refused [-].
+# Resource bounds, checked before a run.  Each logged sample takes about 1.3 kB in
+# timeseries.csv and 0.8 kB in memory; each integrator step 0.6 kB of logs in memory.
+MAX_LOGGED_SAMPLES = 1_000_000  # duration / log_period.
+MAX_STEPS = 2_000_000  # duration / max_step_size: the fewest steps the run takes.
+
+# Schemes Drake offers that this diagram refuses.  In pydrake 1.51 both evaluate the
+# derivative at the trial end state last; after a rejected step the retry starts from
+# cached kinematics of the rejected state (more derivative evaluations than detector
+# calls, by the number of rejections).  On ThesisWorstCase without damping, at
+# accuracy 1e-7, energy drifts 1.9e-4 (runge_kutta5) and 4.8e-5 (bogacki_shampine3)
+# against 2e-6 with runge_kutta3; runge_kutta5 at 1e-8 once hung on such a retry.
+UNRELIABLE_SCHEMES = ("runge_kutta5", "bogacki_shampine3")
+# cenic integrates a MultibodyPlant's own (SceneGraph) contact, which this diagram
+# does not have (its contact is the docking-contact unit): it stops at t = 0.
+UNSUPPORTED_SCHEMES = ("cenic",)
+RECOMMENDED_SCHEMES = "runge_kutta3 (the default), radau3 or implicit_euler"
+
 
 def _check(cond: bool, path: str, message: str) -> None:
     if not cond:
         raise ScenarioError(path, message)
 
 
-def _check_finite(obj, path: str) -> None:
-    """Every number in the scenario must be finite."""
+def _check_number(v, path: str) -> None:
+    _check(math.isfinite(v), path, f"must be a finite number, got {v}")
+    _check(abs(v) <= MAX_MAGNITUDE, path, f"must be at most {MAX_MAGNITUDE:g} in magnitude, got {v}")
+    _check(v == 0 or abs(v) >= MIN_MAGNITUDE, path, f"is too small to be a physical value: {v}")
+
+
+def _check_numbers(obj, path: str) -> None:
+    """Every number of the scenario must be finite and of a sane magnitude."""
     if isinstance(obj, bool) or obj is None or isinstance(obj, str):
         return
-    if isinstance(obj, (int, float)):
-        _check(math.isfinite(obj), path, f"must be a finite number, got {obj}")
+    if isinstance(obj, (int, float, np.floating, np.integer)):
+        _check_number(float(obj), path)
     elif isinstance(obj, (list, tuple, np.ndarray)):
         for i, v in enumerate(obj):
-            _check_finite(v, f"{path}[{i}]")
+            _check_numbers(v, f"{path}[{i}]")
     elif dataclasses.is_dataclass(obj):
         for f in dataclasses.fields(obj):
-            _check_finite(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name)
+            _check_numbers(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name)
+    elif isinstance(obj, SimulatorConfig):
+        for name in ("max_step_size", "accuracy", "start_time", "target_realtime_rate"):
+            _check_numbers(getattr(obj, name), f"{path}.{name}")
+    # Transforms are checked by _check_transform.
+
+
+def _check_vector3(v, path: str, what: str) -> np.ndarray:
+    if not isinstance(v, np.ndarray):
+        raise ScenarioError(path, f"must be a list of 3 numbers ({what}); random values are not supported: a scenario is deterministic")
+    _check(v.shape == (3,), path, f"needs 3 numbers ({what}), got {v.size}")
+    for i, x in enumerate(v):
+        _check_number(float(x), f"{path}[{i}]")
+    return v
+
+
+def _check_transform(t, path: str) -> None:
+    """A deterministic pose in W: refuses random translations and rotations, a zero
+    !AngleAxis axis, a base_frame (poses are always in W), non-finite numbers."""
+    _check(isinstance(t, Transform), path, f"must be a pose (translation, rotation), got {type(t).__name__}")
+    _check(
+        t.base_frame in (None, "", "world"),
+        f"{path}.base_frame",
+        f"not supported ({t.base_frame!r}): poses are always in the world frame W; remove base_frame",
+    )
+    p = _check_vector3(t.translation, f"{path}.translation", "[m]")
+    _check(float(np.linalg.norm(p)) <= MAX_POSITION, f"{path}.translation", f"must lie within {MAX_POSITION:g} m of W's origin, got {p.tolist()} m")
+    r = t.rotation.value if isinstance(t.rotation, Rotation) else t.rotation
+    where = f"{path}.rotation"
+    if isinstance(r, Rotation.Identity):
+        return
+    if isinstance(r, Rotation.Rpy):
+        _check_vector3(r.deg, f"{where}.deg", "roll, pitch, yaw [deg]")
+        return
+    if isinstance(r, Rotation.AngleAxis):
+        angle = r.angle_deg
+        _check(isinstance(angle, (int, float)), f"{where}.angle_deg", "must be a number [deg]; random values are not supported: a scenario is deterministic")
+        _check_number(float(angle), f"{where}.angle_deg")
+        axis = _check_vector3(r.axis, f"{where}.axis", "a direction")
+        _check(
+            float(np.linalg.norm(axis)) >= MIN_AXIS_NORM,
+            f"{where}.axis",
+            f"must be a non-zero direction, got {axis.tolist()} (a zero axis is no rotation at all)",
+        )
+        return
+    raise ScenarioError(where, f"!{type(r).__name__} is not supported: a scenario is deterministic; use !Rpy, !AngleAxis or no rotation")
 
 
 def _check_spacecraft(s: Spacecraft, path: str) -> None:
+    lo, hi = MASS_RANGE
     _check(s.mass > 0, f"{path}.mass", f"must be positive, got {s.mass} kg")
+    _check(lo <= s.mass <= hi, f"{path}.mass", f"must be in [{lo:g}, {hi:g}] kg, got {s.mass:g} kg")
     _check(len(s.inertia) == 3, f"{path}.inertia", f"needs 3 principal moments, got {len(s.inertia)}")
     I = s.inertia
     _check(all(v > 0 for v in I), f"{path}.inertia", f"principal moments must be positive, got {I} kg m²")
+    lo, hi = INERTIA_RANGE
+    _check(all(lo <= v <= hi for v in I), f"{path}.inertia", f"principal moments must be in [{lo:g}, {hi:g}] kg m², got {I}")
     for i in range(3):
         j, k = (i + 1) % 3, (i + 2) % 3
         _check(
@@ -277,20 +363,102 @@ def _check_vector(v: list, n: int, path: str) -> None:
     _check(len(v) == n, path, f"needs {n} numbers, got {len(v)}")
 
 
-# Schemes Drake offers that this diagram refuses.  In pydrake 1.51 both evaluate the
-# derivative at the trial end state last; after a rejected step the retry starts from
-# cached kinematics of the rejected state (more derivative evaluations than detector
-# calls, by the number of rejections).  On ThesisWorstCase without damping, at
-# accuracy 1e-7, energy drifts 1.9e-4 (runge_kutta5) and 4.8e-5 (bogacki_shampine3)
-# against 2e-6 with runge_kutta3; runge_kutta5 at 1e-8 once hung on such a retry.
-UNRELIABLE_SCHEMES = ("runge_kutta5", "bogacki_shampine3")
+def _check_body_state(b: BodyState, path: str) -> None:
+    _check_transform(b.X_W, f"{path}.X_W")
+    _check_vector(b.v_B, 3, f"{path}.v_B")
+    _check_vector(b.w_B, 3, f"{path}.w_B")
+
+
+@functools.lru_cache(maxsize=None)
+def takes_fixed_steps(scheme: str, use_error_control: bool) -> bool:
+    """Whether Drake's `scheme` with `use_error_control` steps at max_step_size (the
+    integrator's fixed-step mode, as ApplySimulatorConfig sets it)."""
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+    from pydrake.systems.primitives import Integrator
+
+    simulator = Simulator(Integrator(1))
+    ApplySimulatorConfig(
+        SimulatorConfig(integration_scheme=scheme, use_error_control=use_error_control, max_step_size=0.1), simulator
+    )
+    return simulator.get_integrator().get_fixed_step_mode()
+
+
+def fixed_step_bound(s: NumericalScenario):
+    """The contact time scale that bounds fixed steps (watchdog.contact_timescale): the
+    Hertz contact linearised at the watchdog's penetration limit, the stiffest it gets
+    in an accepted run, with the pair's reduced mass."""
+    delta = s.watchdog.max_penetration_fraction * s.probe.tip_radius
+    return contact_timescale(contact_stiffness(s), s.contact.exponent, s.chaser.mass, s.target.mass, delta)
+
+
+def _check_simulator_config(s: NumericalScenario) -> None:
+    sc = s.simulator_config
+    path = "simulator_config"
+    schemes = GetIntegrationSchemes()
+    _check(
+        sc.integration_scheme in schemes,
+        f"{path}.integration_scheme",
+        f"unknown scheme {sc.integration_scheme!r}; one of {', '.join(x for x in schemes if x not in UNSUPPORTED_SCHEMES)}",
+    )
+    _check(
+        sc.integration_scheme not in UNRELIABLE_SCHEMES,
+        f"{path}.integration_scheme",
+        f"{sc.integration_scheme} restarts rejected steps from stale cached kinematics in Drake 1.51 "
+        f"(wrong energy and momentum here); use {RECOMMENDED_SCHEMES}",
+    )
+    _check(
+        sc.integration_scheme not in UNSUPPORTED_SCHEMES,
+        f"{path}.integration_scheme",
+        f"{sc.integration_scheme} integrates a MultibodyPlant's own SceneGraph contact, which this diagram does not "
+        f"have (its contact is the docking-contact unit); use {RECOMMENDED_SCHEMES}",
+    )
+    _check(sc.max_step_size > 0, f"{path}.max_step_size", f"must be positive, got {sc.max_step_size} s")
+    _check(sc.accuracy > 0, f"{path}.accuracy", f"must be positive, got {sc.accuracy}")
+    _check(
+        sc.accuracy <= MAX_ACCURACY,
+        f"{path}.accuracy",
+        f"must be at most {MAX_ACCURACY:g}, got {sc.accuracy:g}: beyond it error control no longer resolves an impact "
+        "(the default 1e-6 is converged; see the README's convergence table)",
+    )
+    _check(sc.start_time == 0.0, f"{path}.start_time", f"must be 0 (a run starts at t = 0), got {sc.start_time} s")
+    _check(sc.target_realtime_rate >= 0.0, f"{path}.target_realtime_rate", f"must be non-negative, got {sc.target_realtime_rate}")
+    _check(
+        not sc.publish_every_time_step,
+        f"{path}.publish_every_time_step",
+        "not supported (deprecated in Drake; the loggers record every step anyway); remove it",
+    )
+    if takes_fixed_steps(sc.integration_scheme, sc.use_error_control):
+        ts = fixed_step_bound(s)
+        why = "it has no error control" if sc.use_error_control else "use_error_control: false"
+        _check(
+            sc.max_step_size <= ts.max_fixed_step * (1.0 + 1e-12),
+            f"{path}.max_step_size",
+            f"{sc.integration_scheme} takes fixed steps of max_step_size ({why}): {sc.max_step_size:g} s is too long for "
+            f"the contact; at most {ts.max_fixed_step:.3g} s, 1/{STEPS_PER_CONTACT_PERIOD} of its natural period "
+            f"2π/ω = {ts.period * 1e3:.3g} ms (ω = √(k/m), k = n K_c δ^(n−1) = {ts.stiffness:.3g} N/m at "
+            f"δ = {ts.penetration * 1e3:.3g} mm, the watchdog's penetration limit, and m = {ts.reduced_mass:.4g} kg, the "
+            f"reduced mass); set max_step_size ≤ {ts.max_fixed_step:.3g} or use an error-controlled scheme "
+            "(runge_kutta3, the default)",
+        )
 
 
 def validate(s: NumericalScenario) -> None:
     """Raise ScenarioError naming the first field that makes the scenario unrunnable.
     A schema that extends NumericalScenario checks its own sections in a
     `validate_extension(self)` method, called last."""
-    _check_finite(s, "")
+    _check_numbers(s, "")
+    init = s.initial
+    if isinstance(init, WorldPoses):
+        for body in ("chaser", "target"):
+            _check_body_state(getattr(init, body), f"initial.{body}")
+    elif isinstance(init, Approach):
+        _check_vector(init.lateral_offset, 2, "initial.lateral_offset")
+        _check_vector(init.misalignment_deg, 3, "initial.misalignment_deg")
+        _check_vector(init.lateral_velocity, 2, "initial.lateral_velocity")
+        _check_vector(init.angular_velocity, 3, "initial.angular_velocity")
+        _check_body_state(init.target, "initial.target")
+    else:
+        raise ScenarioError("initial", f"must be !Approach or !WorldPoses, got {type(init).__name__}")
     _check_spacecraft(s.chaser, "chaser")
     _check_spacecraft(s.target, "target")
     p, d, c = s.probe, s.drogue, s.contact
@@ -320,9 +488,11 @@ def validate(s: NumericalScenario) -> None:
     _check_material(d.material, "drogue.material")
     _check(c.stiffness is None or c.stiffness > 0, "contact.stiffness", f"must be positive, got {c.stiffness}")
     _check(c.exponent >= 1.0, "contact.exponent", f"must be at least 1, got {c.exponent}")
+    _check(c.exponent <= 10.0, "contact.exponent", f"must be at most 10, got {c.exponent}")
     _check(c.damping in DAMPING_LAWS, "contact.damping", f"unknown law {c.damping!r}; one of {', '.join(DAMPING_LAWS)}")
     _check(c.friction in FRICTION_LAWS, "contact.friction", f"unknown law {c.friction!r}; one of {', '.join(FRICTION_LAWS)}")
     _check(c.damping_ratio >= 0, "contact.damping_ratio", f"must be non-negative, got {c.damping_ratio}")
+    _check(c.damping_exponent >= 0, "contact.damping_exponent", f"must be non-negative, got {c.damping_exponent}")
     _check(0 < c.restitution <= 1, "contact.restitution", f"must be in (0, 1], got {c.restitution}")
     _check(c.mu_static >= 0, "contact.mu_static", f"must be non-negative, got {c.mu_static}")
     _check(c.mu_dynamic >= 0, "contact.mu_dynamic", f"must be non-negative, got {c.mu_dynamic}")
@@ -333,37 +503,32 @@ def validate(s: NumericalScenario) -> None:
         f"must exceed contact.stiction_velocity ({c.stiction_velocity} m/s), got {c.transition_velocity} m/s",
     )
     _check(c.docking_tolerance >= 0, "contact.docking_tolerance", f"must be non-negative, got {c.docking_tolerance} m")
-    init = s.initial
-    if isinstance(init, WorldPoses):
-        for body in ("chaser", "target"):
-            b = getattr(init, body)
-            _check_vector(b.v_B, 3, f"initial.{body}.v_B")
-            _check_vector(b.w_B, 3, f"initial.{body}.w_B")
-    else:
-        _check_vector(init.lateral_offset, 2, "initial.lateral_offset")
-        _check_vector(init.misalignment_deg, 3, "initial.misalignment_deg")
-        _check_vector(init.lateral_velocity, 2, "initial.lateral_velocity")
-        _check_vector(init.angular_velocity, 3, "initial.angular_velocity")
-        _check_vector(init.target.v_B, 3, "initial.target.v_B")
-        _check_vector(init.target.w_B, 3, "initial.target.w_B")
-    sc = s.simulator_config
-    schemes = GetIntegrationSchemes()
+    w = s.watchdog
+    _check(w.energy_tolerance >= 0, "watchdog.energy_tolerance", f"must be non-negative, got {w.energy_tolerance}")
+    _check(w.energy_floor >= 0, "watchdog.energy_floor", f"must be non-negative, got {w.energy_floor} J")
     _check(
-        sc.integration_scheme in schemes,
-        "simulator_config.integration_scheme",
-        f"unknown scheme {sc.integration_scheme!r}; one of {', '.join(schemes)}",
+        0 < w.max_penetration_fraction <= 1,
+        "watchdog.max_penetration_fraction",
+        f"must be in (0, 1], got {w.max_penetration_fraction}",
     )
-    _check(
-        sc.integration_scheme not in UNRELIABLE_SCHEMES,
-        "simulator_config.integration_scheme",
-        f"{sc.integration_scheme} restarts rejected steps from stale cached kinematics in Drake 1.51 "
-        "(wrong energy and momentum here); use runge_kutta3 (default), radau3, implicit_euler or runge_kutta2",
-    )
-    _check(sc.max_step_size > 0, "simulator_config.max_step_size", f"must be positive, got {sc.max_step_size} s")
-    _check(sc.accuracy > 0, "simulator_config.accuracy", f"must be positive, got {sc.accuracy}")
+    _check_simulator_config(s)
     _check(s.duration > 0, "duration", f"must be positive, got {s.duration} s")
     _check(s.escape_distance > 0, "escape_distance", f"must be positive, got {s.escape_distance} m")
     _check(0 < s.log_period <= s.duration, "log_period", f"must be in (0, duration], got {s.log_period} s")
+    samples = s.duration / s.log_period
+    _check(
+        samples <= MAX_LOGGED_SAMPLES,
+        "log_period",
+        f"{s.log_period:g} s over a duration of {s.duration:g} s is {samples:.3g} samples; at most "
+        f"{MAX_LOGGED_SAMPLES:.0e} (about {MAX_LOGGED_SAMPLES * 1300 / 1e9:.1f} GB of timeseries.csv): raise log_period or shorten duration",
+    )
+    steps = s.duration / s.simulator_config.max_step_size
+    _check(
+        steps <= MAX_STEPS,
+        "duration",
+        f"{s.duration:g} s at simulator_config.max_step_size {s.simulator_config.max_step_size:g} s is at least "
+        f"{steps:.3g} logged integrator steps; at most {MAX_STEPS:.0e}: shorten duration or raise max_step_size",
+    )
     contact = detect(drogue_profile(s), initial_tip_in_drogue(s), p.tip_radius)
     _check(
         contact.penetration <= 0,
@@ -375,131 +540,48 @@ def validate(s: NumericalScenario) -> None:
         extension()
 
 
+def estimated_output_bytes(s: NumericalScenario) -> tuple[int, int]:
+    """(all files, the largest file) a run of `s` may write into its folder, at most
+    [bytes]: timeseries.csv (≈ 1.3 kB a sample), timeseries.npz (≤ 0.7 kB a sample),
+    recording.html and the report (≈ 10 MB together)."""
+    samples = int(s.duration / s.log_period) + 2
+    csv = samples * 1300
+    return csv + samples * 700 + 10_000_000, csv
+
+
 # ---------------------------------------------------------------------------
 # Loading.
 
 
-class _TagLoader(yaml.SafeLoader):
-    """Reads the scenario file's raw structure, keeping Drake's tags as `_tag` keys."""
-
-
-def _construct_tagged(loader, tag_suffix, node):
-    if isinstance(node, yaml.MappingNode):
-        data = loader.construct_mapping(node, deep=True)
-        return {"_tag": tag_suffix, **data}
-    if isinstance(node, yaml.SequenceNode):
-        return loader.construct_sequence(node, deep=True)
-    return loader.construct_scalar(node)
-
-
-_TagLoader.add_multi_constructor("!", _construct_tagged)
-
-
-def _raw_entries(filename: Path) -> dict:
-    try:
-        raw = yaml.load(filename.read_text(), Loader=_TagLoader)
-    except yaml.YAMLError as e:
-        raise ScenarioError(str(filename), f"not valid YAML: {str(e).splitlines()[0]}") from None
-    if not isinstance(raw, dict):
-        raise ScenarioError(str(filename), "must be a mapping of scenario names to scenarios")
-    return raw
+def _document(filename: typing.Union[Path, str], name: typing.Optional[str] = None):
+    filename = Path(filename)
+    if not filename.is_file():
+        raise ScenarioError("--scenario-file", f"no such file {filename}")
+    return read_document(filename, name)
 
 
 def scenario_names(filename: typing.Union[Path, str] = DEFAULT_SCENARIO_FILE) -> list[str]:
-    return list(_raw_entries(Path(filename)).keys())
+    """The names of the scenarios in `filename`, in file order."""
+    return _document(filename).names
 
 
-def _schema_of(tp, value):
-    """The dataclass type that describes `value` for field type `tp`, or None."""
-    origin = typing.get_origin(tp)
-    if origin is typing.Union:
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
-        if isinstance(value, dict) and "_tag" in value:
-            for a in args:
-                if a.__name__ == value["_tag"]:
-                    return a
-            return None
-        return args[0] if dataclasses.is_dataclass(args[0]) else None
-    return tp if dataclasses.is_dataclass(tp) else None
-
-
-def _unknown_key(raw, schema, path: str) -> typing.Optional[str]:
-    """Path of the first key in `raw` that `schema` does not have."""
-    if not isinstance(raw, dict) or schema is None:
-        return None
-    if schema in (Transform, Rotation):
-        return None  # Drake's own structs; Drake checks them.
-    hints = typing.get_type_hints(schema)
-    for key, value in raw.items():
-        if key == "_tag":
-            continue
-        sub = f"{path}.{key}" if path else str(key)
-        if key not in hints:
-            return sub
-        found = _unknown_key(value, _schema_of(hints[key], value), sub)
-        if found:
-            return found
-    return None
-
-
-def _parse_value(text: str):
-    """A `--set` value: a number (1e-5 included, which YAML 1.1 reads as a string),
-    else YAML (lists, booleans, strings)."""
-    try:
-        return float(text) if not text.strip().lstrip("+-").isdigit() else int(text)
-    except ValueError:
-        pass
-    try:
-        return yaml.safe_load(text) if text else None
-    except yaml.YAMLError as e:
-        raise ScenarioError("--set", f"cannot read value {text!r}: {str(e).splitlines()[0]}") from None
-
-
-def parse_set(item: str) -> tuple[str, typing.Any]:
-    """One `--set PATH=VALUE` argument as (path, value), the value read as YAML."""
+def parse_set(item: str) -> tuple[str, YamlText]:
+    """One `--set PATH=VALUE` argument as (path, value); the value stays YAML text, read
+    later exactly as the same text in a scenario file would be."""
     path, sep, text = item.partition("=")
     if not sep or not path.strip():
         raise ScenarioError("--set", f"expected PATH=VALUE, got {item!r}")
-    return path.strip(), _parse_value(text)
-
-
-def _set_path(obj, path: str, value) -> None:
-    """Set the dotted attribute path `a.b[2].c` of a dataclass tree."""
-    parts = path.replace("]", "").replace("[", ".").split(".")
-    for part in parts[:-1]:
-        obj = obj[int(part)] if part.isdigit() else _getattr_checked(obj, part, path)
-    last = parts[-1]
-    if last.isdigit():
-        index = int(last)
-        if not isinstance(obj, list) or index >= len(obj):
-            raise ScenarioError(path, "index out of range")
-        obj[index] = value
-    else:
-        _getattr_checked(obj, last, path)
-        try:
-            setattr(obj, last, value)
-        except TypeError:
-            raise ScenarioError(path, f"bad value {value!r}") from None
-
-
-def _getattr_checked(obj, name: str, path: str):
-    if dataclasses.is_dataclass(obj) and name in {f.name for f in dataclasses.fields(obj)}:
-        return getattr(obj, name)
-    if isinstance(obj, (Transform, SimulatorConfig)) and hasattr(obj, name):
-        return getattr(obj, name)
-    raise ScenarioError(path, f"no such field {name!r}")
+    return path.strip(), YamlText(text)
 
 
 def with_overrides(scenario: NumericalScenario, overrides: typing.Iterable[tuple[str, typing.Any]]) -> NumericalScenario:
-    """A copy of `scenario` with each (dotted path `a.b[2].c`, value) set, every value
-    checked and converted by the typed loader, then validated.  Raises ScenarioError."""
+    """A copy of `scenario` with each (dotted path `a.b[2].c`, value) set, then
+    validated.  A value is YamlText (read as the file's text is) or a Python value; both
+    go through the same schema checks and the typed loader.  Raises ScenarioError."""
+    schema = type(scenario)
     scenario = copy.deepcopy(scenario)
     for path, value in overrides:
-        _set_path(scenario, path, value)
-        try:  # Round trip through the typed loader: checks and converts the value's type.
-            scenario = yaml_load_typed(schema=type(scenario), data=yaml_dump_typed(scenario))
-        except (RuntimeError, ValueError, TypeError) as e:
-            raise ScenarioError(path, f"bad value {value!r}: {str(e).splitlines()[0]}") from None
+        scenario = set_path(scenario, path, value, schema)
     validate(scenario)
     return scenario
 
@@ -512,24 +594,15 @@ def load_scenario(
 ) -> NumericalScenario:
     """Load scenario `name` from `filename` over the defaults of `schema` (a
     NumericalScenario, or a dataclass that extends it, such as the HIL scenario), apply
-    `overrides` ((path, value) pairs, see `with_overrides`), and validate.  Raises
+    `overrides` ((path, value) pairs, see `with_overrides`), and validate.  The file is
+    parsed once, and only the entry asked for becomes YAML nodes.  Raises
     ScenarioError."""
     schema = schema or NumericalScenario
-    filename = Path(filename)
-    if not filename.is_file():
-        raise ScenarioError("--scenario-file", f"no such file {filename}")
-    raw = _raw_entries(filename)
-    if name not in raw:
-        raise ScenarioError("--scenario", f"no scenario {name!r} in {filename}; choose from {', '.join(raw)}")
-    unknown = _unknown_key(raw[name] or {}, schema, name)
-    if unknown:
-        raise ScenarioError(unknown, "unknown field")
-    try:
-        scenario = yaml_load_typed(
-            schema=schema, filename=str(filename), child_name=name, defaults=schema()
-        )
-    except (RuntimeError, ValueError, TypeError) as e:
-        raise ScenarioError(name, str(e).splitlines()[0]) from None
+    document = _document(filename, name)
+    if name not in document.names:
+        shown = ", ".join(document.names[:20]) + (" …" if len(document.names) > 20 else "")
+        raise ScenarioError("--scenario", f"no scenario {name!r} in {filename}; choose from {shown}")
+    scenario = load_node(document.entry, schema, name)
     return with_overrides(scenario, overrides)
 
 
