@@ -3,7 +3,8 @@ free-floating spacecraft in a continuous MultibodyPlant, closed through the dock
 contact unit.
 
     plant.state ─▶ frame_kinematics (Selector) ─▶ docking_contact ─▶ applied_wrenches (Multiplexer) ─▶ plant
-                                                    └─ contact_geometry ─▶ docking_monitor (ends the run)
+                     │                              └─ contact_geometry ─▶ docking_monitor (ends the run)
+                     └──────────────────────────────────────┴────────────▶ physics_watchdog (ends a non-physical run)
 
 Every system on the loop but the detector and the contact law is Drake's own C++:
 the chaser and target bodies' (q, v) are exactly the FRAME_KINEMATICS of their body
@@ -25,7 +26,9 @@ from docksim_drake.contact_law import ContactCoefficients, ContactLaws
 from docksim_drake.docking_contact import AddDockingContact, DockingContact, DockingContactParameters
 from docksim_drake.scenario import NumericalScenario, Spacecraft, X_CP, X_CPb, X_TD, contact_stiffness, drogue_profile
 from docksim_drake.systems.docking_monitor import DockingMonitor
+from docksim_drake.systems.physics_watchdog import PhysicsWatchdog
 from docksim_drake.vectors import FRAME_KINEMATICS
+from docksim_drake.watchdog import WatchdogLimits
 
 BODIES = ("chaser", "target")
 
@@ -61,6 +64,26 @@ def docking_contact_parameters(scenario: NumericalScenario) -> DockingContactPar
         p_AP=tuple(X_CP(scenario).translation()),
         X_BD=X_TD(scenario),
         coefficients=contact_coefficients(scenario),
+    )
+
+
+def watchdog_limits(scenario: NumericalScenario) -> WatchdogLimits:
+    w = scenario.watchdog
+    return WatchdogLimits(w.energy_tolerance, w.energy_floor, w.max_penetration_fraction)
+
+
+def watchdog_parameters(scenario: NumericalScenario) -> np.ndarray:
+    """The PhysicsWatchdog's parameter vector from the scenario's numbers (the default
+    of its Context; the runner rewrites it from the Contexts before each run)."""
+    return PhysicsWatchdog.parameter_vector(
+        scenario.chaser.mass,
+        scenario.chaser.inertia,
+        scenario.target.mass,
+        scenario.target.inertia,
+        contact_stiffness(scenario),
+        scenario.contact.exponent,
+        scenario.probe.tip_radius,
+        watchdog_limits(scenario),
     )
 
 
@@ -124,6 +147,7 @@ class NumericalDiagram(NamedTuple):
     contact: DockingContact
     monitor: DockingMonitor
     loggers: NumericalLoggers
+    watchdog: PhysicsWatchdog
 
 
 def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
@@ -132,8 +156,9 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     default of the Context, which `docksim_drake.runner.DockingSim.reset` rewrites.
 
     Subsystems: "plant", "frame_kinematics", "docking_contact" (the contact unit),
-    "applied_wrenches", "docking_monitor" and three loggers that record every
-    integrator step.  Exported outputs: plant_state, contact_geometry, contact_force."""
+    "applied_wrenches", "docking_monitor", "physics_watchdog" and three loggers that
+    record every integrator step.  Exported outputs: plant_state, contact_geometry,
+    contact_force."""
     builder = DiagramBuilder()
     plant = builder.AddNamedSystem("plant", MultibodyPlant(time_step=0.0))
     chaser, target = add_spacecraft_pair(plant, scenario)
@@ -160,6 +185,10 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
         builder.Connect(contact.GetOutputPort(port), wrenches.get_input_port(i))
     builder.Connect(wrenches.get_output_port(), plant.get_applied_generalized_force_input_port())
     builder.Connect(contact.GetOutputPort("contact_geometry"), monitor.get_contact_geometry_input_port())
+    watchdog = builder.AddNamedSystem("physics_watchdog", PhysicsWatchdog(watchdog_parameters(scenario)))
+    builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), watchdog.get_chaser_kinematics_input_port())
+    builder.Connect(kinematics.GetOutputPort("target_kinematics"), watchdog.get_target_kinematics_input_port())
+    builder.Connect(contact.GetOutputPort("contact_geometry"), watchdog.get_contact_geometry_input_port())
 
     every_step = {TriggerType.kPerStep, TriggerType.kForced}
     loggers = NumericalLoggers(
@@ -174,4 +203,4 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     builder.ExportOutput(contact.GetOutputPort("contact_force"), "contact_force")
     diagram = builder.Build()
     diagram.set_name("numerical_docking")
-    return NumericalDiagram(diagram, plant, contact, monitor, loggers)
+    return NumericalDiagram(diagram, plant, contact, monitor, loggers, watchdog)

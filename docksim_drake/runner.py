@@ -24,16 +24,20 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
+from docksim_drake import signals
 from docksim_drake.numerical_diagram import (
     BODIES,
     MakeNumericalDiagram,
     contact_laws,
     docking_contact_parameters,
     spatial_inertia,
+    watchdog_limits,
 )
 from docksim_drake.numerical_run import NumericalRun, finish_run
 from docksim_drake.scenario import X_CP, X_CPb, X_TD, NumericalScenario, drogue_profile, initial_state
+from docksim_drake.relative_kinematics import DETECTOR_PARAMETERS
 from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED
+from docksim_drake.systems.physics_watchdog import PhysicsWatchdog
 
 # A hook called after every integrator step with the root context (progress bars,
 # the live view); it must not change the context.
@@ -55,6 +59,7 @@ class DockingSim:
         self.contact = built.contact
         self.monitor = built.monitor
         self.loggers = built.loggers
+        self.watchdog = built.watchdog
         self.laws = contact_laws(scenario)
         self.context = self.diagram.CreateDefaultContext()
         self.simulator = Simulator(self.diagram, self.context)
@@ -114,15 +119,42 @@ class DockingSim:
         self.scenario = scenario
         self.scenario_name = name
 
+    def arm_watchdog(self) -> None:
+        """Writes the physics watchdog's parameters from the truth in the Context: the
+        masses and inertias from the plant's, K_c, n and R_p from the contact unit's, the
+        limits from the scenario's `watchdog`."""
+        context = self.context
+        plant_context = self.plant.GetMyContextFromRoot(context)
+        mass, inertia = {}, {}
+        for body_name, body in self._bodies.items():
+            mass[body_name] = body.get_mass(plant_context)
+            inertia[body_name] = body.CalcSpatialInertiaInBodyFrame(plant_context).CalcRotationalInertia().get_moments()
+        coefficients = self.contact.coefficients(context)
+        tip_radius = self.contact.detector_parameters(context)[DETECTOR_PARAMETERS["tip_radius"]]
+        self.watchdog.SetParameters(
+            self.watchdog.GetMyMutableContextFromRoot(context),
+            PhysicsWatchdog.parameter_vector(
+                mass["chaser"], inertia["chaser"], mass["target"], inertia["target"],
+                coefficients.stiffness, coefficients.exponent, tip_radius, watchdog_limits(self.scenario),
+            ),
+        )
+
     def run(self, hooks: Sequence[StepHook] = ()) -> NumericalRun:
         """Simulates the scenario of the last `reset` until docked, escaped or its
-        `duration`.  Ctrl-C (KeyboardInterrupt) and an integrator failure end the run
-        early with status `interrupted` or `diverged`; everything simulated until then
-        is kept.  `hooks` are called after every step."""
+        `duration`.  A signal (SIGINT/SIGTERM, see docksim_drake.signals; Ctrl-C's
+        KeyboardInterrupt without them), a breach of the physics watchdog and an
+        integrator failure end the run early with status `interrupted` or `diverged`;
+        everything simulated until then is kept.  `hooks` are called after every step."""
         if self.scenario is None:
             raise RuntimeError("DockingSim.run: call reset(scenario) first")
+        with signals.deferred():  # Only the simulation itself is interruptible.
+            return self._run(hooks)
+
+    def _run(self, hooks: Sequence[StepHook]) -> NumericalRun:
         scenario = self.scenario
         simulator = self.simulator
+        self.arm_watchdog()
+        watchdog_context = self.watchdog.GetMyContextFromRoot(self.context)
         if hooks:
 
             def monitor(root_context):
@@ -136,29 +168,46 @@ class DockingSim:
         status, message = "timeout", ""
         wall_start = time.perf_counter()
         try:
+            # Initialization (which logs the initial state) is never cut short; a signal
+            # that arrives during it stops the run right after.
             simulator.Initialize()
-            simulator.AdvanceTo(scenario.duration)
-            # Finish the last log period, so that the last sample is an integrator step
-            # (each AdvanceTo takes at least one step before the monitor stops it again).
-            t_last = math.ceil(self.context.get_time() / scenario.log_period - 1e-9) * scenario.log_period
-            t_last = min(t_last, scenario.duration)
-            while self.context.get_time() < t_last - 1e-12:
-                simulator.AdvanceTo(t_last)
+            with signals.interruptible():
+                simulator.AdvanceTo(scenario.duration)
+                breach = self.watchdog.reason(watchdog_context)
+                if not breach:
+                    # Finish the last log period, so that the last sample is an integrator
+                    # step (each AdvanceTo takes at least one step before the monitor
+                    # stops it again).
+                    t_last = math.ceil(self.context.get_time() / scenario.log_period - 1e-9) * scenario.log_period
+                    t_last = min(t_last, scenario.duration)
+                    while self.context.get_time() < t_last - 1e-12 and not breach:
+                        simulator.AdvanceTo(t_last)
+                        breach = self.watchdog.reason(watchdog_context)
             outcome = self.monitor.outcome(self.monitor.GetMyContextFromRoot(self.context))
-            if outcome == ESCAPED:
+            if breach:
+                status, message = "diverged", breach
+            elif outcome == ESCAPED:
                 status = "escaped"
             elif outcome == DOCKED:
                 status = "docked"
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as e:
             status = "interrupted"
+            message = f"interrupted by {e.args[0]}" if isinstance(e, signals.Interrupted) else "interrupted (KeyboardInterrupt)"
         except (RuntimeError, ValueError, ArithmeticError) as e:
-            status, message = "diverged", str(e).splitlines()[0]
+            status, message = "diverged", (str(e).splitlines() or [type(e).__name__])[0]
         wall = time.perf_counter() - wall_start
         simulator.clear_monitor()
         logs = [logger.FindLog(self.context) for logger in self.loggers]
         n = min(log.num_samples() for log in logs)
         t_step = logs[0].sample_times()[:n].copy()
         x_step, geometry_step, force_step = (log.data()[:, :n].T.copy() for log in logs)
+        if n == 0:  # Initialization itself failed: keep the initial state as the one sample.
+            context = self.context
+            t_step = np.array([context.get_time()])
+            x_step = self.plant.get_state_output_port().Eval(self.plant.GetMyContextFromRoot(context))[None, :].copy()
+            contact_context = self.contact.GetMyContextFromRoot(context)
+            geometry_step = self.contact.GetOutputPort("contact_geometry").Eval(contact_context)[None, :].copy()
+            force_step = self.contact.GetOutputPort("contact_force").Eval(contact_context)[None, :].copy()
         plant_context = self.plant.GetMyContextFromRoot(self.context)
         mass, inertia = {}, {}
         for body_name, body in self._bodies.items():  # The truth, from the Context.
