@@ -9,6 +9,7 @@ folder (`write_run`).  Nothing here runs a simulation.
 """
 
 import dataclasses
+import json
 import math
 from pathlib import Path
 from typing import Optional
@@ -32,7 +33,7 @@ class NumericalRun:
     scenario_name: str
     scenario: NumericalScenario
     status: str  # One of STATUSES.
-    message: str  # Why a run diverged, else "".
+    message: str  # Why a run diverged or was interrupted, else "".
     t_step: np.ndarray  # (K,) times of the integrator steps [s].
     x_step: np.ndarray  # (K, 26) plant state at the steps.
     geometry_step: np.ndarray  # (K, CONTACT_GEOMETRY.size) the contact unit's contact_geometry.
@@ -53,8 +54,18 @@ class NumericalRun:
 def finish_run(run: NumericalRun) -> NumericalRun:
     """Completes a run from its logs: a non-finite state is `diverged`, a run told to
     continue after docking is `docked`; the body-axis loads and the samples."""
-    if run.status != "diverged" and not np.all(np.isfinite(run.x_step)):
-        run.status, run.message = "diverged", "non-finite state"
+    finite = np.all(np.isfinite(run.x_step), axis=1) & np.all(np.isfinite(run.geometry_step), axis=1) & np.all(np.isfinite(run.force_step), axis=1)
+    if not np.all(finite):
+        # Keep the steps before the first non-finite one: every number of the summary
+        # and of timeseries.npz stays finite (the initial state always is).
+        first = int(np.argmin(finite))
+        if run.status != "diverged":
+            run.status = "diverged"
+        if not run.message:
+            run.message = f"the state is no longer finite at t = {run.t_step[first]:.6g} s"
+        keep = max(first, 1)
+        run.t_step, run.x_step = run.t_step[:keep], run.x_step[:keep]
+        run.geometry_step, run.force_step = run.geometry_step[:keep], run.force_step[:keep]
     if run.status == "timeout" and np.any(run.geometry_step[:, G["docked"]] > 0.5):
         run.status = "docked"  # Docked but told to keep going (stop_on_docking: false).
     run.loads_step = body_axis_loads(run.x_step, run.force_step, run.body_layout)
@@ -259,6 +270,7 @@ def summarize(run: NumericalRun) -> dict:
     return {
         "scenario": run.scenario_name,
         "status": run.status,
+        "reason": run.message or None,
         "docked": docking_time is not None,
         "docking_time_s": docking_time,
         "capture_time_s": first_time("captured", run.capture_threshold),
@@ -290,16 +302,25 @@ def summarize(run: NumericalRun) -> dict:
     }
 
 
+RUN_FILES = ("summary.json", "scenario.yaml", "timeseries.npz", "timeseries.csv")
+
+
 def write_run(run: NumericalRun, out_dir: Path) -> dict:
-    """Writes summary.json, timeseries.npz, timeseries.csv and scenario.yaml (the
-    resolved scenario) into `out_dir`, each atomically; returns the summary."""
+    """Writes summary.json, scenario.yaml (the resolved scenario), timeseries.npz and
+    timeseries.csv into `out_dir`, in that order, each atomically; returns the summary.
+
+    The summary comes first: it is complete once the run has ended, so the folder holds
+    a valid summary.json from the first file on, whatever stops the writing later; the
+    largest file, the CSV, comes last.  (The CLI writes with signals deferred.)"""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     summary = summarize(run)
-    write_text(out_dir / "scenario.yaml", f"{run.scenario_name or 'Scenario'}:\n" + _indent(dump_scenario(run.scenario)))
+    write_json(out_dir / "summary.json", summary)
+    # The name as a JSON string, which YAML reads back as the same text whatever it holds.
+    key = json.dumps(run.scenario_name or "Scenario")
+    write_text(out_dir / "scenario.yaml", f"{key}:\n" + _indent(dump_scenario(run.scenario)))
     write_npz(out_dir / "timeseries.npz", run.samples)
     write_csv(out_dir / "timeseries.csv", run.samples)
-    write_json(out_dir / "summary.json", summary)
     return summary
 
 

@@ -1,5 +1,7 @@
-"""Atomic writers for run folders (SPEC §8): a file appears whole or not at all."""
+"""Atomic writers for run folders (README, "Outputs"): a file appears whole or not at
+all, and no temporary file stays behind, whatever ends the write."""
 
+import contextlib
 import io
 import json
 import os
@@ -17,14 +19,16 @@ _SUFFIXES = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
 NOT_PER_SAMPLE = frozenset({"zone_names", "body_properties"})
 
 
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write `data` to `path` through a temporary file in the same folder."""
+@contextlib.contextmanager
+def atomic_file(path: Path):
+    """A binary file object that becomes `path` when the block ends normally, through a
+    temporary file in the same folder; removed if anything ends the block early."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         os.chmod(tmp, 0o666 & ~_UMASK)
         with os.fdopen(fd, "wb") as f:
-            f.write(data)
+            yield f
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -32,6 +36,12 @@ def write_atomic(path: Path, data: bytes) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write `data` to `path` through a temporary file in the same folder."""
+    with atomic_file(path) as f:
+        f.write(data)
 
 
 def write_json(path: Path, obj) -> None:
@@ -67,11 +77,18 @@ def csv_columns(arrays: dict) -> tuple[list[str], np.ndarray]:
     return names, np.concatenate(cols, axis=1) if cols else np.zeros((n, 0))
 
 
+CSV_CHUNK_ROWS = 20_000
+
+
 def write_csv(path: Path, arrays: dict) -> None:
+    """The per-sample arrays as CSV, streamed to the file in chunks of rows (the whole
+    text never sits in memory)."""
     names, table = csv_columns(arrays)
-    buf = io.StringIO()
-    buf.write(",".join(names) + "\n")
     int_cols = {i for i, name in enumerate(names) if name == "zone"}
     fmt = ["%d" if i in int_cols else "%.10g" for i in range(len(names))]
-    np.savetxt(buf, table, delimiter=",", fmt=fmt)
-    write_atomic(path, buf.getvalue().encode())
+    with atomic_file(path) as f:
+        f.write((",".join(names) + "\n").encode())
+        for start in range(0, len(table), CSV_CHUNK_ROWS):
+            buf = io.StringIO()
+            np.savetxt(buf, table[start : start + CSV_CHUNK_ROWS], delimiter=",", fmt=fmt)
+            f.write(buf.getvalue().encode())
