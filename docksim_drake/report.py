@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from docksim_drake import signals
 from docksim_drake.contact_law import friction_coefficient
 from docksim_drake.numerical_run import BODIES, kinetic_energy, rotation_matrices, unpack_body_properties
 from docksim_drake.outputs import NOT_PER_SAMPLE, write_atomic, write_json, write_text
@@ -41,6 +42,7 @@ from docksim_drake.requirements import (
     overall_pass,
     probe_motion,
 )
+from docksim_drake.run_schema import check_summary, check_timeseries
 from docksim_drake.scenario import NumericalScenario, ScenarioError, contact_stiffness, drogue_profile, load_scenario, scenario_names
 
 # The figures, in the report's order: file stem → caption.  Captions may use {names}
@@ -137,28 +139,16 @@ def load_run_folder(run_dir: typing.Union[str, Path]) -> RunFolder:
             )
     try:
         summary = json.loads((run_dir / "summary.json").read_text())
-    except (ValueError, UnicodeDecodeError) as e:
-        raise ScenarioError(str(run_dir / "summary.json"), f"not valid JSON: {str(e).splitlines()[0]}") from None
-    if not isinstance(summary, dict):
-        raise ScenarioError(str(run_dir / "summary.json"), "must be a JSON object")
+    except (OSError, ValueError, UnicodeDecodeError, RecursionError) as e:
+        raise ScenarioError(str(run_dir / "summary.json"), f"not valid JSON: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+    check_summary(summary, str(run_dir / "summary.json"))
     npz = run_dir / "timeseries.npz"
     try:
         with np.load(npz, allow_pickle=False) as data:
             series = {k: data[k] for k in data.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, AttributeError) as e:
         raise ScenarioError(str(npz), f"cannot read: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
-    missing = [k for k in REQUIRED_ARRAYS if k not in series]
-    if missing:
-        raise ScenarioError(str(npz), f"no array {missing[0]!r} (not written by docksim numerical?)")
-    n = len(series["t"])
-    if n < 2:
-        raise ScenarioError(str(npz), f"needs at least 2 samples, has {n}")
-    for k in REQUIRED_ARRAYS:
-        if k not in NOT_PER_SAMPLE and len(series[k]) != n:
-            raise ScenarioError(str(npz), f"array {k!r} has {len(series[k])} samples, 't' has {n}")
-    props = series["body_properties"]
-    if props.shape != (len(BODIES), 4) or not np.all(np.isfinite(props)) or not np.all(props > 0):
-        raise ScenarioError(str(npz), f"array 'body_properties' must be ({len(BODIES)}, 4) positive masses and inertias, got {props.shape}")
+    n = check_timeseries(series, str(npz))
     # A diverged run may end in non-finite samples: the report covers the run until then.
     bad = np.zeros(n, dtype=bool)
     for k in REQUIRED_ARRAYS:
@@ -171,7 +161,7 @@ def load_run_folder(run_dir: typing.Union[str, Path]) -> RunFolder:
         if first < 2:
             raise ScenarioError(str(npz), "has fewer than 2 finite samples")
         finite_until = float(series["t"][first])
-        series = {k: (v[:first] if k not in NOT_PER_SAMPLE and len(v) == n else v) for k, v in series.items()}
+        series = {k: (v[:first] if k not in NOT_PER_SAMPLE and np.ndim(v) >= 1 and len(v) == n else v) for k, v in series.items()}
     scenario_file = run_dir / "scenario.yaml"
     try:
         names = scenario_names(scenario_file)
@@ -895,17 +885,19 @@ def make_report(
         pngs = make_figures(run, motion, contacts, table)
     html_text = render_html(run, requirements, pngs, _captions(run, motion, contacts), observations(run, contacts, table))
 
-    # Write: the plots, then requirements.json, then report.html (which embeds them).
+    # Write: the plots, then requirements.json, then report.html (which embeds them),
+    # with signals deferred (docksim_drake.signals): a report is written whole.
     out = Path(run_dir)
     plots_dir = out / "plots"
-    plots_dir.mkdir(exist_ok=True)
     paths = []
-    for name, data in pngs.items():
-        path = plots_dir / f"{name}.png"
-        write_atomic(path, data)
-        paths.append(path)
-    write_json(out / "requirements.json", requirements)
-    write_text(out / "report.html", html_text)
+    with signals.deferred():
+        plots_dir.mkdir(exist_ok=True)
+        for name, data in pngs.items():
+            path = plots_dir / f"{name}.png"
+            write_atomic(path, data)
+            paths.append(path)
+        write_json(out / "requirements.json", requirements)
+        write_text(out / "report.html", html_text)
     return ReportResult(out / "report.html", out / "requirements.json", paths, requirements, time.perf_counter() - wall_start)
 
 

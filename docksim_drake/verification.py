@@ -58,6 +58,7 @@ from docksim_drake.numerical_diagram import docking_contact_parameters
 from docksim_drake.numerical_run import BODIES, NumericalRun, body_columns, momentum, total_kinetic_energy
 from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G_
 from docksim_drake.runner import simulate
+from docksim_drake import signals
 from docksim_drake.outputs import write_atomic, write_json, write_text
 from docksim_drake.scenario import (
     DEFAULT_SCENARIO_FILE,
@@ -1313,12 +1314,14 @@ def run_verification(out_dir: Path, quick: bool = False, log: Callable[[str], No
     results = run_cases(quick, log, only)
     report = build_report(results, quick, time.perf_counter() - start)
     out_dir = Path(out_dir)
-    (out_dir / "plots").mkdir(parents=True, exist_ok=True)
-    for c in results:
-        if c.figure_png:
-            write_atomic(out_dir / "plots" / f"{c.key}.png", c.figure_png)
-    write_json(out_dir / "verification.json", report)
-    write_text(out_dir / "verification.html", render_html(report, results))
+    html_text = render_html(report, results)
+    with signals.deferred():  # docksim_drake.signals: the outputs are written whole.
+        (out_dir / "plots").mkdir(parents=True, exist_ok=True)
+        for c in results:
+            if c.figure_png:
+                write_atomic(out_dir / "plots" / f"{c.key}.png", c.figure_png)
+        write_json(out_dir / "verification.json", report)
+        write_text(out_dir / "verification.html", html_text)
     return report
 
 

@@ -1,0 +1,162 @@
+"""The schema of a run folder's summary.json and timeseries.npz (README, "Outputs"),
+checked before anything reads them (`docksim report`): keys, types, shapes, dtypes,
+zone codes, and a strictly increasing time axis.  A tampered or foreign file is a
+ScenarioError naming the file and the key, never a crash halfway through a report."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from docksim_drake.geometry import ZONE_NAMES
+from docksim_drake.numerical_run import BODIES, STATUSES
+from docksim_drake.typed_yaml import ScenarioError
+
+_NUMBER = "number"
+_OPTIONAL_NUMBER = "number or null"
+_COUNT = "count"
+
+
+def _axes(*names):
+    return {n: _NUMBER for n in names}
+
+
+# summary.json: key → a type name, or a nested schema.  `reason` is optional (run
+# folders written before it existed have none).
+SUMMARY_SCHEMA: dict[str, Any] = {
+    "scenario": "text",
+    "status": "status",
+    "docked": "boolean",
+    "docking_time_s": _OPTIONAL_NUMBER,
+    "capture_time_s": _OPTIONAL_NUMBER,
+    "first_contact_time_s": _OPTIONAL_NUMBER,
+    "impacts": _COUNT,
+    "zones_touched": "zones",
+    "max_penetration_m": _NUMBER,
+    "peak_force_N": {b: _axes("x", "y", "z", "axial", "shear", "norm") for b in BODIES},
+    "peak_torque_Nm": {b: _axes("x", "y", "z", "norm") for b in BODIES},
+    "momentum_drift": _axes("linear_Ns", "angular_Nms"),
+    "energy_J": _axes("initial_kinetic", "final_kinetic", "dissipated"),
+    "sim_time_s": _NUMBER,
+    "wall_time_s": _NUMBER,
+    "realtime_factor": _NUMBER,
+    "steps": _COUNT,
+}
+OPTIONAL_SUMMARY_KEYS = {"reason": "text or null"}
+
+# timeseries.npz: array → (trailing shape, dtype kinds).  Per-sample arrays have N rows.
+_V3 = ((3,), "f")
+PER_SAMPLE_ARRAYS: dict[str, tuple] = {
+    "t": ((), "f"),
+    **{f"{b}_{q}": ((4,) if q == "quaternion_W" else (3,), "f") for b in BODIES for q in ("position_W", "quaternion_W", "velocity_W", "angular_velocity_W")},
+    "probe_tip_in_drogue": _V3,
+    "penetration": ((), "f"),
+    "zone": ((), "iu"),
+    "contact_point_W": _V3,
+    "contact_force_on_chaser_W": _V3,
+    "contact_force_on_chaser_C": _V3,
+    "contact_torque_on_chaser_C": _V3,
+    "contact_force_on_target_T": _V3,
+    "contact_torque_on_target_T": _V3,
+    "normal_force": ((), "f"),
+    "friction_force": ((), "f"),
+    "slip_speed": ((), "f"),
+    "penetration_rate": ((), "f"),
+}
+OPTIONAL_PER_SAMPLE_ARRAYS = {"contact_normal_W": _V3}
+
+
+def _check_value(value, spec, where: str, label: str) -> None:
+    def bad(expected: str):
+        raise ScenarioError(label, f"{where} must be {expected}, got {value!r:.80}")
+
+    if isinstance(spec, dict):
+        if not isinstance(value, dict):
+            bad("an object")
+        for key, sub in spec.items():
+            if key not in value:
+                raise ScenarioError(label, f"no key {where}.{key}")
+            _check_value(value[key], sub, f"{where}.{key}", label)
+        return
+    is_number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if spec == _NUMBER:
+        if not is_number or not math.isfinite(value) and not (where.endswith("realtime_factor") and value == math.inf):
+            bad("a finite number")
+    elif spec == _OPTIONAL_NUMBER:
+        if value is not None and (not is_number or not math.isfinite(value)):
+            bad("a finite number or null")
+    elif spec == _COUNT:
+        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+            bad("a whole number ≥ 0")
+    elif spec == "text":
+        if not isinstance(value, str):
+            bad("text")
+    elif spec == "text or null":
+        if value is not None and not isinstance(value, str):
+            bad("text or null")
+    elif spec == "boolean":
+        if not isinstance(value, bool):
+            bad("true or false")
+    elif spec == "status":
+        if value not in STATUSES:
+            bad(f"one of {', '.join(STATUSES)}")
+    elif spec == "zones":
+        if not isinstance(value, list) or not all(isinstance(z, str) and z in ZONE_NAMES for z in value):
+            bad(f"a list of zone names ({', '.join(ZONE_NAMES)})")
+
+
+def check_summary(summary, label: str = "summary.json") -> None:
+    """Raises ScenarioError(label, ...) unless `summary` has summary.json's schema."""
+    if not isinstance(summary, dict):
+        raise ScenarioError(label, "must be a JSON object")
+    for key, spec in SUMMARY_SCHEMA.items():
+        if key not in summary:
+            raise ScenarioError(label, f"no key {key!r} (not written by docksim numerical?)")
+        _check_value(summary[key], spec, key, label)
+    for key, spec in OPTIONAL_SUMMARY_KEYS.items():
+        if key in summary:
+            _check_value(summary[key], spec, key, label)
+
+
+def check_timeseries(series: dict, label: str = "timeseries.npz") -> int:
+    """Raises ScenarioError(label, ...) unless `series` (the arrays of a
+    timeseries.npz) has its schema; returns the number of samples N."""
+    for key in PER_SAMPLE_ARRAYS:
+        if key not in series:
+            raise ScenarioError(label, f"no array {key!r} (not written by docksim numerical?)")
+    for key in ("zone_names", "body_properties"):
+        if key not in series:
+            raise ScenarioError(label, f"no array {key!r} (not written by docksim numerical?)")
+    t = series["t"]
+    if t.ndim != 1:
+        raise ScenarioError(label, f"array 't' must be one-dimensional, has shape {t.shape}")
+    n = len(t)
+    if n < 2:
+        raise ScenarioError(label, f"needs at least 2 samples, has {n}")
+    for key, (shape, kinds) in {**PER_SAMPLE_ARRAYS, **{k: v for k, v in OPTIONAL_PER_SAMPLE_ARRAYS.items() if k in series}}.items():
+        a = series[key]
+        if a.shape != (n, *shape):
+            raise ScenarioError(label, f"array {key!r} must have shape {(n, *shape)}, has {a.shape}")
+        if a.dtype.kind not in kinds:
+            kind = "whole numbers" if kinds == "iu" else "floating-point numbers"
+            raise ScenarioError(label, f"array {key!r} must hold {kind}, holds {a.dtype}")
+    if not np.all(np.isfinite(t)):
+        raise ScenarioError(label, "array 't' must be finite")
+    if not np.all(np.diff(t) > 0):
+        k = int(np.argmax(~(np.diff(t) > 0)))
+        raise ScenarioError(label, f"array 't' must increase strictly; sample {k + 1} ({t[k + 1]!r} s) follows {t[k]!r} s")
+    names = series["zone_names"]
+    if names.ndim != 1 or names.dtype.kind != "U" or not len(names):
+        raise ScenarioError(label, f"array 'zone_names' must be a list of names, has {names.dtype} {names.shape}")
+    zone = series["zone"]
+    if zone.min() < 0 or zone.max() >= len(names):
+        bad = int(zone[(zone < 0) | (zone >= len(names))][0])
+        raise ScenarioError(label, f"array 'zone' holds the code {bad}, which names no zone (0 … {len(names) - 1})")
+    props = series["body_properties"]
+    if props.shape != (len(BODIES), 4) or props.dtype.kind != "f" or not np.all(np.isfinite(props)) or not np.all(props > 0):
+        raise ScenarioError(
+            label, f"array 'body_properties' must be ({len(BODIES)}, 4) positive masses and inertias, got {props.dtype} {props.shape}"
+        )
+    return n
