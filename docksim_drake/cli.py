@@ -1,8 +1,16 @@
-"""The `docksim` command line (SPEC §8).
+"""The `docksim` command line (README, "Running a scenario" and "When things go wrong").
 
-Every bad input ends in one line on stderr naming the field, exit code 2, and no
-run folder.  A run interrupted with Ctrl-C keeps what it simulated (status
-`interrupted`, exit code 130); a diverged run keeps it too (exit code 1).
+Every bad input or unusable output location ends in one line on stderr naming the
+field or option, exit code 2, and nothing written.  A run that diverges keeps what it
+simulated (exit code 1).  SIGINT and SIGTERM are handled alike at every phase
+(docksim_drake.signals): the first one stops the simulation, the outputs are written
+with further signals deferred, and the exit code is 130 (143 for SIGTERM).  Anything
+unexpected is one line too, exit code 3, with `--debug` for the traceback.
+
+This module imports nothing heavy at load time, so that the signal handlers are in
+place before pydrake is imported.  A command is a `cmd_*` function built from the
+shared helpers below (`load_from_args`, `claim_run_folder`, `write_outputs`,
+`run_exit_code`, `add_subcommand`), which a new command reuses as they are.
 """
 
 import argparse
@@ -10,36 +18,44 @@ import json
 import statistics
 import sys
 import time
-from datetime import datetime, timezone
+import traceback
 from pathlib import Path
 
-from docksim_drake.requirements import (
-    DEFAULT_ACCURACY_FRACTION,
-    DEFAULT_RIG_FILE,
-    DEFAULT_SAFETY_FACTOR,
-    DEFAULT_SAMPLES_PER_CONTACT,
-)
-from docksim_drake.scenario import (
-    DEFAULT_SCENARIO_FILE,
-    DEFAULT_SCENARIO_NAME,
-    ScenarioError,
-    load_scenario,
-    parse_set,
-)
+from docksim_drake import signals
+from docksim_drake.errors import UserError
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
+NUMERICAL_PRODUCTS = ("summary.json", "scenario.yaml", "timeseries.npz", "timeseries.csv", "recording.html", "preview.png",
+                      "report.html", "requirements.json", "plots")
+VERIFY_PRODUCTS = ("verification.json", "verification.html", "plots")
 
 
-class UsageError(Exception):
+class UsageError(UserError):
     """A bad command-line argument; the message names it."""
 
 
-def _add_scenario_arguments(p: argparse.ArgumentParser) -> None:
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors as one line (a UsageError) instead of usage + exit."""
+
+    def error(self, message):
+        raise UsageError(f"{message} (see {self.prog} --help)")
+
+
+def add_subcommand(sub, name: str, **kwargs) -> argparse.ArgumentParser:
+    """A subcommand's parser, with the options every command takes (--debug)."""
+    p = sub.add_parser(name, **kwargs)
+    p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an unexpected error")
+    return p
+
+
+def _add_scenario_arguments(p: argparse.ArgumentParser, default_file: Path = None, default_name: str = "ThesisWorstCase") -> None:
     p.add_argument(
         "--scenario-file",
         type=Path,
-        default=DEFAULT_SCENARIO_FILE,
-        help="YAML file of named scenarios (default: diagrams/numerical.yaml)",
+        default=default_file,
+        help=f"YAML file of named scenarios (default: {default_file.name if default_file else 'diagrams/numerical.yaml'})",
     )
-    p.add_argument("--scenario", default=DEFAULT_SCENARIO_NAME, help=f"scenario name (default: {DEFAULT_SCENARIO_NAME})")
+    p.add_argument("--scenario", default=default_name, help=f"scenario name (default: {default_name})")
     p.add_argument(
         "--set",
         dest="overrides",
@@ -51,24 +67,83 @@ def _add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _default_out(scenario_name: str) -> Path:
-    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    return Path("runs") / f"{scenario_name}-{stamp}"
+def _add_out_arguments(p: argparse.ArgumentParser, help_text: str) -> None:
+    p.add_argument("--out", type=Path, help=help_text)
+    p.add_argument("--force", action="store_true", help="replace the run already in --out (its files are removed first)")
 
 
-def _check_out_dir(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} exists and is not a folder")
+# ---------------------------------------------------------------------------
+# Shared helpers of the commands.
 
 
-def _load(args):
-    """The scenario the arguments name, with its `--set` overrides."""
-    return load_scenario(args.scenario_file, args.scenario, [parse_set(item) for item in args.overrides])
+def _stderr(*parts) -> None:
+    print(*parts, file=sys.stderr, flush=True)
+
+
+def _stdout(*parts) -> None:
+    """print() to stdout that survives a closed pipe (`docksim ... | head`)."""
+    try:
+        print(*parts, flush=True)
+    except BrokenPipeError:
+        import os
+
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+
+
+def load_from_args(args, schema=None):
+    """The scenario the arguments name (--scenario-file, --scenario), with its --set
+    overrides, loaded with `schema` (default NumericalScenario).  Raises ScenarioError."""
+    from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, load_scenario, parse_set
+
+    overrides = [parse_set(item) for item in args.overrides]
+    return load_scenario(args.scenario_file or DEFAULT_SCENARIO_FILE, args.scenario, overrides, schema=schema)
+
+
+def out_folder(args, name: str) -> Path:
+    """--out, or runs/<name>-<UTC stamp> with the name sanitised; checked at once
+    (an unusable location is an OutputError before any work)."""
+    from docksim_drake.run_folder import check_folder, default_run_folder
+
+    out = args.out if args.out is not None else default_run_folder(name)
+    return check_folder(out, "--out")
+
+
+def claim_run_folder(out: Path, scenario, products, force: bool):
+    """The RunFolder for a run of `scenario` into `out`: free space and the file-size
+    limit checked against what the run may write, locked, an earlier run refused
+    unless `force`.  Use it as a context manager."""
+    from docksim_drake.run_folder import RunFolder
+    from docksim_drake.scenario import estimated_output_bytes
+
+    needed, largest = estimated_output_bytes(scenario)
+    return RunFolder(out, option="--out", products=products, force=force, needed_bytes=needed, largest_file_bytes=largest)
+
+
+def write_outputs(out: Path, write, *args):
+    """Calls `write(*args)` with signals deferred; an OSError (disk full, file too
+    large, permissions changed) becomes an OutputError saying what was kept."""
+    from docksim_drake.run_folder import LOCK_NAME, OutputError
+
+    with signals.deferred():
+        try:
+            return write(*args)
+        except OSError as e:
+            kept = sorted(p.name for p in Path(out).iterdir() if p.name != LOCK_NAME and not p.name.startswith("."))
+            raise OutputError(
+                "--out", f"cannot write in {out}: {e.strerror or e}" + (f" (kept: {', '.join(kept)})" if kept else " (nothing kept)")
+            ) from None
+
+
+def run_exit_code(status: str) -> int:
+    """The exit code of a run that ended with `status` (a signal overrides it)."""
+    code = {"interrupted": 130, "diverged": EXIT_FAILED}.get(status, EXIT_OK)
+    return signals.exit_code(code)
 
 
 def _wait_for_browser(meshcat) -> None:
     """--meshcat: print the URL and wait until a browser connects (Ctrl-C cancels)."""
-    print(f"Meshcat: {meshcat.web_url()} (localhost only); the run starts when a browser connects (Ctrl-C cancels)", file=sys.stderr, flush=True)
+    _stderr(f"Meshcat: {meshcat.web_url()} (localhost only); the run starts when a browser connects (Ctrl-C cancels)")
     while meshcat.GetNumActiveConnections() < 1:
         time.sleep(0.1)
 
@@ -80,8 +155,12 @@ def _start_meshcat(live: bool):
     try:
         return StartLocalMeshcat(quiet=not live)
     except RuntimeError as e:
-        print(f"docksim: no recording.html: cannot start Meshcat: {str(e).splitlines()[0]}", file=sys.stderr)
+        _stderr(f"docksim: no recording.html: cannot start Meshcat: {str(e).splitlines()[0]}")
         return None
+
+
+# ---------------------------------------------------------------------------
+# The commands.
 
 
 def cmd_numerical(args) -> int:
@@ -89,60 +168,85 @@ def cmd_numerical(args) -> int:
     from docksim_drake.progress import SimProgress
     from docksim_drake.runner import DockingSim
 
-    scenario = _load(args)
-    out = args.out or _default_out(args.scenario)
-    _check_out_dir(out)
-    print(f"docksim numerical: {args.scenario} from {args.scenario_file}", file=sys.stderr)
-    meshcat = _start_meshcat(args.meshcat)
-    sim = DockingSim(scenario)
-    sim.reset(scenario, args.scenario)
-    hooks = []
-    if args.meshcat and meshcat is not None:
-        from docksim_drake.visualization import LiveView, run_cameras
+    out = out_folder(args, args.scenario)
+    scenario = load_from_args(args)
+    with claim_run_folder(out, scenario, NUMERICAL_PRODUCTS, args.force):
+        _stderr(f"docksim numerical: {args.scenario} from {args.scenario_file or 'diagrams/numerical.yaml'}")
+        meshcat = _start_meshcat(args.meshcat)
+        sim = DockingSim(scenario)
+        sim.reset(scenario, args.scenario)
+        hooks = []
+        if args.meshcat and meshcat is not None:
+            from docksim_drake.visualization import LiveView, run_cameras
 
-        _wait_for_browser(meshcat)
-        hooks.append(LiveView(meshcat, scenario, sim.diagram, run_cameras(scenario)))
-        if scenario.simulator_config.target_realtime_rate <= 0.0:
-            sim.simulator.set_target_realtime_rate(1.0)  # Pacing only: the steps are the same.
-    with SimProgress(scenario.duration, enabled=not args.no_progress) as progress:
-        hooks.append(progress)
-        run = sim.run(hooks)
-        progress.close(run.t_step[-1] if len(run.t_step) else None)
-    summary = write_run(run, out)
+            _wait_for_browser(meshcat)
+            hooks.append(LiveView(meshcat, scenario, sim.diagram, run_cameras(scenario)))
+            if scenario.simulator_config.target_realtime_rate <= 0.0:
+                sim.simulator.set_target_realtime_rate(1.0)  # Pacing only: the steps are the same.
+        with SimProgress(scenario.duration, enabled=not args.no_progress) as progress:
+            hooks.append(progress)
+            run = sim.run(hooks)
+            progress.close(run.t_step[-1] if len(run.t_step) else None)
+        summary = write_outputs(out, write_run, run, out)
+        written = ["summary.json", "scenario.yaml", "timeseries.npz", "timeseries.csv"]
+        if signals.received() is not None:
+            _stderr(
+                f"docksim numerical: {signals.received_name()}: the simulated run is saved; recording.html, preview.png "
+                f"and the report skipped (docksim report {out} makes the report)"
+            )
+        else:
+            written += _run_extras(args, meshcat, run, summary, out)
+    _stdout(f"{args.scenario}: {run.status}" + (f" ({run.message})" if run.message else ""))
+    _stdout(result_table(summary))
+    _stdout(f"results in {out}/ ({', '.join(written)})")
+    return run_exit_code(run.status)
+
+
+def _run_extras(args, meshcat, run, summary, out: Path) -> list:
+    """recording.html, preview.png and the report, each skipped (saying why) if a signal
+    arrives; returns what was written."""
+    written = []
     if meshcat is not None:
         from docksim_drake.visualization import write_run_visualization
 
-        print(write_run_visualization(meshcat, run, summary, out, preview=not args.no_preview), file=sys.stderr)
-        if args.meshcat:
-            print(f"Meshcat: the recording is loaded at {meshcat.web_url()}; it stays playable in that tab after exit", file=sys.stderr)
-    if not args.no_report:
-        from docksim_drake.report import make_report, verdict_line
+        try:
+            line = write_run_visualization(meshcat, run, summary, out, preview=not args.no_preview)
+            _stderr(line)
+            written.append("recording.html")
+            if (out / "preview.png").is_file():
+                written.append("preview.png")
+            if args.meshcat:
+                _stderr(f"Meshcat: the recording is loaded at {meshcat.web_url()}; it stays playable in that tab after exit")
+        except KeyboardInterrupt:
+            _stderr("docksim numerical: recording.html and preview.png skipped: interrupted")
+    if args.no_report or signals.received() is not None:
+        if not args.no_report:
+            _stderr("docksim numerical: no report: interrupted")
+        return written
+    from docksim_drake.report import make_report, verdict_line
 
-        try:  # The thesis Table 5.1 rig and the default options; the run's exit code stays the run's.
-            report = make_report(out)
-            print(
-                f"report in {report.html} (plots/, requirements.json; {report.wall_time_s:.1f} s); "
-                + verdict_line(report.requirements),
-                file=sys.stderr,
-            )
-        except ScenarioError as e:
-            print(f"docksim numerical: no report: {e}", file=sys.stderr)
-    print(f"{args.scenario}: {run.status}" + (f" ({run.message})" if run.message else ""))
-    print(result_table(summary))
-    print(f"results in {out}/ (summary.json, timeseries.npz, timeseries.csv, scenario.yaml, recording.html, preview.png"
-          + (")" if args.no_report else ", report.html, requirements.json, plots/)"))
-    if run.status == "interrupted":
-        return 130
-    return 1 if run.status == "diverged" else 0
+    try:  # The thesis Table 5.1 rig and the default options; the run's exit code stays the run's.
+        report = make_report(out)
+        _stderr(f"report in {report.html} (plots/, requirements.json; {report.wall_time_s:.1f} s); " + verdict_line(report.requirements))
+        written += ["report.html", "requirements.json", "plots/"]
+    except KeyboardInterrupt:
+        _stderr("docksim numerical: no report: interrupted")
+    except UserError as e:
+        _stderr(f"docksim numerical: no report: {e}")
+    return written
 
 
 def cmd_bench(args) -> int:
     from docksim_drake.numerical_run import summarize
+    from docksim_drake.outputs import write_json
+    from docksim_drake.run_folder import check_file
     from docksim_drake.runner import DockingSim
 
-    scenario = _load(args)
     if args.repeat < 1:
         raise UsageError("--repeat: must be at least 1")
+    if args.out is not None:
+        check_file(args.out, "--out")
+    scenario = load_from_args(args)
     walls, summary = [], None
     sim = DockingSim(scenario)  # Built once; every repeat resets it.
     for i in range(args.repeat):
@@ -150,11 +254,13 @@ def cmd_bench(args) -> int:
         run = sim.run()
         summary = summarize(run)
         walls.append(run.wall_time_s)
-        print(
+        _stderr(
             f"  run {i + 1}/{args.repeat}: {summary['status']}, {summary['sim_time_s']:.3f} s simulated in "
-            f"{run.wall_time_s:.3f} s ({summary['realtime_factor']:.1f}× real time, {summary['steps']} steps)",
-            file=sys.stderr,
+            f"{run.wall_time_s:.3f} s ({summary['realtime_factor']:.1f}× real time, {summary['steps']} steps)"
         )
+        if run.status in ("interrupted", "diverged"):
+            _stderr(f"docksim bench: run {i + 1} {run.status} ({run.message}); no result")
+            return run_exit_code(run.status)
     result = {
         "scenario": args.scenario,
         "repeat": args.repeat,
@@ -165,37 +271,52 @@ def cmd_bench(args) -> int:
         "wall_time_s": {"min": min(walls), "median": statistics.median(walls), "max": max(walls)},
         "realtime_factor": {"best": summary["sim_time_s"] / min(walls), "median": summary["sim_time_s"] / statistics.median(walls)},
     }
-    print(json.dumps(result, indent=2))
-    if args.out:
-        from docksim_drake.outputs import write_json
+    _stdout(json.dumps(result, indent=2))
+    if args.out is not None:
 
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        write_json(args.out, result)
-    return 0
+        def write():
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            write_json(args.out, result)
+
+        write_outputs(args.out.parent, write)
+    return signals.exit_code(EXIT_OK)
 
 
 def cmd_verify(args) -> int:
+    from docksim_drake.run_folder import RunFolder
     from docksim_drake.verification import run_verification, summary_table
 
-    out = args.out or _default_out("verification")
-    _check_out_dir(out)
+    out = out_folder(args, "verification")
     mode = "quick suite" if args.quick else "full suite"
-    print(f"docksim verify: {mode}, results into {out}/", file=sys.stderr)
-    try:
-        report = run_verification(out, quick=args.quick, log=lambda line: print(line, file=sys.stderr))
-    except KeyboardInterrupt:
-        print("docksim verify: interrupted; nothing written", file=sys.stderr)
-        return 130
-    print(f"verification {'PASSED' if report['passed'] else 'FAILED'} ({report['wall_time_s']:.1f} s)")
-    print(summary_table(report))
-    print(f"results in {out}/ (verification.json, verification.html, plots/)")
-    return 0 if report["passed"] else 1
+    with RunFolder(out, option="--out", products=VERIFY_PRODUCTS, force=args.force):
+        _stderr(f"docksim verify: {mode}, results into {out}/")
+        try:
+            report = run_verification(out, quick=args.quick, log=_stderr)
+        except KeyboardInterrupt:
+            _stderr(f"docksim verify: interrupted ({signals.received_name() or 'KeyboardInterrupt'}); nothing written")
+            return signals.exit_code(130)
+    _stdout(f"verification {'PASSED' if report['passed'] else 'FAILED'} ({report['wall_time_s']:.1f} s)")
+    _stdout(summary_table(report))
+    _stdout(f"results in {out}/ (verification.json, verification.html, plots/)")
+    return signals.exit_code(EXIT_OK if report["passed"] else EXIT_FAILED)
 
 
 def cmd_report(args) -> int:
     from docksim_drake.report import run_report_command
+    from docksim_drake.requirements import DEFAULT_ACCURACY_FRACTION, DEFAULT_RIG_FILE, DEFAULT_SAFETY_FACTOR, DEFAULT_SAMPLES_PER_CONTACT
+    from docksim_drake.run_folder import RunFolder
 
-    return run_report_command(args)
+    args.rig = DEFAULT_RIG_FILE if args.rig is None else args.rig
+    args.safety_factor = DEFAULT_SAFETY_FACTOR if args.safety_factor is None else args.safety_factor
+    args.samples_per_contact = DEFAULT_SAMPLES_PER_CONTACT if args.samples_per_contact is None else args.samples_per_contact
+    args.accuracy_fraction = DEFAULT_ACCURACY_FRACTION if args.accuracy_fraction is None else args.accuracy_fraction
+    with RunFolder(args.run_dir, option="RUN_DIR", reuse=True):
+        try:
+            code = run_report_command(args)
+        except KeyboardInterrupt:
+            _stderr(f"docksim report: interrupted ({signals.received_name() or 'KeyboardInterrupt'}); nothing written")
+            return signals.exit_code(130)
+    return signals.exit_code(code)
 
 
 def cmd_view(args) -> int:
@@ -206,41 +327,48 @@ def cmd_view(args) -> int:
     if not 0 <= args.port <= 65535:
         raise UsageError(f"--port: must be in 0..65535, got {args.port}")
     try:
-        return serve_run_forever(args.run_dir, args.port)
+        code = serve_run_forever(args.run_dir, args.port)
     except OSError as e:
         raise UsageError(f"--port: cannot serve on localhost:{args.port}: {e.strerror or e}") from None
+    return signals.exit_code(code)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    from docksim_drake.requirements import DEFAULT_ACCURACY_FRACTION, DEFAULT_SAFETY_FACTOR, DEFAULT_SAMPLES_PER_CONTACT
+    from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME
+
+    parser = _Parser(
         prog="docksim", description="Probe-and-drogue docking of two free-floating spacecraft, simulated with Drake."
     )
+    parser.add_argument("--debug", action="store_true", default=False, help="show the traceback of an unexpected error")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("numerical", help="run a scenario through the numerical docking diagram")
-    _add_scenario_arguments(p)
-    p.add_argument("--out", type=Path, help="run folder (default: runs/<scenario>-<UTC timestamp>/)")
+    p = add_subcommand(sub, "numerical", help="run a scenario through the numerical docking diagram")
+    _add_scenario_arguments(p, DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME)
+    _add_out_arguments(p, "run folder (default: runs/<scenario>-<UTC timestamp>/)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true", help="skip the report (plots/, report.html, requirements.json)")
     p.add_argument("--meshcat", action="store_true", help="show the run live in Meshcat (prints its localhost URL; waits for a browser)")
     p.add_argument("--no-preview", action="store_true", help="skip preview.png (the headless-browser screenshot of recording.html)")
     p.set_defaults(func=cmd_numerical)
 
-    p = sub.add_parser(
+    p = add_subcommand(
+        sub,
         "verify",
         help="verify the contact physics against analytic results and conservation laws",
-        description="Run the verification cases of SPEC §13 (Hertz impact, restitution laws, conservation, "
+        description="Run the verification cases of docs/physics.md (Hertz impact, restitution laws, conservation, "
         "passivity, convergence, geometry, friction) through the product's own systems and write "
         "verification.json and a self-contained verification.html.  Exit code 0 when every gated row "
         "passes, 1 otherwise.",
     )
-    p.add_argument("--out", type=Path, help="output folder (default: runs/verification-<UTC timestamp>/)")
+    _add_out_arguments(p, "output folder (default: runs/verification-<UTC timestamp>/)")
     p.add_argument(
         "--quick", action="store_true", help="fewer speeds and grid points, coarser brute-force sampling (well under a minute)"
     )
     p.set_defaults(func=cmd_verify)
 
-    p = sub.add_parser(
+    p = add_subcommand(
+        sub,
         "report",
         help="figures, report.html and the rig's hardware requirements of a run folder",
         description="Write plots/*.png, requirements.json and a self-contained report.html into RUN_DIR "
@@ -251,56 +379,86 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--rig",
         type=Path,
-        default=DEFAULT_RIG_FILE,
+        default=None,
         metavar="FILE",
         help="rig specification YAML (default: models/rig_thesis_table_5_1.yaml, the thesis's Table 5.1)",
     )
     p.add_argument(
         "--safety-factor",
         type=float,
-        default=DEFAULT_SAFETY_FACTOR,
+        default=None,
         metavar="F",
         help=f"factor (≥ 1) on the peak contact force (default: {DEFAULT_SAFETY_FACTOR:g})",
     )
     p.add_argument(
         "--samples-per-contact",
         type=int,
-        default=DEFAULT_SAMPLES_PER_CONTACT,
+        default=None,
         metavar="N",
         help=f"loop samples needed within the shortest contact; sets the loop rate (default: {DEFAULT_SAMPLES_PER_CONTACT})",
     )
     p.add_argument(
         "--accuracy-fraction",
         type=float,
-        default=DEFAULT_ACCURACY_FRACTION,
+        default=None,
         metavar="F",
         help=f"positioning accuracy needed, as a fraction in (0, 1] of the peak penetration (default: {DEFAULT_ACCURACY_FRACTION:g})",
     )
     p.set_defaults(func=cmd_report)
 
-    p = sub.add_parser("view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
+    p = add_subcommand(sub, "view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder written by docksim numerical")
     p.add_argument("--port", type=int, default=0, help="port on localhost (default: any free port)")
     p.set_defaults(func=cmd_view)
 
-    p = sub.add_parser("bench", help="time a scenario (default: the thesis worst case) over repeated runs")
-    _add_scenario_arguments(p)
+    p = add_subcommand(sub, "bench", help="time a scenario (default: the thesis worst case) over repeated runs")
+    _add_scenario_arguments(p, DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME)
     p.add_argument("--repeat", type=int, default=5, help="number of runs (default: 5)")
     p.add_argument("--out", type=Path, help="also write the result as JSON to this file")
     p.set_defaults(func=cmd_bench)
     return parser
 
 
+def _one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split())
+    return f"{type(e).__name__}: {text[:300]}" if text else type(e).__name__
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except (ScenarioError, UsageError) as e:
-        print(f"docksim: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:  # Outside a simulation (which keeps its results itself).
-        print("docksim: interrupted", file=sys.stderr)
-        return 130
+    """Runs one command; returns its exit code (README, "When things go wrong"):
+    0 done, 1 diverged / verification failed, 2 bad input or output location, 3 an
+    unexpected error (a bug: --debug shows the traceback), 130/143 SIGINT/SIGTERM."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv[: argv.index("--")] if "--" in argv else "--debug" in argv
+    with signals.handling():
+        try:
+            try:
+                sys.stdout.reconfigure(errors="backslashreplace")
+            except (AttributeError, ValueError):
+                pass
+            args = build_parser().parse_args(argv)
+            return args.func(args)
+        except SystemExit as e:  # --help, or a command that exits by itself.
+            return e.code if isinstance(e.code, int) else EXIT_USAGE
+        except UserError as e:
+            _stderr(f"docksim: error: {' '.join(str(e).split())}")
+            return signals.exit_code(EXIT_USAGE) if signals.received() is not None else EXIT_USAGE
+        except KeyboardInterrupt:  # Outside a simulation (which keeps its results itself).
+            _stderr(f"docksim: interrupted ({signals.received_name() or 'KeyboardInterrupt'}); nothing written")
+            return signals.exit_code(130)
+        except RecursionError as e:
+            if debug:
+                traceback.print_exc()
+            _stderr(f"docksim: error: an input nested too deeply ({_one_line(e)[:120]})")
+            return EXIT_USAGE
+        except Exception as e:  # The last resort: a bug, in one line.
+            if debug:
+                traceback.print_exc()
+            _stderr(
+                f"docksim: internal error: {_one_line(e)} — this is a bug; "
+                + ("the traceback is above" if debug else "run again with --debug for the traceback")
+            )
+            return signals.exit_code(EXIT_INTERNAL)
 
 
 if __name__ == "__main__":

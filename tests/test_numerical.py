@@ -19,7 +19,7 @@ from docksim_drake.runner import simulate
 from docksim_drake.scenario import load_scenario, scenario_names
 
 SUMMARY_KEYS = {
-    "scenario", "status", "docked", "docking_time_s", "capture_time_s", "first_contact_time_s",
+    "scenario", "status", "reason", "docked", "docking_time_s", "capture_time_s", "first_contact_time_s",
     "impacts", "zones_touched", "max_penetration_m", "peak_force_N", "peak_torque_Nm",
     "momentum_drift", "energy_J", "sim_time_s", "wall_time_s", "realtime_factor", "steps",
 }
@@ -160,7 +160,8 @@ def test_ctrl_c_keeps_what_was_simulated(tmp_path):
     out = tmp_path / "interrupted"
     cmd = [
         sys.executable, "-m", "docksim_drake.cli", "numerical", "--out", str(out), "--no-progress",
-        "--set", "stop_on_docking=false", "escape_distance=1000", "duration=10000", "simulator_config.max_step_size=1e-4",
+        "--set", "stop_on_docking=false", "escape_distance=1000", "duration=150", "log_period=1e-3",
+        "simulator_config.max_step_size=1e-4",
     ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stderr.readline().startswith("docksim numerical:")
@@ -171,6 +172,6 @@ def test_ctrl_c_keeps_what_was_simulated(tmp_path):
     assert "Traceback" not in stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted"
-    assert 0 < summary["sim_time_s"] < 10000
+    assert 0 < summary["sim_time_s"] < 150
     series = np.load(out / "timeseries.npz")
     assert series["t"][-1] == pytest.approx(summary["sim_time_s"])
