@@ -41,6 +41,16 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see {self.prog} --help)")
 
 
+def path_argument(text: str) -> Path:
+    """An argparse type: a path that is not empty (Path("") would be the current
+    folder) and holds no NUL."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("is empty; give a folder or file name")
+    if "\x00" in text:
+        raise argparse.ArgumentTypeError("contains a NUL character")
+    return Path(text)
+
+
 def add_subcommand(sub, name: str, **kwargs) -> argparse.ArgumentParser:
     """A subcommand's parser, with the options every command takes (--debug)."""
     p = sub.add_parser(name, **kwargs)
@@ -51,7 +61,7 @@ def add_subcommand(sub, name: str, **kwargs) -> argparse.ArgumentParser:
 def _add_scenario_arguments(p: argparse.ArgumentParser, default_file: Path = None, default_name: str = "ThesisWorstCase") -> None:
     p.add_argument(
         "--scenario-file",
-        type=Path,
+        type=path_argument,
         default=default_file,
         help=f"YAML file of named scenarios (default: {default_file.name if default_file else 'diagrams/numerical.yaml'})",
     )
@@ -68,7 +78,7 @@ def _add_scenario_arguments(p: argparse.ArgumentParser, default_file: Path = Non
 
 
 def _add_out_arguments(p: argparse.ArgumentParser, help_text: str) -> None:
-    p.add_argument("--out", type=Path, help=help_text)
+    p.add_argument("--out", type=path_argument, help=help_text)
     p.add_argument("--force", action="store_true", help="replace the run already in --out (its files are removed first)")
 
 
@@ -375,10 +385,10 @@ def build_parser() -> argparse.ArgumentParser:
         "(a folder written by docksim numerical), and check the hardware requirements the run puts on "
         "the HIL rig against a rig specification.",
     )
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder (summary.json, timeseries.npz, scenario.yaml)")
+    p.add_argument("run_dir", type=path_argument, metavar="RUN_DIR", help="run folder (summary.json, timeseries.npz, scenario.yaml)")
     p.add_argument(
         "--rig",
-        type=Path,
+        type=path_argument,
         default=None,
         metavar="FILE",
         help="rig specification YAML (default: models/rig_thesis_table_5_1.yaml, the thesis's Table 5.1)",
@@ -407,14 +417,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_report)
 
     p = add_subcommand(sub, "view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder written by docksim numerical")
+    p.add_argument("run_dir", type=path_argument, metavar="RUN_DIR", help="run folder written by docksim numerical")
     p.add_argument("--port", type=int, default=0, help="port on localhost (default: any free port)")
     p.set_defaults(func=cmd_view)
 
     p = add_subcommand(sub, "bench", help="time a scenario (default: the thesis worst case) over repeated runs")
     _add_scenario_arguments(p, DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME)
     p.add_argument("--repeat", type=int, default=5, help="number of runs (default: 5)")
-    p.add_argument("--out", type=Path, help="also write the result as JSON to this file")
+    p.add_argument("--out", type=path_argument, help="also write the result as JSON to this file")
     p.set_defaults(func=cmd_bench)
     return parser
 

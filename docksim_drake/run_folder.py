@@ -8,7 +8,7 @@ the HIL and sweep commands) goes through here:
   (or the reverse), a read-only folder, a file system that refuses new files (`/proc`),
   too little free space or a file-size limit (`ulimit -f`) below what the command will
   write: each is an `OutputError` naming the option, before anything is computed.
-  Nothing is created (a probe file is made and removed at once to ask the file system).
+  Nothing is created or touched.
 - `RunFolder(path, products=..., force=...)`, a context manager, claims a run folder:
   it creates it, takes a lock (`.docksim.lock`, an flock the kernel releases if the
   process dies) so that a second concurrent command into the same folder is refused,
@@ -113,24 +113,21 @@ def _nearest_existing(path: Path, option: str) -> Path:
     return p
 
 
-def _probe_writable(folder: Path, option: str, target: Path) -> None:
-    """Asks the file system: can a file be created in `folder`?  (Read-only folders and
-    mounts, /proc and /sys refuse; the probe is removed at once.)"""
-    try:
-        fd, probe = tempfile.mkstemp(dir=folder, prefix=".docksim-probe.", suffix=".tmp")
-    except OSError as e:
-        raise OutputError(option, f"cannot write in {folder}: {_reason(e)}") from None
-    os.close(fd)
-    try:
-        os.unlink(probe)
-    except OSError:
-        pass
-    # /proc and /sys accept nothing, but the check above may pass as root on some
-    # kernels; a pseudo file system is never a place for results.
+def _check_writable(folder: Path, option: str, target: Path) -> None:
+    """Can a file be created in `folder`?  Asked without creating one: a pseudo file
+    system (/proc, /sys, /dev), a read-only mount, no write permission."""
     resolved = str(Path(folder).resolve())
     for pseudo in ("/proc", "/sys", "/dev"):
         if resolved == pseudo or resolved.startswith(pseudo + "/"):
             raise OutputError(option, f"{target} is on the pseudo file system {pseudo}")
+    try:
+        read_only = bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
+    except OSError as e:
+        raise OutputError(option, f"cannot write in {folder}: {_reason(e)}") from None
+    if read_only:
+        raise OutputError(option, f"cannot write in {folder}: Read-only file system")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(option, f"cannot write in {folder}: Permission denied")
 
 
 def _check_space(folder: Path, option: str, needed_bytes: int, largest_file_bytes: int) -> None:
@@ -167,10 +164,12 @@ def check_folder(
         raise OutputError(option, f"{path} is a dangling symbolic link")
     if path.exists() and not path.is_dir():
         raise OutputError(option, f"{path} exists and is not a folder")
+    if path.is_dir() and not os.access(path, os.R_OK | os.X_OK):
+        raise OutputError(option, f"cannot read {path}: Permission denied")
     if must_exist and not path.is_dir():
         raise OutputError(option, f"{path} is not a folder")
     base = _nearest_existing(path, option)
-    _probe_writable(base, option, path)
+    _check_writable(base, option, path)
     _check_space(base, option, needed_bytes, largest_file_bytes)
     return path
 
@@ -188,7 +187,7 @@ def check_file(path, option: str = "--out", *, needed_bytes: int = 0) -> Path:
     if path.exists() and not path.is_file():
         raise OutputError(option, f"{path} exists and is not a regular file")
     base = _nearest_existing(path.parent, option)
-    _probe_writable(base, option, path)
+    _check_writable(base, option, path)
     _check_space(base, option, needed_bytes, needed_bytes)
     return path
 
@@ -227,6 +226,9 @@ class RunFolder:
         self.reuse = reuse  # True: write into an existing run folder (docksim report).
         self._fd: Optional[int] = None
         self._created: list[Path] = []
+        if self.path.is_dir():  # Before touching anything; again once locked.
+            self._check_not_in_use()
+            self._check_contents()
 
     # -- claiming ---------------------------------------------------------------
 
@@ -282,15 +284,31 @@ class RunFolder:
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         self._fd = fd
 
-    def _clear(self) -> None:
+    def _check_not_in_use(self) -> None:
+        """Refuses a folder whose lock another process holds (without taking it)."""
+        lock = self.path / LOCK_NAME
+        try:
+            fd = os.open(lock, os.O_RDONLY | os.O_CLOEXEC)
+        except OSError:
+            return  # No lock file: not in use.
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(fd, 64, 0).decode(errors="replace").split()
+            who = f" (pid {holder[0]})" if holder else ""
+            raise OutputError(self.option, f"{self.path} is in use by another docksim command{who}") from None
+        finally:
+            os.close(fd)
+
+    def _check_contents(self) -> tuple[list, list]:
+        """(stale temporary files, the earlier run's entries); raises OutputError for a
+        folder that holds something else, or a run without `force`."""
         entries = [e for e in _entries(self.path) if e != LOCK_NAME]
         stale = [e for e in entries if _TMP.match(e)]
         rest = [e for e in entries if not _TMP.match(e)]
-        foreign = [e for e in rest if e not in self.products]
         if self.reuse:
-            for e in stale:
-                self._remove(self.path / e)
-            return
+            return stale, []
+        foreign = [e for e in rest if e not in self.products]
         if foreign:
             shown = ", ".join(foreign[:3]) + (" …" if len(foreign) > 3 else "")
             raise OutputError(
@@ -304,6 +322,10 @@ class RunFolder:
                 f"{self.path} already holds a run ({', '.join(rest[:3])}{' …' if len(rest) > 3 else ''}); "
                 "choose another folder, or --force to replace it",
             )
+        return stale, rest
+
+    def _clear(self) -> None:
+        stale, rest = self._check_contents()
         for e in stale + rest:
             self._remove(self.path / e)
 

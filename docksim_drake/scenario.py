@@ -398,7 +398,8 @@ def _check_simulator_config(s: NumericalScenario) -> None:
     _check(
         sc.integration_scheme in schemes,
         f"{path}.integration_scheme",
-        f"unknown scheme {sc.integration_scheme!r}; one of {', '.join(x for x in schemes if x not in UNSUPPORTED_SCHEMES)}",
+        f"unknown scheme {sc.integration_scheme!r}; one of "
+        + ", ".join(x for x in schemes if x not in UNSUPPORTED_SCHEMES + UNRELIABLE_SCHEMES),
     )
     _check(
         sc.integration_scheme not in UNRELIABLE_SCHEMES,

@@ -141,18 +141,13 @@ class PhysicsWatchdog(LeafSystem):
             WatchdogLimits(*p[_P["energy_tolerance"] :].tolist()),
         )
 
-    # Hot path: once per integrator step.  Plain floats.
     def _energy(self, context, p) -> tuple[float, float, bool]:
+        """(total energy [J], penetration [m], whether the state is finite)."""
         c = self._chaser_input.Eval(context).tolist()
         t = self._target_input.Eval(context).tolist()
-        delta = float(self._geometry_input.Eval(context)[_PENETRATION])
-        energy = (
-            kinetic_energy(c, p[0], p[1:4])
-            + kinetic_energy(t, p[4], p[5:8])
-            + hertz_potential(delta, p[8], p[9])
-        )
-        finite = math.isfinite(sum(c) + sum(t))
-        return energy, delta, finite
+        delta = self._geometry_input.Eval(context)[_PENETRATION].item()
+        energy = kinetic_energy(c, p[0], p[1:4]) + kinetic_energy(t, p[4], p[5:8]) + hertz_potential(delta, p[8], p[9])
+        return energy, delta, math.isfinite(sum(c) + sum(t))
 
     def _calc_status(self, context, output) -> None:
         p = context.get_numeric_parameter(self._parameters_index).get_value().tolist()
@@ -167,6 +162,17 @@ class PhysicsWatchdog(LeafSystem):
         discrete_state.get_mutable_vector(self._initial_energy_index).SetAtIndex(0, energy)
 
     def _check(self, context):
-        if self._status_output.Eval(context)[0] != OK:
-            return EventStatus.ReachedTermination(self, "physics watchdog")
-        return EventStatus.DidNothing()
+        # Hot path, once per integrator step (≈ 8 µs): plain floats, no output port (the
+        # status output, which `reason` reads, is computed only when asked for), the
+        # limits of watchdog.breach compared inline.
+        p = context.get_numeric_parameter(self._parameters_index).get_value().tolist()
+        c = self._chaser_input.Eval(context).tolist()
+        t = self._target_input.Eval(context).tolist()
+        delta = self._geometry_input.Eval(context)[_PENETRATION]
+        energy = kinetic_energy(c, p[0], p[1:4]) + kinetic_energy(t, p[4], p[5:8])
+        if delta > 0.0:
+            energy += p[8] * delta ** (p[9] + 1.0) / (p[9] + 1.0)
+        e0 = context.get_discrete_state_vector().GetAtIndex(0)
+        if energy <= e0 * (1.0 + p[11]) + p[12] and delta <= p[13] * p[10] and math.isfinite(energy + sum(c) + sum(t)):
+            return EventStatus.DidNothing()
+        return EventStatus.ReachedTermination(self, "physics watchdog")
