@@ -576,10 +576,15 @@ def _value_node(value, label: str):
         text = yaml_dump_typed(value)
     except Exception as e:  # A value of no known schema type.
         raise ScenarioError(label, f"cannot use a value of type {type(value).__name__}: {e}") from None
-    node = yaml.compose(text, Loader=_Loader) or yaml.MappingNode(_CORE + "map", [])
-    if dataclasses.is_dataclass(value):
-        node.tag = f"!{type(value).__name__}"
-    return node
+    return yaml.compose(text, Loader=_Loader) or yaml.MappingNode(_CORE + "map", [])
+
+
+def _tag_variant(new, value, field_type) -> None:
+    """A dataclass value put into a Union field is tagged with its type, as a file
+    would write it (`initial: !WorldPoses {...}`)."""
+    inner = _optional_of(field_type) or field_type
+    if dataclasses.is_dataclass(value) and _is_union(inner) and isinstance(new, yaml.MappingNode):
+        new.tag = f"!{type(value).__name__}"
 
 
 def _merge(old, new):
@@ -643,12 +648,15 @@ def set_path(obj, path: str, value, schema=None):
             tp = args[0] if args and typing.get_origin(inner) in (list, typing.List) else float
             where = _join(where, part)
             if last:
+                _tag_variant(new, value, tp)
                 node.value[part] = _merge(node.value[part], new)
             else:
                 node = node.value[part]
             continue
         tp_field = _field_type(tp, node, part, where)
         where = _join(where, part)
+        if last:
+            _tag_variant(new, value, tp_field)
         pair = next((kv for kv in node.value if isinstance(kv[0], yaml.ScalarNode) and kv[0].value == part), None)
         if pair is None:
             child = yaml.MappingNode(_CORE + "map", []) if not last else None

@@ -1,0 +1,198 @@
+"""Property tests (hypothesis): random `--set` overrides and random mutations of a valid
+scenario file never end in a traceback or an exit code outside the documented ones
+(README, "When things go wrong"): 0 or 1 for a run, 2 with one line naming the field
+for a bad input; never 3 (an unexpected error is a bug).
+
+Each example runs `docksim bench --repeat 1` (load, validate, build, simulate,
+summarize) with the run shortened to 0.02 s simulated by overrides applied after the
+random ones, so that a valid example stays cheap."""
+
+import dataclasses
+import re
+import typing
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from docksim_drake.cli import main
+from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, NumericalScenario, scenario_names
+
+# Applied last: every example simulates at most 0.02 s with converged settings.
+SHORT = [
+    "duration=0.02",
+    "simulator_config.max_step_size=0.01",
+    "simulator_config.accuracy=1e-6",
+    "simulator_config.use_error_control=true",
+]
+DOCUMENTED_EXIT_CODES = {0, 1, 2}
+
+
+def field_paths(tp=NumericalScenario, prefix="") -> list[str]:
+    """Every dotted field path of the schema (lists with an index, transforms' parts)."""
+    out = []
+    hints = typing.get_type_hints(tp)
+    for f in dataclasses.fields(tp):
+        path = f"{prefix}{f.name}"
+        out.append(path)
+        sub = hints[f.name]
+        args = [a for a in typing.get_args(sub) if a is not type(None)]
+        for candidate in [sub, *args]:
+            if dataclasses.is_dataclass(candidate):
+                out += field_paths(candidate, path + ".")
+        if typing.get_origin(sub) is list:
+            out += [f"{path}[{i}]" for i in range(3)]
+        if f.name == "X_W":
+            out += [f"{path}.translation", f"{path}.translation[0]", f"{path}.rotation", f"{path}.rotation.deg", f"{path}.base_frame"]
+        if f.name == "simulator_config":
+            out += [f"{path}.{k}" for k in ("integration_scheme", "max_step_size", "accuracy", "use_error_control", "start_time", "target_realtime_rate")]
+    return out
+
+
+PATHS = sorted(set(field_paths()))
+
+numbers = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.integers(min_value=-10**30, max_value=10**30).map(str),
+    st.sampled_from(["1e-5", "1e300", "-1e-320", "0x10", "1_000", ".inf", "-.inf", ".nan", "0", "-0.0", "1:30", "350", "0.1", "3e-4"]),
+)
+words = st.sampled_from(["true", "false", "yes", "no", "on", "off", "maybe", "null", "~", "", "none", "thesis", "hunt_crossley",
+                         "adams_step", "runge_kutta2", "runge_kutta5", "radau3", "cenic", "explicit_euler", "'300'", '"x"'])
+junk = st.text(alphabet="abc:{}[]!&*#|>-,'\"\n \t.0123456789", max_size=12)
+tags = st.sampled_from([
+    "!Rpy {deg: [0, 0, 7.5]}", "!Rpy {deg: [.nan, 0, 0]}", "!AngleAxis {angle_deg: 30, axis: [0, 0, 1]}",
+    "!AngleAxis {angle_deg: 30, axis: [0, 0, 0]}", "!Uniform {}", "!UniformVector {min: [0, 0, 0], max: [1, 1, 1]}",
+    "!Approach {axial_gap: 0.03}", "!WorldPoses {}", "!!python/object:os.system {}", "!Foo 3", "*alias", "&a [1, 2]",
+])
+scalars = st.one_of(numbers, words, junk)
+lists = st.lists(st.one_of(numbers, words), max_size=4).map(lambda xs: "[" + ", ".join(xs) + "]")
+keys = st.sampled_from(["mass", "inertia", "half_side", "damping", "x", "deg", "axial_gap", "chaser", "mass"])
+maps = st.lists(st.tuples(keys, st.one_of(numbers, words, lists)), max_size=3).map(
+    lambda kv: "{" + ", ".join(f"{k}: {v if v else 'null'}" for k, v in kv) + "}"
+)
+values = st.one_of(scalars, lists, maps, tags)
+paths = st.one_of(st.sampled_from(PATHS), st.text(alphabet="abcxyz_.[]0123456789", min_size=1, max_size=16))
+overrides = st.lists(st.tuples(paths, values).map(lambda pv: f"{pv[0]}={pv[1]}"), min_size=1, max_size=4)
+
+
+OUTCOMES: dict = {}  # Exit code → examples, to see that the properties reach real runs.
+
+
+def check_outcome(code: int, err: str) -> None:
+    OUTCOMES[code] = OUTCOMES.get(code, 0) + 1
+    assert "Traceback" not in err, err
+    assert "internal error" not in err, err
+    assert code in DOCUMENTED_EXIT_CODES, (code, err)
+    if code == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("docksim: error: "), err
+
+
+_SETTINGS = settings(
+    max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow]
+)
+
+
+@_SETTINGS
+@given(sets=overrides, name=st.sampled_from(scenario_names()))
+def test_random_set_overrides_never_crash(capsys, sets, name):
+    code = main(["bench", "--repeat", "1", "--scenario", name, "--set", *sets, *SHORT])
+    check_outcome(code, capsys.readouterr().err)
+
+
+TEXT = DEFAULT_SCENARIO_FILE.read_text()
+LINES = TEXT.splitlines()
+NUMBER = re.compile(r"-?\d+(\.\d+)?(e-?\d+)?")
+
+
+@st.composite
+def mutated_file(draw) -> str:
+    lines = list(LINES)
+    for _ in range(draw(st.integers(1, 3))):
+        kind = draw(st.sampled_from(["number", "delete", "duplicate", "insert", "swap", "indent", "tag", "value"]))
+        i = draw(st.integers(0, len(lines) - 1))
+        if kind == "number":
+            matches = list(NUMBER.finditer(lines[i]))
+            if matches:
+                m = draw(st.sampled_from(matches))
+                lines[i] = lines[i][: m.start()] + draw(values).replace("\n", " ") + lines[i][m.end() :]
+        elif kind == "delete":
+            del lines[i]
+        elif kind == "duplicate":
+            lines.insert(i, lines[i])
+        elif kind == "insert":
+            j = draw(st.integers(0, len(lines[i])))
+            lines[i] = lines[i][:j] + draw(junk) + lines[i][j:]
+        elif kind == "swap":
+            k = draw(st.integers(0, len(lines) - 1))
+            lines[i], lines[k] = lines[k], lines[i]
+        elif kind == "indent":
+            lines[i] = " " * draw(st.integers(0, 6)) + lines[i].lstrip()
+        elif kind == "tag":
+            lines[i] = re.sub(r"!\w+", draw(st.sampled_from(["!Approach", "!WorldPoses", "!Rpy", "!AngleAxis", "!Uniform", "!Identity", "!Foo"])), lines[i])
+        else:
+            if ":" in lines[i]:
+                head = lines[i].split(":", 1)[0]
+                lines[i] = f"{head}: {draw(values)}"
+        if not lines:
+            lines = [""]
+    return "\n".join(lines) + "\n"
+
+
+@_SETTINGS
+@given(text=mutated_file(), name=st.sampled_from(["Defaults", "ThesisWorstCase", "HeadOn", "OffNominal"]))
+def test_random_mutations_of_a_valid_file_never_crash(tmp_path, capsys, text, name):
+    f = tmp_path / "mutated.yaml"
+    f.write_text(text)
+    code = main(["bench", "--repeat", "1", "--scenario-file", str(f), "--scenario", name, "--set", *SHORT])
+    check_outcome(code, capsys.readouterr().err)
+
+
+def test_the_unmutated_file_runs(capsys):
+    """The property's baseline: the valid file with the short overrides runs (exit 0)."""
+    assert main(["bench", "--repeat", "1", "--scenario", "ThesisWorstCase", "--set", *SHORT]) == 0
+    capsys.readouterr()
+
+
+def _value_at(obj, parts):
+    for part in parts:
+        if isinstance(part, int):
+            obj = obj[part]
+        elif part == "deg":
+            obj = obj.value.deg
+        else:
+            obj = getattr(obj, part)
+    return obj
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_every_field_path_is_settable_to_its_own_value(path):
+    """Each path the property draws from is a real field: setting it to the value it
+    has changes nothing."""
+    from pydrake.common.schema import Rotation
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from docksim_drake.scenario import load_scenario, with_overrides
+    from docksim_drake.typed_yaml import split_path
+
+    parts = split_path(path)
+    for name in ("ThesisWorstCase", "Defaults"):  # !WorldPoses, then !Approach.
+        base = load_scenario(name=name)
+        try:
+            value = _value_at(base, parts)
+        except (AttributeError, IndexError):
+            continue
+        if isinstance(value, Rotation) or value is None:
+            continue  # A variant or an unset optional: the table test covers them.
+        same = with_overrides(base, [(path, value)])
+        assert yaml_dump_typed(same) == yaml_dump_typed(base)
+        return
+    two_vectors = ("initial.lateral_offset[2]", "initial.lateral_velocity[2]")  # (y, z) only.
+    assert path.endswith(("rotation", "rotation.deg", "base_frame", "face_radius", "stiffness")) or path in two_vectors, path
+
+
+def test_the_properties_reached_runs_and_refusals():
+    """Run after the two properties (file order): both outcomes occurred."""
+    if sum(OUTCOMES.values()) < 100:
+        pytest.skip("the property tests did not run in this session")
+    assert OUTCOMES.get(2, 0) > 0 and OUTCOMES.get(0, 0) + OUTCOMES.get(1, 0) > 0, OUTCOMES
