@@ -14,11 +14,9 @@ shared helpers below (`load_from_args`, `claim_run_folder`, `write_outputs`,
 """
 
 import argparse
-import json
-import statistics
+import os
 import sys
 import time
-import traceback
 from pathlib import Path
 
 from docksim_drake import signals
@@ -95,8 +93,6 @@ def _stdout(*parts) -> None:
     try:
         print(*parts, flush=True)
     except BrokenPipeError:
-        import os
-
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
 
@@ -174,79 +170,94 @@ def _start_meshcat(live: bool):
 
 
 def cmd_numerical(args) -> int:
-    from docksim_drake.numerical_run import result_table, write_run
-    from docksim_drake.progress import SimProgress
-    from docksim_drake.runner import DockingSim
-
     out = out_folder(args, args.scenario)
     scenario = load_from_args(args)
     with claim_run_folder(out, scenario, NUMERICAL_PRODUCTS, args.force):
-        _stderr(f"docksim numerical: {args.scenario} from {args.scenario_file or 'diagrams/numerical.yaml'}")
-        meshcat = _start_meshcat(args.meshcat)
-        sim = DockingSim(scenario)
-        sim.reset(scenario, args.scenario)
-        hooks = []
-        if args.meshcat and meshcat is not None:
-            from docksim_drake.visualization import LiveView, run_cameras
+        try:
+            run, meshcat = _simulate(args, scenario)
+        except KeyboardInterrupt:
+            _stderr(f"docksim numerical: interrupted ({signals.received_name() or 'KeyboardInterrupt'}) before the run; nothing written")
+            return signals.exit_code(130)
+        from docksim_drake.numerical_run import result_table, write_run
 
-            _wait_for_browser(meshcat)
-            hooks.append(LiveView(meshcat, scenario, sim.diagram, run_cameras(scenario)))
-            if scenario.simulator_config.target_realtime_rate <= 0.0:
-                sim.simulator.set_target_realtime_rate(1.0)  # Pacing only: the steps are the same.
-        with SimProgress(scenario.duration, enabled=not args.no_progress) as progress:
-            hooks.append(progress)
-            run = sim.run(hooks)
-            progress.close(run.t_step[-1] if len(run.t_step) else None)
         summary = write_outputs(out, write_run, run, out)
-        written = ["summary.json", "scenario.yaml", "timeseries.npz", "timeseries.csv"]
+        try:
+            if signals.received() is None:
+                _run_extras(args, meshcat, run, summary, out)
+        except KeyboardInterrupt:
+            _stderr("docksim numerical: interrupted: recording.html, preview.png and the report skipped")
+    with signals.deferred():
+        present = set(os.listdir(out))
+        written = [name + ("/" if name == "plots" else "") for name in NUMERICAL_PRODUCTS if name in present]
         if signals.received() is not None:
             _stderr(
-                f"docksim numerical: {signals.received_name()}: the simulated run is saved; recording.html, preview.png "
-                f"and the report skipped (docksim report {out} makes the report)"
+                f"docksim numerical: {signals.received_name()}: stopped; the run is saved in {out}/ ({', '.join(written)})"
+                + ("" if "report.html" in present else f"; docksim report {out} makes the report")
             )
-        else:
-            written += _run_extras(args, meshcat, run, summary, out)
-    _stdout(f"{args.scenario}: {run.status}" + (f" ({run.message})" if run.message else ""))
-    _stdout(result_table(summary))
-    _stdout(f"results in {out}/ ({', '.join(written)})")
+        _stdout(f"{args.scenario}: {run.status}" + (f" ({run.message})" if run.message else ""))
+        _stdout(result_table(summary))
+        _stdout(f"results in {out}/ ({', '.join(written)})")
     return run_exit_code(run.status)
 
 
-def _run_extras(args, meshcat, run, summary, out: Path) -> list:
-    """recording.html, preview.png and the report, each skipped (saying why) if a signal
-    arrives; returns what was written."""
-    written = []
-    if meshcat is not None:
-        from docksim_drake.visualization import write_run_visualization
+def _simulate(args, scenario):
+    """Builds the diagram and runs the scenario (a signal during the run ends it
+    `interrupted`; one before it raises KeyboardInterrupt).  Returns (run, meshcat)."""
+    from docksim_drake.progress import SimProgress
+    from docksim_drake.runner import DockingSim
 
+    _stderr(f"docksim numerical: {args.scenario} from {args.scenario_file or 'diagrams/numerical.yaml'}")
+    meshcat = _start_meshcat(args.meshcat)
+    sim = DockingSim(scenario)
+    sim.reset(scenario, args.scenario)
+    hooks = []
+    if args.meshcat and meshcat is not None:
+        from docksim_drake.visualization import LiveView, run_cameras
+
+        _wait_for_browser(meshcat)
+        hooks.append(LiveView(meshcat, scenario, sim.diagram, run_cameras(scenario)))
+        if scenario.simulator_config.target_realtime_rate <= 0.0:
+            sim.simulator.set_target_realtime_rate(1.0)  # Pacing only: the steps are the same.
+    with SimProgress(scenario.duration, enabled=not args.no_progress) as progress:
+        hooks.append(progress)
+        run = sim.run(hooks)
+        with signals.deferred():
+            progress.close(run.t_step[-1] if len(run.t_step) else None)
+    return run, meshcat
+
+
+def _run_extras(args, meshcat, run, summary, out: Path) -> None:
+    """recording.html, preview.png and the report; a signal stops them (each file is
+    written whole or not at all, the report's files all together)."""
+    if meshcat is not None:
         try:
-            line = write_run_visualization(meshcat, run, summary, out, preview=not args.no_preview)
-            _stderr(line)
-            written.append("recording.html")
-            if (out / "preview.png").is_file():
-                written.append("preview.png")
+            from docksim_drake.visualization import write_run_visualization
+
+            _stderr(write_run_visualization(meshcat, run, summary, out, preview=not args.no_preview))
             if args.meshcat:
                 _stderr(f"Meshcat: the recording is loaded at {meshcat.web_url()}; it stays playable in that tab after exit")
         except KeyboardInterrupt:
             _stderr("docksim numerical: recording.html and preview.png skipped: interrupted")
-    if args.no_report or signals.received() is not None:
-        if not args.no_report:
-            _stderr("docksim numerical: no report: interrupted")
-        return written
-    from docksim_drake.report import make_report, verdict_line
-
+    if args.no_report:
+        return
+    if signals.received() is not None:
+        _stderr("docksim numerical: no report: interrupted")
+        return
     try:  # The thesis Table 5.1 rig and the default options; the run's exit code stays the run's.
+        from docksim_drake.report import make_report, verdict_line
+
         report = make_report(out)
         _stderr(f"report in {report.html} (plots/, requirements.json; {report.wall_time_s:.1f} s); " + verdict_line(report.requirements))
-        written += ["report.html", "requirements.json", "plots/"]
     except KeyboardInterrupt:
         _stderr("docksim numerical: no report: interrupted")
     except UserError as e:
         _stderr(f"docksim numerical: no report: {e}")
-    return written
 
 
 def cmd_bench(args) -> int:
+    import json
+    import statistics
+
     from docksim_drake.numerical_run import summarize
     from docksim_drake.outputs import write_json
     from docksim_drake.run_folder import check_file
@@ -260,6 +271,9 @@ def cmd_bench(args) -> int:
     walls, summary = [], None
     sim = DockingSim(scenario)  # Built once; every repeat resets it.
     for i in range(args.repeat):
+        if signals.received() is not None:
+            _stderr(f"docksim bench: interrupted ({signals.received_name()}) after {i} runs; no result")
+            return signals.exit_code(130)
         sim.reset(scenario, args.scenario)
         run = sim.run()
         summary = summarize(run)
@@ -429,6 +443,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# The modules each command uses, imported before it starts with signals deferred (a
+# command added here imports what it needs; unknown commands import the common set).
+PRELOAD = {
+    "numerical": ("docksim_drake.runner", "docksim_drake.numerical_run", "docksim_drake.progress",
+                  "docksim_drake.visualization", "docksim_drake.report"),
+    "bench": ("docksim_drake.runner", "docksim_drake.numerical_run"),
+    "verify": ("docksim_drake.verification",),
+    "report": ("docksim_drake.report",),
+    "view": ("docksim_drake.visualization",),
+}
+COMMON_PRELOAD = ("docksim_drake.runner", "docksim_drake.numerical_run", "docksim_drake.report")
+
+
+def _preload(command: str) -> None:
+    import importlib
+
+    for name in PRELOAD.get(command, COMMON_PRELOAD):
+        importlib.import_module(name)
+
+
 def _one_line(e: BaseException) -> str:
     text = " ".join(str(e).split())
     return f"{type(e).__name__}: {text[:300]}" if text else type(e).__name__
@@ -438,15 +472,25 @@ def main(argv=None) -> int:
     """Runs one command; returns its exit code (README, "When things go wrong"):
     0 done, 1 diverged / verification failed, 2 bad input or output location, 3 an
     unexpected error (a bug: --debug shows the traceback), 130/143 SIGINT/SIGTERM."""
+    exiting = argv is None  # The program's own main: the process ends right after.
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv[: argv.index("--")] if "--" in argv else "--debug" in argv
-    with signals.handling():
+    started = False
+    with signals.handling(exiting=exiting):
         try:
             try:
                 sys.stdout.reconfigure(errors="backslashreplace")
             except (AttributeError, ValueError):
                 pass
-            args = build_parser().parse_args(argv)
+            # The heavy imports, with signals deferred: a signal inside an extension
+            # module's initialization would surface as an ImportError.
+            with signals.deferred():
+                parser = build_parser()
+                args = parser.parse_args(argv)
+                _preload(args.command)
+            with signals.interruptible():  # A signal during the imports stops here.
+                pass
+            started = True
             return args.func(args)
         except SystemExit as e:  # --help, or a command that exits by itself.
             return e.code if isinstance(e.code, int) else EXIT_USAGE
@@ -454,15 +498,25 @@ def main(argv=None) -> int:
             _stderr(f"docksim: error: {' '.join(str(e).split())}")
             return signals.exit_code(EXIT_USAGE) if signals.received() is not None else EXIT_USAGE
         except KeyboardInterrupt:  # Outside a simulation (which keeps its results itself).
-            _stderr(f"docksim: interrupted ({signals.received_name() or 'KeyboardInterrupt'}); nothing written")
+            name = signals.received_name() or "KeyboardInterrupt"
+            _stderr(f"docksim: interrupted ({name})" + ("" if started else "; nothing written"))
             return signals.exit_code(130)
         except RecursionError as e:
             if debug:
+                import traceback
+
                 traceback.print_exc()
             _stderr(f"docksim: error: an input nested too deeply ({_one_line(e)[:120]})")
             return EXIT_USAGE
         except Exception as e:  # The last resort: a bug, in one line.
+            if signals.received() is not None and not debug:
+                # A library that a signal cut short may fail in its own way: still the
+                # signal's doing, not a bug.
+                _stderr(f"docksim: interrupted ({signals.received_name()}): {_one_line(e)[:200]}")
+                return signals.exit_code(130)
             if debug:
+                import traceback
+
                 traceback.print_exc()
             _stderr(
                 f"docksim: internal error: {_one_line(e)} — this is a bug; "

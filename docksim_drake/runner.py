@@ -194,7 +194,10 @@ class DockingSim:
             status = "interrupted"
             message = f"interrupted by {e.args[0]}" if isinstance(e, signals.Interrupted) else "interrupted (KeyboardInterrupt)"
         except (RuntimeError, ValueError, ArithmeticError) as e:
-            status, message = "diverged", (str(e).splitlines() or [type(e).__name__])[0]
+            if signals.interrupted():  # A signal's KeyboardInterrupt, re-raised by Drake as its own error.
+                status, message = "interrupted", f"interrupted by {signals.received_name()}"
+            else:
+                status, message = "diverged", (str(e).splitlines() or [type(e).__name__])[0]
         wall = time.perf_counter() - wall_start
         simulator.clear_monitor()
         logs = [logger.FindLog(self.context) for logger in self.loggers]

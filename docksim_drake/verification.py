@@ -1267,11 +1267,15 @@ def run_cases(quick: bool, log: Callable[[str], None] = lambda s: None, only: Op
         except KeyboardInterrupt:
             raise
         except Exception as e:  # A broken case must fail the report, not hide it.
+            if signals.interrupted():  # Unless a signal broke it: then stop (docksim_drake.signals).
+                raise KeyboardInterrupt from e
             result = CaseResult(
                 key, title, "The case did not run to completion.", ["".join(traceback.format_exception_only(type(e), e)).strip()],
                 [make_row(key, "case ran to completion", 1.0, 0.0, 0.0, kind="absolute", note=f"{type(e).__name__}: {e}")],
                 None,
             )
+        if signals.received() is not None:  # A signal that a case did not stop at (docksim_drake.signals).
+            raise KeyboardInterrupt
         result.wall_time_s = time.perf_counter() - start
         gated = [r for r in result.rows if r["passed"] is not None]
         log(f"  {sum(r['passed'] for r in gated)}/{len(gated)} gated rows passed, "
