@@ -281,7 +281,7 @@ def test_malformed_input_is_one_line_exit_2_nothing_left(tmp_path, monkeypatch, 
     assert after == before, "something was written or changed"
 
 
-def test_the_count_of_malformed_inputs_covers_the_issue():
+def test_at_least_60_malformed_inputs_are_tried():
     assert len(NUMERICAL + OTHER) + len(REPORT_CASES) + 3 >= 60  # + the three below.
 
 
@@ -438,7 +438,7 @@ def test_report_on_a_missing_or_non_folder_run_dir(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------------------
-# What the issue called wrong and must work.
+# Inputs that used to be mishandled and must work.
 
 
 def test_a_valid_list_index_sets_one_element():

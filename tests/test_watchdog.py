@@ -251,7 +251,7 @@ FIXED = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
     ],
     ids=lambda o: ",".join(f"{k.split('.')[-1]}={v}" for k, v in o.items()),
 )
-def test_the_issues_settings_are_refused(overrides):
+def test_fixed_steps_too_long_and_loose_accuracies_are_refused(overrides):
     with pytest.raises(ScenarioError) as e:
         load_scenario(name="ThesisWorstCase", overrides=list(overrides.items()))
     assert str(e.value).startswith(("simulator_config.max_step_size:", "simulator_config.accuracy:"))
