@@ -1,4 +1,4 @@
-"""Drogue geometry and the analytic closest-point collision detector (SPEC §3).
+"""Drogue geometry and the analytic closest-point collision detector (docs/physics.md §3).
 
 The drogue is a surface of revolution about the drogue axis x_D.  In the meridian
 half-plane (axial coordinate x, radius ρ) its cavity is the polyline
@@ -146,6 +146,34 @@ def closest_point_meridian(
         # the material, q − c points away from the free side and `sign` flips it back.)
         nx, nr = _segment_free_normals(profile)[seg]
     return cx, cr, sign * dist, nx, nr, zone
+
+
+def signed_distance_meridian(profile: DrogueProfile, x, rho) -> np.ndarray:
+    """Signed distance of meridian points (x, ρ) from the profile, > 0 in the free
+    region: the distance `closest_point_meridian` returns, vectorised over arrays of
+    any (broadcastable) shape [m].
+
+    The same projections onto the four segments, the clamped ends taken as the
+    vertices themselves, and the sign of `is_free`; for plots and whole grids of
+    points, where a Python call per point would cost too much."""
+    x = np.asarray(x, dtype=float)
+    rho = np.asarray(rho, dtype=float)
+    V = _polyline(profile)
+    d2 = np.full(np.broadcast(x, rho).shape, np.inf)
+    for (ax, ar), (bx, br) in zip(V[:-1], V[1:]):
+        ex, er = bx - ax, br - ar
+        t = ((x - ax) * ex + (rho - ar) * er) / (ex * ex + er * er)
+        cx = np.where(t <= 0.0, ax, np.where(t >= 1.0, bx, ax + t * ex))
+        cr = np.where(t <= 0.0, ar, np.where(t >= 1.0, br, ar + t * er))
+        d2 = np.minimum(d2, (x - cx) ** 2 + (rho - cr) ** 2)
+    wall = np.where(
+        x <= profile.cylinder_length,
+        profile.cylinder_radius,
+        profile.cylinder_radius
+        + (x - profile.cylinder_length) / profile.cone_length * (profile.mouth_radius - profile.cylinder_radius),
+    )
+    free = (x >= profile.depth) | ((x >= 0.0) & (rho <= wall))
+    return np.where(free, 1.0, -1.0) * np.sqrt(d2)
 
 
 def detect(

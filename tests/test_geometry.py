@@ -1,4 +1,4 @@
-"""The analytic drogue detector (SPEC §3): every zone, and properties against a
+"""The analytic drogue detector (docs/physics.md §3): every zone, and properties against a
 brute-force closest point on a densely sampled profile."""
 
 import math
@@ -17,9 +17,11 @@ from docksim_drake.geometry import (
     ZONE_MOUTH_LIP,
     ZONE_NAMES,
     DrogueProfile,
+    closest_point_meridian,
     detect,
     is_free,
     sample_surface,
+    signed_distance_meridian,
 )
 
 PROFILE = DrogueProfile(
@@ -167,3 +169,35 @@ def test_contact_point_lies_on_the_surface(p):
     if rho > 1e-9 and math.hypot(y, z) > 1e-9:
         assert p[1] * z - p[2] * y == pytest.approx(0.0, abs=1e-12)
         assert p[1] * y + p[2] * z > 0.0
+
+
+def _meridian_points(n: int, seed: int) -> np.ndarray:
+    """(x, ρ) near every feature, on the axis, on the walls and vertices, and beyond."""
+    rng = np.random.default_rng(seed)
+    V = PROFILE.vertices()
+    near = V[rng.integers(0, len(V), n)] + rng.normal(0.0, 0.01, (n, 2))
+    background = np.column_stack((rng.uniform(-0.05, 0.3, n), rng.uniform(0.0, 0.9, n)))
+    on_walls = np.concatenate([a + np.linspace(0.0, 1.0, 9)[:, None] * (b - a) for a, b in zip(V[:-1], V[1:])])
+    axis = np.column_stack((np.linspace(-0.05, 0.3, 15), np.zeros(15)))
+    return np.abs(np.concatenate((near, background, on_walls, V, axis)))
+
+
+def test_signed_distance_meridian_is_the_closest_point_distance():
+    q = _meridian_points(2000, 7)
+    expected = np.array([closest_point_meridian(PROFILE, x, rho)[2] for x, rho in q])
+    d = signed_distance_meridian(PROFILE, q[:, 0], q[:, 1])
+    assert d.shape == (len(q),)
+    np.testing.assert_allclose(d, expected, rtol=0.0, atol=1e-15)
+    # The sign is is_free's away from the surface (on it, the distance is 0 either way).
+    off = np.abs(expected) > 1e-12
+    assert np.array_equal(d[off] > 0.0, [is_free(PROFILE, x, rho) for x, rho in q[off]])
+
+
+def test_signed_distance_meridian_broadcasts_a_grid():
+    x, rho = np.linspace(-0.02, 0.25, 7), np.linspace(0.0, 0.2, 5)
+    X, R = np.meshgrid(x, rho)
+    D = signed_distance_meridian(PROFILE, X, R)
+    assert D.shape == (5, 7)
+    np.testing.assert_array_equal(D, signed_distance_meridian(PROFILE, x[None, :], rho[:, None]))
+    assert signed_distance_meridian(PROFILE, 0.1, 0.0) == pytest.approx(closest_point_meridian(PROFILE, 0.1, 0.0)[2])
+    assert signed_distance_meridian(PROFILE, 0.1, 0.0).shape == ()
