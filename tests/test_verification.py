@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from docksim_drake import cli, verification
+from docksim_drake.verification import hertz, measure, restitution
 
 ROW_KEYS = {"case", "quantity", "expected", "simulated", "relative_error", "tolerance", "passed"}
 
@@ -62,7 +63,7 @@ def test_every_case_is_gated_and_every_restitution_point_checked_against_its_law
     nominal = [r for r in rows if r["case"] == "restitution" and "nominal e" in r["quantity"]]
     assert len(exact) == len(nominal) > 0
     assert all(r["passed"] for r in exact)  # Every grid point, gated or not against e.
-    for law, e_min in verification.RESTITUTION_GATED_FROM.items():
+    for law, e_min in restitution.RESTITUTION_GATED_FROM.items():
         for r in nominal:
             if r["quantity"].startswith(f"e against the nominal e: {law},"):
                 assert (r["passed"] is not None) == (r["expected"] >= e_min - 1e-12)
@@ -104,8 +105,8 @@ def test_files_exist_and_parse(quick_run, quick_report):
 
 
 def test_a_wrong_expectation_is_marked_failed():
-    good = verification.make_row("hertz", "δ_max", 2.0e-4, 2.0001e-4, verification.HERTZ_TOLERANCE, unit="m")
-    off = verification.make_row("hertz", "δ_max", 2.2e-4, 2.0001e-4, verification.HERTZ_TOLERANCE, unit="m")
+    good = verification.make_row("hertz", "δ_max", 2.0e-4, 2.0001e-4, hertz.HERTZ_TOLERANCE, unit="m")
+    off = verification.make_row("hertz", "δ_max", 2.2e-4, 2.0001e-4, hertz.HERTZ_TOLERANCE, unit="m")
     assert good["passed"] is True and off["passed"] is False
     assert math.isclose(off["relative_error"], abs(2.0001e-4 - 2.2e-4) / 2.2e-4)
     drift = verification.make_row("conservation", "drift", 0.0, 2e-9, 1e-9, kind="absolute", unit="N s")
@@ -125,7 +126,7 @@ def test_a_real_case_with_a_tightened_tolerance_fails_the_command(tmp_path, monk
     # The real Hertz case, judged at 1e-9 instead of 0.5 %: its measured errors (~1e-5)
     # must fail the report and the exit code.
     monkeypatch.setattr(verification, "CASES", tuple(c for c in verification.CASES if c[0] == "hertz"))
-    monkeypatch.setattr(verification, "HERTZ_TOLERANCE", 1e-9)
+    monkeypatch.setattr(hertz, "HERTZ_TOLERANCE", 1e-9)
     assert cli.main(["verify", "--quick", "--out", str(tmp_path)]) == 1
     report = json.loads((tmp_path / "verification.json").read_text())
     assert report["passed"] is False
@@ -143,7 +144,7 @@ def test_bad_out_is_a_usage_error(tmp_path, capsys):
 
 def test_exact_restitution_matches_a_direct_integration():
     # x'' = −(5/4) x^{3/2} (1 + λ x') from x = 0, x' = 1: the exit speed is e.
-    lam = verification.damping_coefficient("flores", 0.5)
+    lam = restitution.damping_coefficient("flores", 0.5)
     h, x, u = 1e-4, 0.0, 1.0
 
     def f(x, u):
@@ -159,10 +160,10 @@ def test_exact_restitution_matches_a_direct_integration():
         if x < 0.0:
             break
     assert x < 0.0
-    assert abs(-u - verification.exact_restitution(lam)) < 1e-6
+    assert abs(-u - restitution.exact_restitution(lam)) < 1e-6
 
 
 def test_parabolic_peak_is_exact_for_a_parabola():
     t = np.array([0.0, 0.3, 0.35, 1.0])
     y = 5.0 - 2.0 * (t - 0.31) ** 2
-    assert verification.parabolic_peak(t, y) == pytest.approx((5.0, 0.31), abs=1e-12)
+    assert measure.parabolic_peak(t, y) == pytest.approx((5.0, 0.31), abs=1e-12)
