@@ -1,4 +1,4 @@
-"""The `docksim` command line (SPEC §8).
+"""The `docksim` command line (README, "Running a scenario" and "Outputs").
 
 Every bad input ends in one line on stderr naming the field, exit code 2, and no
 run folder.  A run interrupted with Ctrl-C keeps what it simulated (status
@@ -116,7 +116,7 @@ def cmd_numerical(args) -> int:
         if args.meshcat:
             print(f"Meshcat: the recording is loaded at {meshcat.web_url()}; it stays playable in that tab after exit", file=sys.stderr)
     if not args.no_report:
-        from docksim_drake.report import make_report, verdict_line
+        from docksim_drake.report import ReportError, make_report, verdict_line
 
         try:  # The thesis Table 5.1 rig and the default options; the run's exit code stays the run's.
             report = make_report(out)
@@ -125,7 +125,7 @@ def cmd_numerical(args) -> int:
                 + verdict_line(report.requirements),
                 file=sys.stderr,
             )
-        except ScenarioError as e:
+        except (ReportError, ScenarioError) as e:
             print(f"docksim numerical: no report: {e}", file=sys.stderr)
     print(f"{args.scenario}: {run.status}" + (f" ({run.message})" if run.message else ""))
     print(result_table(summary))
@@ -193,9 +193,25 @@ def cmd_verify(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from docksim_drake.report import run_report_command
+    from docksim_drake.report import ReportError, make_report, requirements_table, verdict_line
 
-    return run_report_command(args)
+    try:
+        result = make_report(
+            args.run_dir,
+            rig_file=args.rig,
+            safety_factor=args.safety_factor,
+            samples_per_contact=args.samples_per_contact,
+            accuracy_fraction=args.accuracy_fraction,
+        )
+    except ReportError as e:
+        raise UsageError(f"RUN_DIR: {e} (docksim numerical --out DIR writes a run folder)") from None
+    print(requirements_table(result.requirements))
+    print(verdict_line(result.requirements))
+    print(
+        f"report in {result.html} (plots/ with {len(result.plots)} figures, requirements.json; "
+        f"{result.wall_time_s:.1f} s)"
+    )
+    return 0
 
 
 def cmd_view(args) -> int:
@@ -229,7 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "verify",
         help="verify the contact physics against analytic results and conservation laws",
-        description="Run the verification cases of SPEC §13 (Hertz impact, restitution laws, conservation, "
+        description="Run the verification cases of docs/physics.md §7 (Hertz impact, restitution laws, conservation, "
         "passivity, convergence, geometry, friction) through the product's own systems and write "
         "verification.json and a self-contained verification.html.  Exit code 0 when every gated row "
         "passes, 1 otherwise.",

@@ -1,19 +1,19 @@
-"""The results report of a run (SPEC §10): the thesis's Chapter 6 figures, the contact-law
-figures and the rig's hardware requirements, as `plots/*.png`, `requirements.json` and
-a self-contained `report.html` (every figure embedded as base64 PNG).
+"""The results report of a run (README, "Results report"): the thesis's Chapter 6
+figures, the contact-law figures and the rig's hardware requirements, as
+`plots/*.png`, `requirements.json` and a self-contained `report.html` (every figure
+embedded as base64 PNG).
 
-`make_report(run_dir)` reads a run folder written by `docksim numerical`
+`make_report(run_dir, ...)` reads a run folder written by `numerical_run.write_run`
 (`summary.json`, `timeseries.npz`, `scenario.yaml`), checks everything it needs before
-writing anything, and writes each file atomically.  Plots use matplotlib's Agg canvas
-directly (no pyplot, no global backend switch) inside an rc_context.
+writing anything, and writes each file atomically; a run folder it cannot use raises
+ReportError, a bad scenario, rig file or option ScenarioError.  `requirements_table` and
+`verdict_line` put the result into text.  Figures and page come from the shared helpers
+of docksim_drake/html_report.py.
 """
 
 from __future__ import annotations
 
-import base64
 import dataclasses
-import html
-import io
 import json
 import math
 import time
@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from docksim_drake.contact_law import friction_coefficient
+from docksim_drake.geometry import signed_distance_meridian
+from docksim_drake.html_report import AXIS_COLORS, SERIES_COLORS, esc, img, new_figure, num, page, plot_style, png, table
 from docksim_drake.numerical_run import BODIES, kinetic_energy, rotation_matrices, unpack_body_properties
 from docksim_drake.outputs import NOT_PER_SAMPLE, write_atomic, write_json, write_text
 from docksim_drake.requirements import (
@@ -83,22 +85,19 @@ REQUIRED_ARRAYS = (
     "body_properties",
 )
 
-AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")  # x, y, z, as Drake's triads.
-DPI = 110
 MAX_BUCKETS = 1500  # Time plots keep each bucket's min and max sample: peaks survive.
+# Margins (left, right, bottom, top) of the plots [in]: fixed, because constrained
+# layout costs more time than drawing the figure.
+MARGINS = (0.9, 0.15, 0.5, 0.32)
 
-_RC = {
-    "font.size": 9.5,
-    "axes.titlesize": 10.5,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "axes.spines.top": False,
-    "axes.spines.right": False,
-    "legend.fontsize": 8.5,
-    "legend.framealpha": 0.85,
-    "savefig.dpi": DPI,
-    "path.simplify": True,
-}
+
+class ReportError(ValueError):
+    """A run folder the report cannot be made from; the message names the folder or
+    file at fault (`path`)."""
+
+    def __init__(self, path: str, message: str):
+        super().__init__(f"{path}: {message}")
+        self.path = path
 
 
 @dataclasses.dataclass
@@ -126,39 +125,38 @@ class ReportResult:
 
 
 def load_run_folder(run_dir: typing.Union[str, Path]) -> RunFolder:
-    """Reads a run folder; raises ScenarioError naming the folder or file at fault."""
+    """Reads a run folder; raises ReportError naming the folder or file at fault, or
+    ScenarioError naming the field of its scenario.yaml."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
-        raise ScenarioError("RUN_DIR", f"{run_dir} is not a folder")
+        raise ReportError(str(run_dir), "not a folder")
     for name in ("summary.json", "timeseries.npz", "scenario.yaml"):
         if not (run_dir / name).is_file():
-            raise ScenarioError(
-                "RUN_DIR", f"{run_dir} is not a run folder: no {name} (write one with docksim numerical --out {run_dir})"
-            )
+            raise ReportError(str(run_dir), f"not a run folder: no {name}")
     try:
         summary = json.loads((run_dir / "summary.json").read_text())
     except (ValueError, UnicodeDecodeError) as e:
-        raise ScenarioError(str(run_dir / "summary.json"), f"not valid JSON: {str(e).splitlines()[0]}") from None
+        raise ReportError(str(run_dir / "summary.json"), f"not valid JSON: {str(e).splitlines()[0]}") from None
     if not isinstance(summary, dict):
-        raise ScenarioError(str(run_dir / "summary.json"), "must be a JSON object")
+        raise ReportError(str(run_dir / "summary.json"), "must be a JSON object")
     npz = run_dir / "timeseries.npz"
     try:
         with np.load(npz, allow_pickle=False) as data:
             series = {k: data[k] for k in data.files}
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
-        raise ScenarioError(str(npz), f"cannot read: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+        raise ReportError(str(npz), f"cannot read: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
     missing = [k for k in REQUIRED_ARRAYS if k not in series]
     if missing:
-        raise ScenarioError(str(npz), f"no array {missing[0]!r} (not written by docksim numerical?)")
+        raise ReportError(str(npz), f"no array {missing[0]!r} (not written by numerical_run.write_run?)")
     n = len(series["t"])
     if n < 2:
-        raise ScenarioError(str(npz), f"needs at least 2 samples, has {n}")
+        raise ReportError(str(npz), f"needs at least 2 samples, has {n}")
     for k in REQUIRED_ARRAYS:
         if k not in NOT_PER_SAMPLE and len(series[k]) != n:
-            raise ScenarioError(str(npz), f"array {k!r} has {len(series[k])} samples, 't' has {n}")
+            raise ReportError(str(npz), f"array {k!r} has {len(series[k])} samples, 't' has {n}")
     props = series["body_properties"]
     if props.shape != (len(BODIES), 4) or not np.all(np.isfinite(props)) or not np.all(props > 0):
-        raise ScenarioError(str(npz), f"array 'body_properties' must be ({len(BODIES)}, 4) positive masses and inertias, got {props.shape}")
+        raise ReportError(str(npz), f"array 'body_properties' must be ({len(BODIES)}, 4) positive masses and inertias, got {props.shape}")
     # A diverged run may end in non-finite samples: the report covers the run until then.
     bad = np.zeros(n, dtype=bool)
     for k in REQUIRED_ARRAYS:
@@ -169,7 +167,7 @@ def load_run_folder(run_dir: typing.Union[str, Path]) -> RunFolder:
     if bad.any():
         first = int(np.argmax(bad))
         if first < 2:
-            raise ScenarioError(str(npz), "has fewer than 2 finite samples")
+            raise ReportError(str(npz), "has fewer than 2 finite samples")
         finite_until = float(series["t"][first])
         series = {k: (v[:first] if k not in NOT_PER_SAMPLE and len(v) == n else v) for k, v in series.items()}
     scenario_file = run_dir / "scenario.yaml"
@@ -207,29 +205,6 @@ def _decimate(t: np.ndarray, Y: np.ndarray, buckets: int = MAX_BUCKETS) -> np.nd
     return idx[idx < n]
 
 
-def _new_figure(width=8.6, height=3.4, rows=1, cols=1, sharex=True, margins=None):
-    """A Figure on an Agg canvas with fixed margins (inches; constrained layout
-    costs more time than drawing the figure)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height))
-    FigureCanvasAgg(fig)
-    left, right, bottom, top = margins or (0.9, 0.15, 0.5, 0.32)
-    fig.subplots_adjust(
-        left=left / width, right=1.0 - right / width, bottom=bottom / height, top=1.0 - top / height,
-        hspace=0.35 if rows > 1 else 0.2, wspace=0.3,
-    )
-    axes = fig.subplots(rows, cols, sharex=sharex and cols == 1, squeeze=False)
-    return fig, (axes[:, 0] if cols == 1 else axes[0])
-
-
-def _png(fig) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI)
-    return buf.getvalue()
-
-
 def _mark_contacts(ax, contacts, docking_time):
     for c in contacts:
         ax.axvspan(c.t_on, c.t_off, color="0.55", alpha=0.25, lw=0, zorder=0)
@@ -254,25 +229,6 @@ def _time_footer(ax):
 
 # ---------------------------------------------------------------------------
 # The figures.
-
-
-def _meridian_signed_distance(profile, X: np.ndarray, RHO: np.ndarray) -> np.ndarray:
-    """Signed distance of (x, ρ) points from the drogue profile, > 0 in the free region
-    (vectorised for plotting the tip-centre contact boundary)."""
-    V = profile.vertices()
-    d2 = np.full(X.shape, np.inf)
-    for a, b in zip(V[:-1], V[1:]):
-        e = b - a
-        s = np.clip(((X - a[0]) * e[0] + (RHO - a[1]) * e[1]) / (e @ e), 0.0, 1.0)
-        d2 = np.minimum(d2, (X - a[0] - s * e[0]) ** 2 + (RHO - a[1] - s * e[1]) ** 2)
-    cyl, L = profile.cylinder_length, profile.depth
-    wall = np.where(
-        X <= cyl,
-        profile.cylinder_radius,
-        profile.cylinder_radius + (X - cyl) / profile.cone_length * (profile.mouth_radius - profile.cylinder_radius),
-    )
-    free = (X >= L) | ((X >= 0.0) & (RHO <= wall))
-    return np.where(free, 1.0, -1.0) * np.sqrt(d2)
 
 
 def lateral_coordinate(p_D: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -320,7 +276,7 @@ def fig_contact_trajectory(run: RunFolder, motion, contacts, table) -> bytes:
     ax_h = 5.4
     ax_w = ax_h * (x_hi - x_lo) / (2.0 * r_lim)
     width = 0.85 + ax_w + 3.1
-    fig, (ax,) = _new_figure(width, ax_h + 0.85, margins=(0.85, 3.1, 0.52, 0.33))
+    fig, (ax,) = new_figure(width, ax_h + 0.85, margins=(0.85, 3.1, 0.52, 0.33))
     # The drogue's material behind the profile, both sides; the face cut at r_lim.
     for sign in (1.0, -1.0):
         prof = [(vx, sign * min(vr, r_lim)) for vx, vr in V]
@@ -332,7 +288,7 @@ def fig_contact_trajectory(run: RunFolder, motion, contacts, table) -> bytes:
     gx = np.linspace(x_lo, x_hi, 480)
     gr = np.linspace(0.0, r_lim, 240)
     GX, GR = np.meshgrid(gx, gr)
-    D = _meridian_signed_distance(profile, GX, GR)
+    D = signed_distance_meridian(profile, GX, GR)
     for sign in (1.0, -1.0):
         ax.contour(GX * mm, sign * GR * mm, D, levels=[R_p], colors="tab:orange", linewidths=0.9, linestyles="--")
     # The tip-centre path with arrows along it.
@@ -389,7 +345,7 @@ def fig_contact_trajectory(run: RunFolder, motion, contacts, table) -> bytes:
     ax.set_title("Probe-tip centre in the drogue's meridian plane (frame D)")
     ax.grid(True, alpha=0.25)
     ax.set_axisbelow(True)
-    return _png(fig)
+    return png(fig)
 
 
 def _body_axes(series, body, vec_W):
@@ -398,26 +354,26 @@ def _body_axes(series, body, vec_W):
 
 
 def fig_triplet(run, Y, contacts, ylabel, title, labels, scale=1.0) -> bytes:
-    fig, (ax,) = _new_figure()
+    fig, (ax,) = new_figure(8.6, 3.4, margins=MARGINS)
     t = run.series["t"]
     _time_plot(ax, t, Y, labels, ylabel, contacts, run.summary.get("docking_time_s"), scale)
     _time_footer(ax)
     ax.set_title(title)
-    return _png(fig)
+    return png(fig)
 
 
 def fig_kinetic_energy(run, body, contacts) -> bytes:
     mass, inertia = unpack_body_properties(run.series["body_properties"])
     trans, rot = kinetic_energy(run.series, body, mass[body], inertia[body])
     t = run.series["t"]
-    fig, (a1, a2) = _new_figure(8.6, 5.0, rows=2)
+    fig, (a1, a2) = new_figure(8.6, 5.0, rows=2, margins=MARGINS, sharex=True)
     dock = run.summary.get("docking_time_s")
     B = "C" if body == "chaser" else "T"
     _time_plot(a1, t, trans, [f"½ m v_{ax}²" for ax in "xyz"], "translational [J]", contacts, dock)
     _time_plot(a2, t, rot, [f"½ I_{ax}{ax} ω_{ax}²" for ax in "xyz"], "rotational [J]", contacts, dock)
     a1.set_title(f"{body.capitalize()} kinetic energy per body axis ({B} frame)")
     _time_footer(a2)
-    return _png(fig)
+    return png(fig)
 
 
 def fig_force_penetration(run, contacts, table) -> bytes:
@@ -425,19 +381,16 @@ def fig_force_penetration(run, contacts, table) -> bytes:
     sc = run.scenario
     K = contact_stiffness(sc)
     n = sc.contact.exponent
-    fig, (a1, a2) = _new_figure(8.6, 6.0, rows=2)
-    cmap_colors = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
+    fig, (a1, a2) = new_figure(8.6, 6.0, rows=2, margins=MARGINS, sharex=True)
     d_max = 0.0
     for i, (c, row) in enumerate(zip(contacts, table)):
         sl = slice(c.first, c.last + 1)
         d = np.concatenate([[0.0], np.maximum(sr["penetration"][sl], 0.0), [0.0]])
         f = np.concatenate([[0.0], sr["normal_force"][sl], [0.0]])
-        if len(contacts) > 8 and i >= 8:
-            color = "0.5"
-        else:
-            color = cmap_colors[i % len(cmap_colors)]
+        named = i < len(SERIES_COLORS)  # A colour and a legend entry each; grey beyond.
+        color = SERIES_COLORS[i] if named else "0.5"
         work = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(d)))  # ∮ f_n dδ: loading minus unloading.
-        label = f"{row['index']}: {row['t_on_s']:.3f} s, {', '.join(row['zones'])}; loop {work * 1e3:.2f} mJ" if i < 8 else None
+        label = f"{row['index']}: {row['t_on_s']:.3f} s, {', '.join(row['zones'])}; loop {work * 1e3:.2f} mJ" if named else None
         a1.plot(d * 1e3, f, color=color, lw=1.2, label=label)
         a2.plot(d * 1e3, f - K * d**n, color=color, lw=1.2)
         # Mark the direction: an arrow on the loading branch.
@@ -455,7 +408,7 @@ def fig_force_penetration(run, contacts, table) -> bytes:
     a2.set_xlabel("penetration δ [mm]")
     if not contacts:
         a1.text(0.5, 0.5, "no contact in this run", transform=a1.transAxes, ha="center")
-    return _png(fig)
+    return png(fig)
 
 
 def fig_friction_law(run) -> bytes:
@@ -463,7 +416,7 @@ def fig_friction_law(run) -> bytes:
     sr = run.series
     args = (c.friction, c.mu_static, c.mu_dynamic, c.stiction_velocity, c.transition_velocity)
     mu = np.vectorize(lambda s: friction_coefficient(s, *args))
-    fig, (a1, a2) = _new_figure(8.6, 3.6, cols=2, margins=(0.9, 0.15, 0.5, 0.32))
+    fig, (a1, a2) = new_figure(8.6, 3.6, cols=2, margins=MARGINS)
     s_max = 3.0 * c.transition_velocity
     mu_top = max(c.mu_static, c.mu_dynamic, 1e-3)
     s = np.linspace(-s_max, s_max, 801)
@@ -504,7 +457,7 @@ def fig_friction_law(run) -> bytes:
     a2.legend(loc="lower right", fontsize=8)
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
-    return _png(fig)
+    return png(fig)
 
 
 def make_figures(run: RunFolder, motion, contacts, table) -> dict[str, bytes]:
@@ -656,49 +609,24 @@ def observations(run: RunFolder, contacts, table) -> list[str]:
 # ---------------------------------------------------------------------------
 # HTML.
 
+# What only this page's markup needs, after html_report.BASE_CSS.
 _CSS = """
-body { font-family: -apple-system, 'Segoe UI', Roboto, Helvetica, Arial, sans-serif; color: #1d232a;
-       max-width: 1100px; margin: 2em auto; padding: 0 1.2em; line-height: 1.45; }
-h1 { font-size: 1.6em; margin-bottom: 0.1em; } h2 { margin-top: 1.8em; border-bottom: 1px solid #d0d7de; padding-bottom: 0.2em; }
-.meta { color: #57606a; font-size: 0.92em; }
-table { border-collapse: collapse; margin: 0.6em 0 1em; font-size: 0.92em; }
-th, td { border: 1px solid #d0d7de; padding: 0.3em 0.6em; vertical-align: top; text-align: left; }
-th { background: #f3f5f7; }
-td.num { text-align: right; white-space: nowrap; font-variant-numeric: tabular-nums; }
+main { max-width: 1100px; }
 td.why { color: #424a53; font-size: 0.92em; }
-.pass { color: #116329; font-weight: 600; } .fail { color: #b3261e; font-weight: 600; } .na { color: #6e7781; }
+span.pass { color: #116329; font-weight: 600; } span.fail { color: #b3261e; font-weight: 600; } span.na { color: #6e7781; }
 .verdict { display: inline-block; padding: 0.25em 0.7em; border-radius: 4px; font-weight: 600; }
 .verdict.pass { background: #dafbe1; } .verdict.fail { background: #ffebe9; } .verdict.na { background: #eaeef2; }
-figure { margin: 1.4em 0; } figure img { max-width: 100%; border: 1px solid #e5e8eb; }
+figure { margin: 1.4em 0; } figure img { border: 1px solid #e5e8eb; }
 figcaption { font-size: 0.92em; color: #424a53; margin-top: 0.3em; }
 figcaption b { color: #1d232a; }
-pre { background: #f6f8fa; padding: 0.8em; overflow-x: auto; font-size: 0.85em; }
 ul.obs li { margin: 0.2em 0; }
 """
 
-
-def _esc(x) -> str:
-    return html.escape(str(x))
-
-
-def _num(v, digits=4, zero=1e-9) -> str:
-    """A number for the HTML tables: 4 significant digits, thin-space thousands,
-    ×10^n for very small or large values, 0 below `zero` in magnitude (float noise
-    such as a 1e-13 mm range of a planar run)."""
-    if v is None:
-        return "—"
-    if isinstance(v, bool):
-        return str(v)
-    v = float(v)
-    if abs(v) < zero:
-        return "0"
-    if 1e4 <= abs(v) < 1e9:
-        return f"{v:,.0f}".replace(",", "\u2009")
-    text = f"{v:.{digits}g}"
-    if "e" in text:
-        m, e = text.split("e")
-        return f"{m}×10<sup>{int(e)}</sup>"
-    return text
+_REQUIREMENT_HEADER = ("requirement", "required", "rig", "check", "verdict", "how it is derived")
+_CONTACT_HEADER = (
+    "#", "onset [s]", "duration [ms]", "zone", "side", "contact point in D (x, y, z) [mm]", "peak penetration [mm]",
+    "peak force [N]", "normal approach speed [m/s]",
+)
 
 
 def _verdict(p) -> str:
@@ -717,16 +645,16 @@ def _summary_rows(s: dict) -> list[tuple[str, str]]:
         return v
 
     def unit(v, u, scale=1.0, digits=4):
-        return "—" if v is None else f"{_num(v * scale, digits)} {u}"
+        return "—" if v is None else f"{num(v * scale, digits)} {u}"
 
     rows = [
-        ("status", _esc(get("status"))),
-        ("docked", _esc(get("docked"))),
+        ("status", esc(get("status"))),
+        ("docked", esc(get("docked"))),
         ("docking time", unit(get("docking_time_s"), "s")),
         ("capture time (tip inside the docking cylinder)", unit(get("capture_time_s"), "s")),
         ("first contact", unit(get("first_contact_time_s"), "s")),
-        ("impacts", _esc(get("impacts"))),
-        ("zones touched", _esc(", ".join(get("zones_touched") or []) or "—")),
+        ("impacts", esc(get("impacts"))),
+        ("zones touched", esc(", ".join(get("zones_touched") or []) or "—")),
         ("max penetration", unit(get("max_penetration_m"), "mm", 1e3)),
     ]
     for body in BODIES:
@@ -744,99 +672,83 @@ def _summary_rows(s: dict) -> list[tuple[str, str]]:
             )
         )
     rows += [
-        ("momentum drift, linear / angular", " / ".join(f"{_num(get('momentum_drift', k), 3, zero=0.0)} {u}" for k, u in (("linear_Ns", "N s"), ("angular_Nms", "N m s")))),
+        ("momentum drift, linear / angular", " / ".join(f"{num(get('momentum_drift', k), 3, zero=0.0)} {u}" for k, u in (("linear_Ns", "N s"), ("angular_Nms", "N m s")))),
         ("kinetic energy, initial / final / dissipated", " / ".join(unit(get("energy_J", k), "J") for k in ("initial_kinetic", "final_kinetic", "dissipated"))),
-        ("simulated / wall time", f"{unit(get('sim_time_s'), 's')} / {unit(get('wall_time_s'), 's', digits=3)} ({_esc(get('steps'))} integrator steps)"),
+        ("simulated / wall time", f"{unit(get('sim_time_s'), 's')} / {unit(get('wall_time_s'), 's', digits=3)} ({esc(get('steps'))} integrator steps)"),
     ]
     return rows
 
 
+def _requirement_line(key: str, r: dict) -> str:
+    unit = esc(r["unit"])
+    rv = "—" if r["rig_value"] is None else f"{num(r['rig_value'])} {unit}"
+    return (
+        f"<tr><td>{esc(r['label'])}<br><code style='font-size:0.8em;color:#6e7781'>{esc(key)}</code></td>"
+        f"<td class='num'>{num(r['value'])} {unit if r['value'] is not None else ''}</td><td class='num'>{rv}</td>"
+        f"<td>{esc(r['criterion'])}</td><td>{_verdict(r['pass'])}</td><td class='why'>{esc(r['derivation'])}</td></tr>"
+    )
+
+
+def _contact_line(row: dict) -> str:
+    p = ", ".join(f"{0.0 if abs(v) < 0.05 else v:.1f}" for v in row["contact_point_D_mm"])
+    dur = num(row["duration_ms"]) + ("" if row["complete"] else " (cut by the run's end)")
+    return (
+        f"<tr><td class='num'>{row['index']}</td><td class='num'>{row['t_on_s']:.4f}</td><td class='num'>{dur}</td>"
+        f"<td>{esc(', '.join(row['zones']))}</td><td>{esc(row['side'])}</td><td class='num'>{esc(p)}</td>"
+        f"<td class='num'>{num(row['peak_penetration_mm'])}</td><td class='num'>{num(row['peak_force_N'])}</td>"
+        f"<td class='num'>{num(row['approach_speed_m_s'], 3)}</td></tr>"
+    )
+
+
 def render_html(run: RunFolder, requirements: dict, pngs: dict[str, bytes], captions: dict[str, str], obs: list[str]) -> str:
-    reqs = requirements["requirements"]
+    """Self-contained report.html: summary and observations, the rig's requirements,
+    the contacts, every figure of FIGURES (embedded PNG) with its caption, the scenario."""
     verdict = requirements["pass"]
     rig = requirements["rig"]
     opts = requirements["options"]
-    parts = [
-        "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8">',
-        f"<title>docksim report — {_esc(run.scenario_name)}</title>",
-        f"<style>{_CSS}</style></head><body>",
-        f"<h1>Docking report: {_esc(run.scenario_name)}</h1>",
-        f'<p class="meta">Run folder <code>{_esc(run.path.resolve())}</code> · generated {_esc(requirements["generated_utc"])} '
+    body = [
+        f"<h1>Docking report: {esc(run.scenario_name)}</h1>",
+        f'<p class="meta">Run folder <code>{esc(run.path.resolve())}</code> · generated {esc(requirements["generated_utc"])} '
         "by docksim-drake · figures are also in <code>plots/</code>, the requirements in <code>requirements.json</code>.</p>",
         "<h2>1. Summary</h2>",
         "<table>",
+        *(f"<tr><th>{esc(k)}</th><td>{v}</td></tr>" for k, v in _summary_rows(run.summary)),
+        "</table>",
+        "<p>What the run shows (checked on its time series):</p><ul class='obs'>",
+        *(f"<li>{esc(o)}</li>" for o in obs),
+        "</ul>",
+        "<h2>2. Hardware requirements of the HIL rig</h2>",
     ]
-    for k, v in _summary_rows(run.summary):
-        parts.append(f"<tr><th>{_esc(k)}</th><td>{v}</td></tr>")
-    parts.append("</table>")
-    parts.append("<p>What the run shows (checked on its time series):</p><ul class='obs'>")
-    parts += [f"<li>{_esc(o)}</li>" for o in obs]
-    parts.append("</ul>")
-
-    # Requirements.
-    parts.append("<h2>2. Hardware requirements of the HIL rig</h2>")
     if rig is None:
-        parts.append("<p>No rig specification given: the requirements are not checked.</p>")
+        body.append("<p>No rig specification given: the requirements are not checked.</p>")
     else:
         cls = "na" if verdict is None else ("pass" if verdict else "fail")
         word = "no requirement checked" if verdict is None else ("every checked requirement passes" if verdict else "the rig fails at least one requirement")
-        parts.append(
-            f"<p>Checked against <b>{_esc(rig['name'] or rig['file'])}</b> (<code>{_esc(rig['file'])}</code>): "
-            f'<span class="verdict {cls}">{_esc(word)}</span></p>'
+        body.append(
+            f"<p>Checked against <b>{esc(rig['name'] or rig['file'])}</b> (<code>{esc(rig['file'])}</code>): "
+            f'<span class="verdict {cls}">{esc(word)}</span></p>'
         )
-    parts.append(
+    body.append(
         "<p>What the docking in this run demands of the rig that reproduces the probe's motion relative to the drogue "
         "(a platform carrying the probe, the drogue on a fixed force/torque table). Axes are those of the drogue frame "
         f"D (x_D along the drogue axis). Options: safety factor {opts['safety_factor']:g} on the force, "
         f"{opts['samples_per_contact']} loop samples per contact, accuracy {opts['accuracy_fraction']:g} × the peak penetration.</p>"
     )
-    parts.append(
-        "<table><tr><th>requirement</th><th>required</th><th>rig</th><th>check</th><th>verdict</th><th>how it is derived</th></tr>"
-    )
-    for key, r in reqs.items():
-        unit = _esc(r["unit"])
-        rv = "—" if r["rig_value"] is None else f"{_num(r['rig_value'])} {unit}"
-        parts.append(
-            f"<tr><td>{_esc(r['label'])}<br><code style='font-size:0.8em;color:#6e7781'>{_esc(key)}</code></td>"
-            f"<td class='num'>{_num(r['value'])} {unit if r['value'] is not None else ''}</td><td class='num'>{rv}</td>"
-            f"<td>{_esc(r['criterion'])}</td><td>{_verdict(r['pass'])}</td><td class='why'>{_esc(r['derivation'])}</td></tr>"
-        )
-    parts.append("</table>")
-
-    # Contacts.
-    parts.append("<h2>3. Contacts</h2>")
+    body += table(_REQUIREMENT_HEADER, [_requirement_line(k, r) for k, r in requirements["requirements"].items()], numeric=(1, 2))
+    body.append("<h2>3. Contacts</h2>")
     if not requirements["contacts"]:
-        parts.append("<p>No contact.</p>")
+        body.append("<p>No contact.</p>")
     else:
-        parts.append(
-            "<table><tr><th>#</th><th>onset [s]</th><th>duration [ms]</th><th>zone</th><th>side</th>"
-            "<th>contact point in D (x, y, z) [mm]</th><th>peak penetration [mm]</th><th>peak force [N]</th>"
-            "<th>normal approach speed [m/s]</th></tr>"
-        )
-        for row in requirements["contacts"]:
-            p = ", ".join(f"{0.0 if abs(v) < 0.05 else v:.1f}" for v in row["contact_point_D_mm"])
-            dur = _num(row["duration_ms"]) + ("" if row["complete"] else " (cut by the run's end)")
-            parts.append(
-                f"<tr><td class='num'>{row['index']}</td><td class='num'>{row['t_on_s']:.4f}</td><td class='num'>{dur}</td>"
-                f"<td>{_esc(', '.join(row['zones']))}</td><td>{_esc(row['side'])}</td><td class='num'>{_esc(p)}</td>"
-                f"<td class='num'>{_num(row['peak_penetration_mm'])}</td><td class='num'>{_num(row['peak_force_N'])}</td>"
-                f"<td class='num'>{_num(row['approach_speed_m_s'], 3)}</td></tr>"
-            )
-        parts.append("</table>")
-
-    # Figures.
-    parts.append("<h2>4. Figures</h2>")
+        body += table(_CONTACT_HEADER, [_contact_line(row) for row in requirements["contacts"]], numeric=(0, 1, 2, 5, 6, 7, 8))
+    body.append("<h2>4. Figures</h2>")
     for i, name in enumerate(FIGURES, start=1):
-        b64 = base64.b64encode(pngs[name]).decode("ascii")
-        parts.append(
-            f'<figure id="{name}"><img alt="{name}" src="data:image/png;base64,{b64}">'
-            f"<figcaption><b>Figure {i} — <code>{name}</code>.</b> {_esc(captions[name])}</figcaption></figure>"
+        body.append(
+            f'<figure id="{name}">{img(pngs[name], name)}'
+            f"<figcaption><b>Figure {i} — <code>{name}</code>.</b> {esc(captions[name])}</figcaption></figure>"
         )
-    parts.append("<h2>5. Scenario</h2><details><summary>The resolved scenario of the run (scenario.yaml)</summary>")
-    parts.append(f"<pre>{_esc(run.scenario_text)}</pre></details>")
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
+    body.append("<h2>5. Scenario</h2><details><summary>The resolved scenario of the run (scenario.yaml)</summary>")
+    body.append(f"<pre>{esc(run.scenario_text)}</pre></details>")
+    return page(f"docksim report — {run.scenario_name}", body, _CSS)
 
 
 # ---------------------------------------------------------------------------
@@ -854,8 +766,10 @@ def make_report(
     """Writes `plots/*.png`, `requirements.json` and `report.html` into `run_dir`.
 
     `rig_file` is the rig specification the requirements are checked against (None:
-    not checked; the default, thesis Table 5.1, is skipped if models/ is not there).  Everything is read and checked before the first file is written:
-    a ScenarioError (bad run folder, rig file or option) leaves `run_dir` untouched."""
+    not checked; the default, thesis Table 5.1, is skipped if models/ is not there).
+    Everything is read and checked before the first file is written: a ReportError (a
+    run folder it cannot use) or ScenarioError (a bad scenario.yaml, rig file or option)
+    leaves `run_dir` untouched."""
     wall_start = time.perf_counter()
     check_options(safety_factor, samples_per_contact, accuracy_fraction)
     rig: typing.Optional[RigSpec] = None
@@ -889,9 +803,7 @@ def make_report(
     motion = probe_motion(run.series, run.scenario)
     contacts = find_contacts(run.series["t"], run.series["penetration"])
 
-    import matplotlib
-
-    with matplotlib.rc_context(_RC):
+    with plot_style():
         pngs = make_figures(run, motion, contacts, table)
     html_text = render_html(run, requirements, pngs, _captions(run, motion, contacts), observations(run, contacts, table))
 
@@ -941,21 +853,3 @@ def verdict_line(requirements: dict) -> str:
     if requirements["pass"]:
         return f"rig {name}: pass (every checked requirement)"
     return f"rig {name}: FAIL ({', '.join(failing)})"
-
-
-def run_report_command(args) -> int:
-    """`docksim report RUN_DIR ...` (see docksim_drake.cli)."""
-    result = make_report(
-        args.run_dir,
-        rig_file=args.rig,
-        safety_factor=args.safety_factor,
-        samples_per_contact=args.samples_per_contact,
-        accuracy_fraction=args.accuracy_fraction,
-    )
-    print(requirements_table(result.requirements))
-    print(verdict_line(result.requirements))
-    print(
-        f"report in {result.html} (plots/ with {len(result.plots)} figures, requirements.json; "
-        f"{result.wall_time_s:.1f} s)"
-    )
-    return 0

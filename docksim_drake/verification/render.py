@@ -9,7 +9,7 @@ from docksim_drake.verification.rows import CaseResult, digits, tolerance_text, 
 # What only this page's markup needs, after html_report.BASE_CSS.
 _CSS = """
 body { background: #f6f7f9; }
-table { width: 100%; background: white; }
+table { width: 100%; background: white; font-size: 13px; line-height: 1.35; } th, td { padding: 4px 7px; }
 tr.fail td { background: #fbe3e0; } tr.reported td { color: #6b7280; background: #fafafa; }
 td.v-pass { color: #2e8b57; font-weight: 700; } td.v-fail { color: #c0392b; font-weight: 700; } td.v-reported { color: #6b7280; }
 .badge { display: inline-block; padding: 3px 12px; border-radius: 12px; font-weight: 700; color: white; font-size: 14px; vertical-align: middle; }
