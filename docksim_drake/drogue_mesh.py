@@ -1,4 +1,4 @@
-"""The drogue's visual mesh: a solid of revolution about x_D around the SPEC §3 cavity.
+"""The drogue's visual mesh: a solid of revolution about x_D around the cavity of docs/physics.md §3.1.
 
 The cavity surface is exactly the detector's profile (base disc, docking-cylinder wall,
 cone wall: `DrogueProfile.vertices()` up to the mouth); the shell around it has a

@@ -1,4 +1,4 @@
-"""Atomic writers for run folders (SPEC §8): a file appears whole or not at all."""
+"""Atomic writers for run folders (README, "Outputs"): a file appears whole or not at all."""
 
 import io
 import json

@@ -1,4 +1,4 @@
-"""Hardware requirements of the HIL rig derived from a run (SPEC §10, thesis Table 5.1).
+"""Hardware requirements of the HIL rig derived from a run (README, "Results report"; thesis Table 5.1).
 
 The rig reproduces the motion of the probe tip P relative to the drogue D: a Stewart
 platform carries the probe, the drogue sits on a fixed force/torque table.  From a run's

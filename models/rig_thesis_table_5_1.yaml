@@ -12,4 +12,4 @@ contact_force: 4500.0                  # [N] contact force: 4.5 kN
 speed: 0.1                             # [m/s] TCP positioning velocity: 0.1 m/s
 acceleration: null                     # [m/s²] not in Table 5.1
 positioning_accuracy: 0.0003           # [m] positioning accuracy in all axes: 0.3 mm
-loop_rate: 10000.0                     # [Hz] the 10 kHz HIL loop (SPEC §6)
+loop_rate: 10000.0                     # [Hz] the 10 kHz HIL loop (docs/physics.md §6)

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Regenerates models/drogue.obj, the drogue's visual mesh, from the drogue profile of
-a scenario (default: the thesis worst case; SPEC §3).
+a scenario (default: the thesis worst case; docs/physics.md §3.1).
 
     python scripts/generate_drogue_mesh.py [--scenario NAME] [--set PATH=VALUE ...] [--out FILE]
 """

@@ -1,4 +1,4 @@
-"""The drogue's visual mesh is the SPEC §3 profile, revolved, and models/drogue.obj is
+"""The drogue's visual mesh is the profile of docs/physics.md §3.1, revolved, and models/drogue.obj is
 the generator's output for the thesis drogue."""
 
 

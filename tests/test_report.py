@@ -1,4 +1,4 @@
-"""`docksim report` and `docksim numerical`'s report (issue 4): every figure and key is
+"""`docksim report` and `docksim numerical`'s report (README, "Results report"): every figure and key is
 written, the hardware requirements follow from timeseries.npz (recomputed here by other
 routes), the rig check passes and fails as it should, bad input ends in exit code 2 with
 one line and writes nothing, and the thesis run shows the thesis's Chapter 6 findings."""
