@@ -1,6 +1,6 @@
 # Named scenarios for the numerical docking diagram (docksim numerical --scenario NAME).
 # Each entry is applied over the defaults in docksim_drake/scenario.py (the thesis's
-# parameters, SPEC §2); state only what changes.  SI units: m, kg, s, rad/s; angles in
+# parameters, docs/physics.md §2); state only what changes.  SI units: m, kg, s, rad/s; angles in
 # `!Rpy {deg: ...}` and `misalignment_deg` are degrees.
 
 # The schema defaults, unchanged: the default `initial` is an

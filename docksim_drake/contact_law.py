@@ -1,4 +1,4 @@
-"""Contact force laws (SPEC §4): Hertz stiffness, damping laws and friction laws.
+"""Contact force laws (docs/physics.md §4): Hertz stiffness, damping laws and friction laws.
 
 Pure functions on floats.  Sign conventions: δ > 0 is penetration, δ̇ = −v_r · n is
 the penetration rate (> 0 while approaching), the normal n points from the drogue

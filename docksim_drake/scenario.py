@@ -1,7 +1,7 @@
-"""Scenario schema (SPEC §7): Drake-style dataclasses loaded with `yaml_load_typed`.
+"""Scenario schema (README, "Scenario files"): Drake-style dataclasses loaded with `yaml_load_typed`.
 
 A scenario file holds named scenarios; each one is applied on top of the defaults
-below (the thesis's parameters, SPEC §2), so an entry only states what it changes.
+below (the thesis's parameters, docs/physics.md §2), so an entry only states what it changes.
 Units are SI in every field; angles in YAML are degrees where the field says so.
 """
 
@@ -67,7 +67,7 @@ class Drogue:
     cylinder_radius: float = 0.035  # R_cyl, docking-cylinder radius [m].
     cylinder_length: float = 0.030  # L_cyl, docking-cylinder length [m].
     cone_length: float = 0.195  # L_cone, cylinder end to mouth plane [m].
-    mouth_radius: float = 0.133  # R_mouth; the thesis code's atan(98/195) cone (SPEC §2) [m].
+    mouth_radius: float = 0.133  # R_mouth; the thesis code's atan(98/195) cone (docs/physics.md §2.1) [m].
     face_radius: typing.Optional[float] = None  # R_face, outer radius of the front face; None: the target's half side [m].
     material: Material = field(default_factory=Material)  # Aluminium.
 
