@@ -167,3 +167,17 @@ def test_parabolic_peak_is_exact_for_a_parabola():
     t = np.array([0.0, 0.3, 0.35, 1.0])
     y = 5.0 - 2.0 * (t - 0.31) ** 2
     assert measure.parabolic_peak(t, y) == pytest.approx((5.0, 0.31), abs=1e-12)
+
+
+def test_a_case_that_raises_is_one_failed_row(tmp_path, monkeypatch):
+    def broken(quick):
+        raise RuntimeError("the run does not cover the whole impact")
+
+    monkeypatch.setattr(verification, "CASES", (("hertz", "Hertz impact", broken),))
+    report = verification.run_verification(tmp_path, quick=True)
+    assert report["passed"] is False and len(report["rows"]) == 1
+    row = report["rows"][0]
+    assert row["case"] == "hertz" and row["passed"] is False and "RuntimeError" in row["note"]
+    assert report["cases"][0]["plot"] is None and not (tmp_path / "plots" / "hertz.png").exists()
+    assert "FAILED hertz: case ran to completion" in verification.summary_table(report)
+    assert "the run does not cover the whole impact" in (tmp_path / "verification.html").read_text()

@@ -68,7 +68,6 @@ class ContactWork(LeafSystem):
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         force = self._force_input.Eval(context)
-        power = removed_power(
-            force[CONTACT_FORCE["F_W"]], force[CONTACT_FORCE["p_WC"]], self._probe_input.Eval(context), self._drogue_input.Eval(context)
-        )
+        F_W, p_WC = force[CONTACT_FORCE["F_W"]], force[CONTACT_FORCE["p_WC"]]
+        power = removed_power(F_W, p_WC, self._probe_input.Eval(context), self._drogue_input.Eval(context))
         derivatives.get_mutable_vector().SetAtIndex(0, power)

@@ -168,12 +168,13 @@ def case_friction(quick: bool) -> CaseResult:
         "the chosen μ(s) law, opposes the slip, and removes exactly the work ∫ μ f_n ds.",
         [
             f"A diagram of the real ConeCollisionDetector and HuntCrossleyContact, fed by a driven probe (the "
-            f"DrivenSlide LeafSystem): the tip centre circles the axis at x_D = {x_D * 1e3:.2f} mm, {rho * 1e3:.4f} mm off the axis, "
-            f"i.e. δ0 = {delta0 * 1e6:.3f} µm into the wall (f_n = {f_load:g} N), with the slip speed ramped from 0 to "
-            f"{s_max * 1e3:g} mm/s in {t_ramp:g} s and held to {t_end:g} s; no rotation, target fixed in its thesis pose.",
-            "A ContactWork LeafSystem integrates the power −F·v_r as continuous state (runge_kutta3, accuracy 1e-9, max step "
-            "2 ms); the reference f_n ∫ μ(s(t)) s(t) dt uses an independent implementation of the μ(s) of docs/physics.md §4.4 and "
-            "composite Gauss-Legendre quadrature split at v_s and v_d.",
+            f"DrivenSlide LeafSystem): the tip centre circles the axis at x_D = {x_D * 1e3:.2f} mm, "
+            f"{rho * 1e3:.4f} mm off the axis, i.e. δ0 = {delta0 * 1e6:.3f} µm into the wall (f_n = {f_load:g} N), "
+            f"with the slip speed ramped from 0 to {s_max * 1e3:g} mm/s in {t_ramp:g} s and held to {t_end:g} s; "
+            "no rotation, target fixed in its thesis pose.",
+            "A ContactWork LeafSystem integrates the power −F·v_r as continuous state (runge_kutta3, accuracy 1e-9, "
+            "max step 2 ms); the reference f_n ∫ μ(s(t)) s(t) dt uses an independent implementation of the μ(s) of "
+            "docs/physics.md §4.4 and composite Gauss-Legendre quadrature split at v_s and v_d.",
             "The damping law (thesis) is on but does nothing: δ̇ = 0 on this path.",
         ],
         rows,
