@@ -73,6 +73,7 @@ from docksim_drake.scenario import (
     NumericalScenario,
     contact_stiffness,
     drogue_profile,
+    initial_state,
     load_scenario,
 )
 
@@ -525,8 +526,6 @@ def head_on_scenario(scenario: NumericalScenario, gap: float = HEAD_ON_GAP) -> N
 
 
 def _closing_speed(scenario: NumericalScenario) -> float:
-    from docksim_drake.scenario import initial_state
-
     s = initial_state(scenario)
     return float(np.linalg.norm(s.v_WC - s.v_WT))
 
