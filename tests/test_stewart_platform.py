@@ -12,6 +12,7 @@ from pydrake.systems.analysis import Simulator
 
 from docksim_drake import stewart as st
 from docksim_drake.systems.stewart_platform import (
+    LEG_STATE,
     StewartLimitFlags,
     StewartParameters,
     StewartParametersVector,
@@ -43,8 +44,7 @@ def make(ideal=False, parameters=EXACT):
 
 
 def command(system, context, X_HPl, V_HPl=(0.0,) * 6):
-    system.get_platform_pose_command_input_port().FixValue(context, lab_pose(X_HPl))
-    system.get_platform_velocity_command_input_port().FixValue(context, lab_velocity(V_HPl))
+    system.get_platform_command_input_port().FixValue(context, np.concatenate((lab_pose(X_HPl), lab_velocity(V_HPl))))
 
 
 def step(system, context, n=1):
@@ -53,8 +53,14 @@ def step(system, context, n=1):
 
 
 def state(system, context, group) -> np.ndarray:
-    index = getattr(system.state_groups, group)
-    return context.get_discrete_state(index).get_value().copy()
+    """A state group (`StewartStateGroups`), or a named part of one."""
+    g = system.state_groups
+    if group in g._fields:
+        return context.get_discrete_state(getattr(g, group)).get_value().copy()
+    if group in ("platform_pose", "platform_velocity"):
+        kinematics = context.get_discrete_state(g.kinematics).get_value()
+        return (kinematics[:7] if group == "platform_pose" else kinematics[7:]).copy()
+    return np.atleast_1d(context.get_discrete_state(g.legs).get_value()[LEG_STATE[group]]).copy()
 
 
 def legs(system, context) -> tuple[np.ndarray, np.ndarray]:
@@ -73,6 +79,8 @@ def step_command(dz=1e-3):
 # -- Ports and structure ------------------------------------------------------------------------
 
 OUTPUTS = {
+    "platform_kinematics": 13,
+    "leg_state": LEG_STATE.size,
     "platform_pose": 7,
     "platform_velocity": 6,
     "leg_lengths": 6,
@@ -86,30 +94,14 @@ OUTPUTS = {
 @pytest.mark.parametrize("ideal", [False, True])
 def test_ports_and_direct_feedthrough(ideal):
     system, _ = make(ideal)
-    assert [system.get_input_port(i).get_name() for i in range(system.num_input_ports())] == [
-        "platform_pose_command",
-        "platform_velocity_command",
-    ]
-    assert {system.get_output_port(i).get_name(): system.get_output_port(i).size() for i in range(7)} == OUTPUTS
-    pose_in = system.get_platform_pose_command_input_port().get_index()
-    vel_in = system.get_platform_velocity_command_input_port().get_index()
-    feedthrough = {
-        name: (system.HasDirectFeedthrough(pose_in, system.GetOutputPort(name).get_index()),
-               system.HasDirectFeedthrough(vel_in, system.GetOutputPort(name).get_index()))
-        for name in OUTPUTS
-    }  # fmt: skip
-    if ideal:
-        assert feedthrough == {
-            "platform_pose": (True, False),
-            "platform_velocity": (False, True),
-            "leg_lengths": (True, False),
-            "leg_velocities": (True, True),
-            "leg_length_commands": (True, False),
-            "fk_iterations": (False, False),
-            "limit_flags": (True, True),
-        }
+    assert [system.get_input_port(i).get_name() for i in range(system.num_input_ports())] == ["platform_command"]
+    n = system.num_output_ports()
+    assert {system.get_output_port(i).get_name(): system.get_output_port(i).size() for i in range(n)} == OUTPUTS
+    feedthrough = {name: system.HasDirectFeedthrough(0, system.GetOutputPort(name).get_index()) for name in OUTPUTS}
+    if ideal:  # Everything follows the command at once.
+        assert feedthrough == {name: True for name in OUTPUTS}
     else:  # Only the IK of the command passes through; the hexapod breaks algebraic loops.
-        assert feedthrough == {name: (name == "leg_length_commands", False) for name in OUTPUTS}
+        assert feedthrough == {name: name == "leg_length_commands" for name in OUTPUTS}
 
 
 def test_default_context_is_at_home_at_rest():
@@ -405,10 +397,8 @@ def test_ideal_mode_reproduces_the_command_with_no_lag():
             out(system, context, "leg_velocities"), st.jacobian(GEOMETRY, X_HPl) @ V_HPl, atol=1e-15
         )
         assert out(system, context, "fk_iterations")[0] == 0.0
-    # The only state is the legs' rates, for the acceleration flag.
-    step(system, context)
-    np.testing.assert_array_equal(state(system, context, "leg_velocities"), out(system, context, "leg_velocities"))
-    assert system.state_groups.platform_pose is None and context.num_discrete_state_groups() == 2
+    # No state at all: nothing happens per step unless an output is read.
+    assert context.num_discrete_state_groups() == 0 and system.state_groups.kinematics is None
 
 
 def test_ideal_mode_still_flags_the_limits():
@@ -420,8 +410,6 @@ def test_ideal_mode_still_flags_the_limits():
     command(system, context, X_high)
     assert list(out(system, context, "limit_flags")) == [1.0, 0.0, 0.0, 0.0]
     np.testing.assert_array_equal(out(system, context, "platform_pose"), lab_pose(X_high))
-    # Faster than the legs may go, and a jump in rate since the last update (at rest).
+    # Faster than the legs may go (an ideal rig has no rate memory: no acceleration flag).
     command(system, context, GEOMETRY.home_pose, [0.0, 0.0, 0.0, 0.0, 0.0, 0.3])
-    assert list(out(system, context, "limit_flags")) == [0.0, 1.0, 1.0, 0.0]
-    step(system, context)  # Now the legs already move at that rate: no acceleration.
     assert list(out(system, context, "limit_flags")) == [0.0, 1.0, 0.0, 0.0]

@@ -30,7 +30,7 @@ from docksim_drake.stewart import (
     servo_discretization,
     solve6,
 )
-from docksim_drake.vectors import POSE_SIZE, VELOCITY_SIZE, pose_vector, rotation_rows
+from docksim_drake.vectors import FRAME_KINEMATICS, POSE_SIZE, VELOCITY_SIZE, VectorLayout, pose_vector, rotation_rows
 
 # The numeric parameters, in the order of the Context's parameter vector.
 StewartParametersVector = namedview(
@@ -107,19 +107,24 @@ class StewartParameters:
         return cls(**kwargs)
 
 
-class StewartStateGroups(NamedTuple):
-    """The discrete state groups (their DiscreteStateIndex; SI units).  The last six are
-    also the outputs of the same name in the non-ideal mode.  The ideal mode keeps only
-    ``leg_velocities`` (for its acceleration flag) and ``fk_iterations`` (always 0); its
-    other fields are None."""
+LEG_STATE = VectorLayout(
+    "StewartLegState",
+    [
+        ("true_leg_lengths", 6),  # The legs' lengths [m], before the encoders.
+        ("leg_velocities", 6),  # The legs' rates [m/s].
+        ("leg_lengths", 6),  # What the encoders read [m].
+        ("fk_iterations", 1),  # Newton steps of the last forward kinematics.
+        ("limit_flags", 4),  # StewartLimitFlags of the last update (1.0 = active).
+    ],
+)
 
-    true_leg_lengths: DiscreteStateIndex  # (6) the legs' lengths [m], before the encoders.
-    leg_velocities: DiscreteStateIndex  # (6) the legs' rates [m/s].
-    leg_lengths: DiscreteStateIndex  # (6) what the encoders read [m].
-    platform_pose: DiscreteStateIndex  # (7) achieved X_LPl (PoseVector); the FK warm start.
-    platform_velocity: DiscreteStateIndex  # (6) achieved V_LPl (SpatialVelocityVector).
-    fk_iterations: DiscreteStateIndex  # (1) Newton steps of the last forward kinematics.
-    limit_flags: DiscreteStateIndex  # (4) StewartLimitFlags of the last update.
+
+class StewartStateGroups(NamedTuple):
+    """The discrete state groups of the non-ideal mode (their DiscreteStateIndex), each
+    also the state output port of the same kind; the ideal mode has no state (None)."""
+
+    kinematics: DiscreteStateIndex  # (13) achieved X_LPl and V_LPl: the `platform_kinematics` output; the FK warm start.
+    legs: DiscreteStateIndex  # (23) LEG_STATE: the `leg_state` output.
 
 
 class StewartPlatform(LeafSystem):
@@ -131,9 +136,10 @@ class StewartPlatform(LeafSystem):
 
         name: StewartPlatform
         input_ports:
-        - platform_pose_command
-        - platform_velocity_command
+        - platform_command
         output_ports:
+        - platform_kinematics
+        - leg_state
         - platform_pose
         - platform_velocity
         - leg_lengths
@@ -143,14 +149,15 @@ class StewartPlatform(LeafSystem):
         - limit_flags
 
     Ports (SI units; L is the lab, H the hexapod base fixed in L at ``X_LH``, Pl the
-    platform): ``platform_pose_command`` is the commanded X_LPl (PoseVector, 7) and
-    ``platform_velocity_command`` the commanded V_LPl (SpatialVelocityVector, 6: in L, at
-    the Pl origin, expressed in L).  ``platform_pose`` and ``platform_velocity`` are the
-    achieved X_LPl and V_LPl in the same layouts; ``leg_lengths`` (6) [m] are what the leg
-    encoders read; ``leg_velocities`` (6) [m/s]; ``leg_length_commands`` (6) [m] the
-    inverse kinematics of the command; ``fk_iterations`` (1) the Newton steps of the last
-    forward kinematics; ``limit_flags`` (4, `StewartLimitFlags`) 1.0 where a limit was
-    active.
+    platform): ``platform_command`` is the commanded X_LPl and V_LPl (FRAME_KINEMATICS,
+    13: a PoseVector, then [w; v] in L at the Pl origin).  ``platform_kinematics`` is the
+    achieved X_LPl and V_LPl in the same layout (what the contact unit reads as the probe
+    carrier's kinematics); ``leg_state`` is LEG_STATE (lengths before and after the
+    encoders, rates, FK iterations, limit flags).  The other outputs are slices of these
+    two, by name: ``platform_pose`` (7), ``platform_velocity`` (6), ``leg_lengths`` (6,
+    what the encoders read), ``leg_velocities`` (6), ``fk_iterations`` (1),
+    ``limit_flags`` (4, `StewartLimitFlags`); ``leg_length_commands`` (6) is the inverse
+    kinematics of the command.
 
     Non-ideal (``ideal=False``), at every period each leg's closed loop
     l̈ = ω_n² (l_cmd − l) − 2ζ ω_n l̇, l_cmd the inverse kinematics of the pose command, is
@@ -162,21 +169,20 @@ class StewartPlatform(LeafSystem):
     lengths to multiples of ``encoder_resolution`` (round to nearest); forward kinematics
     of those, warm-started from the last achieved pose, gives the achieved pose, and the
     achieved twist is J⁻¹ at that pose times the leg rates.  All of it is discrete state
-    (`StewartStateGroups`), and the outputs but ``leg_length_commands`` are state output
-    ports (no Python per evaluation, no direct feedthrough): the hexapod breaks algebraic
-    loops, and its outputs at a time are those of the last update (one period behind
-    the command, as a sampled rig is).  The servo does not use the velocity command (the
-    ideal mode does; `SetInitialState` takes the initial twist as an argument).  If the
-    forward kinematics does not converge (or meets a singular Jacobian) the
-    ``fk_not_converged`` flag is set and the last finite iterate (and the last finite
-    twist) is kept.
+    in two groups (`StewartStateGroups`), which are the state output ports
+    ``platform_kinematics`` and ``leg_state`` (no Python per evaluation, no direct
+    feedthrough): the hexapod breaks algebraic loops, and its outputs at a time are those
+    of the last update (one period behind the command, as a sampled rig is).  The servo
+    does not use the commanded twist (the ideal mode does; `SetInitialState` takes the
+    initial twist as an argument).  If the forward kinematics does not converge (or meets
+    a singular Jacobian) the ``fk_not_converged`` flag is set and the last finite iterate
+    (and the last finite twist) is kept.
 
-    Ideal (``ideal=True``): the legs follow the command exactly with no lag, as direct
-    feedthrough: ``platform_pose`` and ``platform_velocity`` are the commands,
-    ``leg_lengths`` their inverse kinematics (no encoders), ``leg_velocities`` J · V.  The
-    flags are still computed, from the command: stroke (a leg outside it), velocity
-    (|l̇| above the limit) and acceleration (the change of l̇ since the last update, over
-    the period); the only state is the legs' rates of the last update.
+    Ideal (``ideal=True``): the legs follow the command exactly with no lag and no state,
+    as direct feedthrough: ``platform_kinematics`` is the command, the legs its inverse
+    kinematics (no encoders) and rates J · V.  The stroke and velocity flags are still
+    computed from the command (an ideal rig has no acceleration flag: it has no rate
+    memory); nothing is computed per step unless an output is evaluated.
 
     Numeric parameters (`StewartParameters`, `StewartParametersVector` layout) are read
     from the Context: `SetPlatformParameters` writes them.  `SetInitialState` puts the
@@ -209,32 +215,10 @@ class StewartPlatform(LeafSystem):
         r = self._R_LH
         self._R_HL = (r[0], r[3], r[6], r[1], r[4], r[7], r[2], r[5], r[8])
 
-        self._pose_input = self.DeclareVectorInputPort("platform_pose_command", POSE_SIZE)
-        self._velocity_input = self.DeclareVectorInputPort("platform_velocity_command", VELOCITY_SIZE)
+        self._command_input = self.DeclareVectorInputPort("platform_command", FRAME_KINEMATICS.size)
         self._parameter_index = self.DeclareNumericParameter(BasicVector(parameters.to_vector()))
-        # Default: at home, at rest.
-        l0 = [self._l0] * 6
-        defaults = StewartStateGroups(
-            true_leg_lengths=l0,
-            leg_velocities=[0.0] * 6,
-            leg_lengths=encoder_reading(l0, parameters.encoder_resolution),
-            platform_pose=self._pose_in_L(pose_vector(geometry.home_pose).tolist()),
-            platform_velocity=[0.0] * 6,
-            fk_iterations=[0.0],
-            limit_flags=[0.0] * LIMIT_FLAGS_SIZE,
-        )
-        kept = StewartStateGroups._fields if not ideal else ("leg_velocities", "fk_iterations")
-        self._groups = StewartStateGroups(
-            *(
-                self.DeclareDiscreteState(np.array(value, dtype=float)) if name in kept else None
-                for name, value in zip(StewartStateGroups._fields, defaults)
-            )
-        )
-        g = self._groups
-
         parameter_ticket = self.numeric_parameter_ticket(NumericParameterIndex(self._parameter_index))
-        pose_ticket = self._pose_input.ticket()
-        velocity_ticket = self._velocity_input.ticket()
+        command_ticket = self._command_input.ticket()
         self._servo_cache = self.DeclareCacheEntry(
             "servo constants (a00, a01, a10, a11, b0, b1, v_max, dv_max, l_min, l_max, resolution,"
             " fk_tolerance, fk_max_iterations)",
@@ -244,41 +228,53 @@ class StewartPlatform(LeafSystem):
         self._command_cache = self.DeclareCacheEntry(
             "command kinematics (pose_HPl, leg lengths, Jacobian or None)",
             ValueProducer(allocate=lambda: AbstractValue.Make((None, None, None)), calc=self._calc_command),
-            prerequisites_of_calc={pose_ticket},
+            prerequisites_of_calc={command_ticket},
         )
-        commands = {self._command_cache.ticket()}
 
         def vector_output(name, size, calc, prerequisites):
             return self.DeclareVectorOutputPort(name, size, calc, prerequisites_of_calc=prerequisites)
 
         if self._ideal:
-            self._pose_output = vector_output("platform_pose", POSE_SIZE, self._calc_pose_ideal, {pose_ticket})
-            self._velocity_output = vector_output(
-                "platform_velocity", VELOCITY_SIZE, self._calc_velocity_ideal, {velocity_ticket}
+            self._groups = StewartStateGroups(None, None)
+            self._kinematics_output = vector_output(
+                "platform_kinematics", FRAME_KINEMATICS.size, self._calc_kinematics_ideal, {command_ticket}
             )
-            self._lengths_output = vector_output("leg_lengths", 6, self._calc_leg_commands, commands)
-            self._rates_output = vector_output(
-                "leg_velocities", 6, self._calc_rates_ideal, commands | {velocity_ticket}
+            self._leg_state_output = vector_output(
+                "leg_state",
+                LEG_STATE.size,
+                self._calc_leg_state_ideal,
+                {self._command_cache.ticket(), self._servo_cache.ticket(), command_ticket},
             )
         else:
-            self._pose_output = self.DeclareStateOutputPort("platform_pose", g.platform_pose)
-            self._velocity_output = self.DeclareStateOutputPort("platform_velocity", g.platform_velocity)
-            self._lengths_output = self.DeclareStateOutputPort("leg_lengths", g.leg_lengths)
-            self._rates_output = self.DeclareStateOutputPort("leg_velocities", g.leg_velocities)
-        self._leg_commands_output = vector_output("leg_length_commands", 6, self._calc_leg_commands, commands)
-        self._iterations_output = self.DeclareStateOutputPort("fk_iterations", g.fk_iterations)
-        if self._ideal:
-            self._flags_output = vector_output(
-                "limit_flags",
-                LIMIT_FLAGS_SIZE,
-                self._calc_flags_ideal,
-                commands
-                | {velocity_ticket, self._servo_cache.ticket(), self.discrete_state_ticket(g.leg_velocities)},
+            home = self._pose_in_L(pose_vector(geometry.home_pose).tolist())
+            legs = np.zeros(LEG_STATE.size)
+            legs[LEG_STATE["true_leg_lengths"]] = self._l0
+            legs[LEG_STATE["leg_lengths"]] = encoder_reading([self._l0] * 6, parameters.encoder_resolution)
+            self._groups = StewartStateGroups(
+                kinematics=self.DeclareDiscreteState(np.concatenate((home, np.zeros(6)))),
+                legs=self.DeclareDiscreteState(legs),
             )
-            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._follow_update)
-        else:
-            self._flags_output = self.DeclareStateOutputPort("limit_flags", g.limit_flags)
+            self._kinematics_output = self.DeclareStateOutputPort("platform_kinematics", self._groups.kinematics)
+            self._leg_state_output = self.DeclareStateOutputPort("leg_state", self._groups.legs)
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._servo_update)
+        kinematics = {self._kinematics_output.cache_entry().ticket()}
+        leg_state = {self._leg_state_output.cache_entry().ticket()}
+
+        def sliced(source, group):
+            index = FRAME_KINEMATICS[group] if source is self._kinematics_output else LEG_STATE[group]
+            return lambda context, output: output.SetFromVector(np.atleast_1d(source.Eval(context)[index]))
+
+        self._pose_output = vector_output(
+            "platform_pose", POSE_SIZE, lambda c, o: o.SetFromVector(self._kinematics_output.Eval(c)[:POSE_SIZE]), kinematics
+        )
+        self._velocity_output = vector_output(
+            "platform_velocity", VELOCITY_SIZE, lambda c, o: o.SetFromVector(self._kinematics_output.Eval(c)[POSE_SIZE:]), kinematics
+        )
+        self._lengths_output = vector_output("leg_lengths", 6, sliced(self._leg_state_output, "leg_lengths"), leg_state)
+        self._rates_output = vector_output("leg_velocities", 6, sliced(self._leg_state_output, "leg_velocities"), leg_state)
+        self._leg_commands_output = vector_output("leg_length_commands", 6, self._calc_leg_commands, {self._command_cache.ticket()})
+        self._iterations_output = vector_output("fk_iterations", 1, sliced(self._leg_state_output, "fk_iterations"), leg_state)
+        self._flags_output = vector_output("limit_flags", LIMIT_FLAGS_SIZE, sliced(self._leg_state_output, "limit_flags"), leg_state)
 
     # -- Accessors ------------------------------------------------------------------
 
@@ -300,14 +296,17 @@ class StewartPlatform(LeafSystem):
 
     @property
     def state_groups(self) -> StewartStateGroups:
-        """The DiscreteStateIndex of each state group."""
+        """The DiscreteStateIndex of each state group (None in the ideal mode)."""
         return self._groups
 
-    def get_platform_pose_command_input_port(self):
-        return self._pose_input
+    def get_platform_command_input_port(self):
+        return self._command_input
 
-    def get_platform_velocity_command_input_port(self):
-        return self._velocity_input
+    def get_platform_kinematics_output_port(self):
+        return self._kinematics_output
+
+    def get_leg_state_output_port(self):
+        return self._leg_state_output
 
     def get_platform_pose_output_port(self):
         return self._pose_output
@@ -344,7 +343,10 @@ class StewartPlatform(LeafSystem):
         kinematics, rates J · V, the achieved pose and twist equal to the given ones, so a
         run starts with no servo transient (set the parameters first: the encoders'
         reading uses them).  The stroke and velocity flags are set if the pose or the
-        twist is already beyond them (the caller decides whether to refuse)."""
+        twist is already beyond them (the caller decides whether to refuse).  The ideal
+        mode has no state: nothing to set."""
+        if self._ideal:
+            return
         if V_LPl0 is None:
             V_L = [0.0] * 6
         elif isinstance(V_LPl0, SpatialVelocity):
@@ -362,18 +364,9 @@ class StewartPlatform(LeafSystem):
             0.0,
             0.0,
         ]
-        g = self._groups
-        for index, value in (
-            (g.true_leg_lengths, lengths),
-            (g.leg_velocities, rates),
-            (g.leg_lengths, encoder_reading(lengths, p.encoder_resolution)),
-            (g.platform_pose, pose_L),
-            (g.platform_velocity, V_L),
-            (g.fk_iterations, [0.0]),
-            (g.limit_flags, flags),
-        ):
-            if index is not None:
-                context.SetDiscreteState(index, np.array(value))
+        legs = np.concatenate((lengths, rates, encoder_reading(lengths, p.encoder_resolution), [0.0], flags))
+        context.SetDiscreteState(self._groups.kinematics, np.array(pose_L + V_L))
+        context.SetDiscreteState(self._groups.legs, legs)
 
     # -- Frame changes on floats ----------------------------------------------------
 
@@ -448,7 +441,7 @@ class StewartPlatform(LeafSystem):
         )
 
     def _calc_command(self, context, value):
-        pose_HPl = self._pose_in_H(self._pose_input.Eval(context).tolist())
+        pose_HPl = self._pose_in_H(self._command_input.Eval(context)[:POSE_SIZE].tolist())
         if self._ideal:
             lengths, J = pose_legs_and_jacobian(self._joints, pose_HPl)
         else:
@@ -464,8 +457,9 @@ class StewartPlatform(LeafSystem):
             self._servo_cache.Eval(context)
         )
         g = self._groups
-        lengths_now = discrete_state.value(g.true_leg_lengths).tolist()
-        rates_now = discrete_state.value(g.leg_velocities).tolist()
+        legs_now = discrete_state.value(g.legs).tolist()
+        kinematics_now = discrete_state.value(g.kinematics).tolist()
+        lengths_now, rates_now = legs_now[0:6], legs_now[6:12]
         commands = self._command_cache.Eval(context)[1]
         half_T = 0.5 * self._period
         stroke_hit = velocity_hit = acceleration_hit = False
@@ -494,58 +488,32 @@ class StewartPlatform(LeafSystem):
         read = encoder_reading(lengths, resolution)
         # Warm start: the last achieved pose.
         solution = forward_kinematics_pose(
-            self._joints, read, self._pose_in_H(discrete_state.value(g.platform_pose).tolist()),
-            tolerance, max_iterations,
+            self._joints, read, self._pose_in_H(kinematics_now[:7]), tolerance, max_iterations,
         )  # fmt: skip
         V_HPl = solve6(solution.jacobian, rates).tolist()
-        set_value = discrete_state.set_value
-        if math.isfinite(sum(V_HPl)):
-            set_value(g.platform_velocity, np.array(self._rotate6(self._R_LH, V_HPl)))
-        set_value(g.true_leg_lengths, np.array(lengths))
-        set_value(g.leg_velocities, np.array(rates))
-        set_value(g.leg_lengths, np.array(read))
-        set_value(g.platform_pose, np.array(self._pose_in_L(solution.pose)))
-        set_value(g.fk_iterations, np.array((float(solution.iterations),)))
-        set_value(
-            g.limit_flags,
-            np.array((float(stroke_hit), float(velocity_hit), float(acceleration_hit), float(not solution.converged))),
-        )
-
-    def _follow_update(self, context, discrete_state):
-        # The legs are the command; only their rates are remembered, for the next
-        # update's acceleration flag.
-        discrete_state.set_value(self._groups.leg_velocities, self._rates_output.Eval(context))
+        V_L = self._rotate6(self._R_LH, V_HPl) if math.isfinite(sum(V_HPl)) else kinematics_now[7:]
+        discrete_state.set_value(g.kinematics, np.array(self._pose_in_L(solution.pose) + V_L))
+        discrete_state.set_value(
+            g.legs,
+            np.array(
+                lengths + rates + read
+                + [float(solution.iterations), float(stroke_hit), float(velocity_hit), float(acceleration_hit),
+                   float(not solution.converged)]
+            ),
+        )  # fmt: skip
 
     # -- Outputs: the command's legs, and the ideal mode's direct feedthrough -------------
 
     def _calc_leg_commands(self, context, output):
         output.SetFromVector(self._command_cache.Eval(context)[1])
 
-    def _calc_pose_ideal(self, context, output):
-        output.SetFromVector(self._pose_input.Eval(context))
+    def _calc_kinematics_ideal(self, context, output):
+        output.SetFromVector(self._command_input.Eval(context))
 
-    def _calc_velocity_ideal(self, context, output):
-        output.SetFromVector(self._velocity_input.Eval(context))
-
-    def _calc_rates_ideal(self, context, output):
-        J = self._command_cache.Eval(context)[2]
-        V_H = self._rotate6(self._R_HL, self._velocity_input.Eval(context).tolist())
-        output.SetFromVector(jacobian_times(J, V_H))
-
-    def _calc_flags_ideal(self, context, output):
-        _, lengths, _ = self._command_cache.Eval(context)
-        rates = self._rates_output.Eval(context).tolist()
-        previous = context.get_discrete_state(self._groups.leg_velocities).get_value().tolist()
-        output.SetFromVector(self._ideal_flags(self._servo_cache.Eval(context), lengths, rates, previous))
-
-    @staticmethod
-    def _ideal_flags(constants, lengths, rates, previous) -> list:
-        """The flags of legs that follow the command: stroke, velocity, and acceleration as the
-        change of rate since the last update (``previous``)."""
-        v_max, dv_max, lo, hi = constants[6:10]
-        return [
-            float(any(not lo <= x <= hi for x in lengths)),
-            float(any(abs(x) > v_max for x in rates)),
-            float(any(abs(r - q) > dv_max for r, q in zip(rates, previous))),
-            0.0,
-        ]
+    def _calc_leg_state_ideal(self, context, output):
+        _, lengths, J = self._command_cache.Eval(context)
+        V_H = self._rotate6(self._R_HL, self._command_input.Eval(context)[POSE_SIZE:].tolist())
+        rates = jacobian_times(J, V_H)
+        v_max, _, lo, hi = self._servo_cache.Eval(context)[6:10]
+        flags = [float(any(not lo <= x <= hi for x in lengths)), float(any(abs(x) > v_max for x in rates)), 0.0, 0.0]
+        output.SetFromVector(np.array(list(lengths) + list(rates) + list(lengths) + [0.0] + flags))
