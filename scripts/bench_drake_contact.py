@@ -63,8 +63,10 @@ from pydrake.systems.framework import DiagramBuilder, TriggerType
 from pydrake.systems.primitives import LogVectorOutput
 
 from docksim_drake.geometry import ZONE_NAMES, DrogueProfile, detect
-from docksim_drake.numerical_diagram import add_spacecraft_pair
-from docksim_drake.numerical_run import crossing_time, rotation_matrices, set_initial_conditions, simulate, summarize
+from docksim_drake.events import crossing_time
+from docksim_drake.numerical_diagram import add_spacecraft_pair, set_spacecraft
+from docksim_drake.numerical_run import rotation_matrices, summarize
+from docksim_drake.runner import simulate
 from docksim_drake.outputs import write_json, write_text
 from docksim_drake.scenario import (
     DEFAULT_SCENARIO_FILE,
@@ -124,7 +126,7 @@ def wall_rows(profile: DrogueProfile, thickness: float, spacing: float) -> list[
     centre) to the mouth: (inner (x, ρ) on the cavity profile, outer (x, ρ) at the
     wall's far side) [m].  Corners get a mitred offset, so the wall is `thickness`
     thick everywhere; the last row lies in the mouth plane."""
-    (x0, r0), (x1, r1), (x2, r2), (x3, r3), _ = profile.polyline
+    (x0, r0), (x1, r1), (x2, r2), (x3, r3), _ = tuple(map(tuple, profile.vertices().tolist()))
     corners = [(x0, r0), (x1, r1), (x2, r2), (x3, r3)]
     # Unit normals of the base, cylinder and cone walls pointing into the material.
     dx, dr = x3 - x2, r3 - r2
@@ -401,7 +403,7 @@ def run_model(
     plant = model.plant
     context = model.diagram.CreateDefaultContext()
     plant_context = plant.GetMyContextFromRoot(context)
-    set_initial_conditions(plant, plant_context, scenario)
+    set_spacecraft(plant, plant_context, scenario)
     simulator = Simulator(model.diagram, context)
     if plant.time_step() == 0.0:
         ApplySimulatorConfig(simulator_config or scenario.simulator_config, simulator)

@@ -21,20 +21,18 @@ time of `--repeat` runs.
 """
 
 import argparse
-import math
 import statistics
 import sys
 import time
 
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.framework import CacheIndex
 
-from docksim_drake.numerical_diagram import MakeNumericalDiagram
-from docksim_drake.numerical_run import BODIES, NumericalRun, set_initial_conditions, summarize
+from docksim_drake.numerical_run import summarize
+from docksim_drake.runner import DockingSim
 from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, load_scenario
 
-DERIVATIVE_CHAIN = ("plant", "cone_collision_detector", "hunt_crossley_contact")
-UNDAMPED = ("contact.damping=none", "contact.friction=none")
+UNDAMPED = (("contact.damping", "none"), ("contact.friction", "none"))
 
 
 def cache_entries(system):
@@ -46,13 +44,12 @@ def cache_entries(system):
     return [system.get_cache_entry(CacheIndex(i)) for i in range(n)]
 
 
-def disable_derivative_chain_caching(diagram, diagram_context, names=DERIVATIVE_CHAIN) -> None:
+def disable_derivative_chain_caching(sim) -> None:
     """The workaround: no cache entry between the continuous state and the time
     derivatives keeps a value across the integrator's silent restore of a rejected
     step.  (Entries that depend on time are invalidated by its SetTime already.)"""
-    for name in names:
-        system = diagram.GetSubsystemByName(name)
-        context = system.GetMyContextFromRoot(diagram_context)
+    for system in (sim.plant, sim.contact.detector, sim.contact.contact):
+        context = system.GetMyContextFromRoot(sim.context)
         for entry in cache_entries(system):
             entry.disable_caching(context)
 
@@ -63,39 +60,15 @@ def run(scheme: str, accuracy: float, caching: str, overrides=()) -> dict:
     scenario.simulator_config = SimulatorConfig(
         integration_scheme=scheme, accuracy=accuracy, max_step_size=0.02, use_error_control=True
     )
-    diagram, loggers = MakeNumericalDiagram(scenario)
-    plant = diagram.GetSubsystemByName("plant")
-    context = diagram.CreateDefaultContext()
-    set_initial_conditions(plant, plant.GetMyContextFromRoot(context), scenario)
+    sim = DockingSim(scenario)
+    sim.reset(scenario, "ThesisWorstCase")
     if caching == "off":
-        context.DisableCaching()
+        sim.context.DisableCaching()
     elif caching == "workaround":
-        disable_derivative_chain_caching(diagram, context)
-    simulator = Simulator(diagram, context)
-    ApplySimulatorConfig(scenario.simulator_config, simulator)
-    start = time.perf_counter()
-    simulator.Initialize()
-    simulator.AdvanceTo(scenario.duration)  # The docking monitor ends the run.
-    t_last = min(math.ceil(context.get_time() / scenario.log_period - 1e-9) * scenario.log_period, scenario.duration)
-    while context.get_time() < t_last - 1e-12:  # As numerical_run.simulate does.
-        simulator.AdvanceTo(t_last)
-    wall = time.perf_counter() - start
-    logs = [logger.FindLog(context) for logger in loggers]
-    n = min(log.num_samples() for log in logs)
-    x, info, geometry = (log.data()[:, :n].T.copy() for log in logs)
-    layout = {
-        name: (
-            plant.GetBodyByName(name).floating_positions_start(),
-            plant.GetBodyByName(name).floating_velocities_start_in_v() + plant.num_positions(),
-        )
-        for name in BODIES
-    }
-    integrator = simulator.get_integrator()
-    result = NumericalRun(
-        "ThesisWorstCase", scenario, "docked", "", logs[0].sample_times()[:n].copy(), x, info, geometry, {}, wall,
-        integrator.get_num_steps_taken(), layout,
-    )
-    s = summarize(result)
+        disable_derivative_chain_caching(sim)
+    run = sim.run()
+    integrator = sim.simulator.get_integrator()
+    s = summarize(run)
     return {
         "docking_time_s": s["docking_time_s"],
         "peak_axial_N": s["peak_force_N"]["chaser"]["axial"],
@@ -104,7 +77,7 @@ def run(scheme: str, accuracy: float, caching: str, overrides=()) -> dict:
         "steps": integrator.get_num_steps_taken(),
         "rejected": integrator.get_num_step_shrinkages_from_error_control(),
         "derivatives": integrator.get_num_derivative_evaluations(),
-        "wall_s": wall,
+        "wall_s": run.wall_time_s,
     }
 
 
