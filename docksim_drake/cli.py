@@ -32,14 +32,14 @@ class UsageError(Exception):
     """A bad command-line argument; the message names it."""
 
 
-def _add_scenario_arguments(p: argparse.ArgumentParser) -> None:
+def _add_scenario_arguments(p: argparse.ArgumentParser, file=DEFAULT_SCENARIO_FILE, name=DEFAULT_SCENARIO_NAME) -> None:
     p.add_argument(
         "--scenario-file",
         type=Path,
-        default=DEFAULT_SCENARIO_FILE,
-        help="YAML file of named scenarios (default: diagrams/numerical.yaml)",
+        default=file,
+        help=f"YAML file of named scenarios (default: diagrams/{Path(file).name})",
     )
-    p.add_argument("--scenario", default=DEFAULT_SCENARIO_NAME, help=f"scenario name (default: {DEFAULT_SCENARIO_NAME})")
+    p.add_argument("--scenario", default=name, help=f"scenario name (default: {name})")
     p.add_argument(
         "--set",
         dest="overrides",
@@ -61,9 +61,9 @@ def _check_out_dir(out: Path) -> None:
         raise UsageError(f"--out: {out} exists and is not a folder")
 
 
-def _load(args):
+def _load(args, schema=None):
     """The scenario the arguments name, with its `--set` overrides."""
-    return load_scenario(args.scenario_file, args.scenario, [parse_set(item) for item in args.overrides])
+    return load_scenario(args.scenario_file, args.scenario, [parse_set(item) for item in args.overrides], schema=schema)
 
 
 def _wait_for_browser(meshcat) -> None:
@@ -174,6 +174,99 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_hil(args) -> int:
+    from docksim_drake.hil_run import (
+        HilSim,
+        reference_from_folder,
+        reference_from_run,
+        reference_platform_path,
+        write_hil_run,
+    )
+    from docksim_drake.hil_scenario import HilScenario, numerical_part, stewart_geometry
+    from docksim_drake.numerical_run import result_table, write_run
+    from docksim_drake.progress import SimProgress
+    from docksim_drake.runner import simulate
+    from docksim_drake.stewart import check_path
+
+    scenario = _load(args, schema=HilScenario)
+    out = args.out or _default_out(args.scenario)
+    _check_out_dir(out)
+    print(f"docksim hil: {args.scenario} from {args.scenario_file}", file=sys.stderr)
+    if args.reference is not None:
+        try:
+            reference = reference_from_folder(args.reference)
+        except ValueError as e:
+            raise UsageError(f"--reference: {e}") from None
+        print(f"docksim hil: the numerical reference from {args.reference}", file=sys.stderr)
+    else:
+        reference_run = simulate(numerical_part(scenario), args.scenario)
+        reference = reference_from_run(reference_run)
+        print(f"docksim hil: numerical reference {reference.summary['status']} in {reference_run.wall_time_s:.2f} s", file=sys.stderr)
+    # The path the rig will be commanded along, checked against the hexapod's workspace first.
+    path, times = reference_platform_path(scenario, reference.samples)
+    check = check_path(stewart_geometry(scenario), path, scenario.rig.hexapod.stroke, times=times)
+    if not check.ok:
+        raise ScenarioError("rig.hexapod.stroke", f"the reference path leaves the hexapod's workspace: {check.message}")
+    sim = HilSim(scenario)
+    sim.reset(scenario, args.scenario)
+    with SimProgress(scenario.duration, label="HIL", enabled=not args.no_progress) as progress:
+        hil = sim.run([progress])
+        progress.close(hil.run.t_step[-1] if len(hil.run.t_step) else None)
+    summary, comparison = write_hil_run(hil, reference, out)
+    if not args.no_recording:
+        meshcat = _start_meshcat(False)
+        if meshcat is not None:
+            from docksim_drake.visualization import write_run_visualization
+
+            print(write_run_visualization(meshcat, hil.run, summary, out, preview=not args.no_preview), file=sys.stderr)
+    if not args.no_report:
+        from docksim_drake.report import make_report, verdict_line
+
+        try:
+            report = make_report(out)
+            print(f"report in {report.html} ({report.wall_time_s:.1f} s); " + verdict_line(report.requirements), file=sys.stderr)
+        except (ScenarioError, ValueError) as e:
+            print(f"docksim hil: no report: {e}", file=sys.stderr)
+    print(f"{args.scenario}: {hil.status}" + (f" ({hil.run.message})" if hil.run.message else ""))
+    print(result_table(summary))
+    print(hil_table(summary, comparison))
+    print(f"results in {out}/ (summary.json, comparison.json, timeseries.npz, timeseries.csv, scenario.yaml"
+          + ("" if args.no_recording else ", recording.html") + ("" if args.no_report else ", report.html, plots/") + ")")
+    if hil.status == "interrupted":
+        return 130
+    if hil.status == "interlock":
+        return 3
+    return 1 if hil.status == "diverged" else 0
+
+
+def hil_table(summary: dict, comparison: dict) -> str:
+    """The HIL block of the result table, and the comparison's verdict."""
+    h, d = summary["hil"], comparison["deltas"]
+
+    def rel(delta):
+        return "—" if delta["relative"] is None else f"{delta['relative'] * 100:+.2f} %"
+
+    def restitution(values):
+        return ", ".join("—" if v is None else f"{v:.3f}" for v in values) or "—"
+
+    rows = [
+        ("rig", f"{h['rig']} at {h['rate_hz']:g} Hz"),
+        ("interlock", "—" if h["interlock"] is None else f"{h['interlock']['reason']} at {h['interlock']['time_s']:.4f} s "
+                                                           f"({h['interlock']['value']:.6g}, limit {h['interlock']['limit']:.6g})"),
+        ("tracking error rms / max", f"{h['tracking_error_m']['rms'] * 1e3:.4f} mm / {h['tracking_error_m']['max'] * 1e3:.4f} mm"),
+        ("FK iterations max / mean", f"{h['fk_iterations']['max']} / {h['fk_iterations']['mean']:.2f}"),
+        ("restitution HIL", restitution(h["restitution"]["hil"])),
+        ("restitution reference", restitution(h["restitution"]["reference"])),
+        ("loop energy final / max", f"{h['loop_energy_J']['final']:.4g} J / {h['loop_energy_J']['max']:.4g} J"),
+        ("vs reference: docking time", rel(d["docking_time_s"])),
+        ("vs reference: chaser axial / shear", f"{rel(d['peak_force_N']['chaser']['axial'])} / {rel(d['peak_force_N']['chaser']['shear'])}"),
+        ("vs reference: tip rms / max", f"{d['probe_tip_in_drogue_m']['rms'] * 1e3:.4f} mm / {d['probe_tip_in_drogue_m']['max'] * 1e3:.4f} mm"),
+        ("comparison", "PASSED" if comparison["passed"] else "FAILED: " + ", ".join(k for k, v in comparison["checks"].items() if not v)),
+    ]
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
+
+
 def cmd_verify(args) -> int:
     from docksim_drake.verification import run_verification, summary_table
 
@@ -241,6 +334,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--meshcat", action="store_true", help="show the run live in Meshcat (prints its localhost URL; waits for a browser)")
     p.add_argument("--no-preview", action="store_true", help="skip preview.png (the headless-browser screenshot of recording.html)")
     p.set_defaults(func=cmd_numerical)
+
+    from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, DEFAULT_HIL_SCENARIO
+
+    p = sub.add_parser(
+        "hil",
+        help="run a scenario through the HIL rig twin and compare it with the numerical model",
+        description="Simulate the hardware-in-the-loop rig (a Stewart platform carrying the probe, a force/torque "
+        "reaction table carrying the drogue, closed through the spacecraft dynamics at the loop rate) and compare "
+        "it with the numerical model on the same scenario.",
+    )
+    _add_scenario_arguments(p, DEFAULT_HIL_FILE, DEFAULT_HIL_SCENARIO)
+    p.add_argument("--out", type=Path, help="run folder (default: runs/<scenario>-<UTC timestamp>/)")
+    p.add_argument("--reference", type=Path, metavar="RUN_DIR", help="numerical run folder to compare with (default: run the numerical model now)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-report", action="store_true", help="skip the report (plots/, report.html, requirements.json)")
+    p.add_argument("--no-recording", action="store_true", help="skip recording.html and preview.png")
+    p.add_argument("--no-preview", action="store_true", help="skip preview.png")
+    p.set_defaults(func=cmd_hil)
 
     p = sub.add_parser(
         "verify",

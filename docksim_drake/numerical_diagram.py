@@ -16,6 +16,7 @@ contact of its own; the pictures are drawn by a separate scene diagram
 from typing import NamedTuple
 
 import numpy as np
+from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, RigidBody, SpatialInertia, UnitInertia
 from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
@@ -23,7 +24,16 @@ from pydrake.systems.primitives import LogVectorOutput, Multiplexer, Selector, S
 
 from docksim_drake.contact_law import ContactCoefficients, ContactLaws
 from docksim_drake.docking_contact import AddDockingContact, DockingContact, DockingContactParameters
-from docksim_drake.scenario import NumericalScenario, Spacecraft, X_CP, X_CPb, X_TD, contact_stiffness, drogue_profile
+from docksim_drake.scenario import (
+    NumericalScenario,
+    Spacecraft,
+    X_CP,
+    X_CPb,
+    X_TD,
+    contact_stiffness,
+    drogue_profile,
+    initial_state,
+)
 from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.vectors import FRAME_KINEMATICS
 
@@ -84,6 +94,42 @@ def add_spacecraft_pair(plant: MultibodyPlant, scenario: NumericalScenario) -> t
     plant.AddFrame(FixedOffsetFrame("probe_tip", chaser.body_frame(), X_CP(scenario)))
     plant.AddFrame(FixedOffsetFrame("drogue_base", target.body_frame(), X_TD(scenario)))
     return chaser, target
+
+
+def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScenario) -> None:
+    """Writes a scenario's spacecraft into a plant Context built by `add_spacecraft_pair`:
+    masses, inertias, the fixed frames' offsets and the free bodies' initial states."""
+    for name in BODIES:
+        body = plant.GetBodyByName(name)
+        M = spatial_inertia(getattr(scenario, name))
+        body.SetMass(plant_context, M.get_mass())
+        body.SetSpatialInertiaInBodyFrame(plant_context, M)
+    for frame_name, X in (("probe_base", X_CPb(scenario)), ("probe_tip", X_CP(scenario)), ("drogue_base", X_TD(scenario))):
+        plant.GetFrameByName(frame_name).SetPoseInParentFrame(plant_context, X)
+    s = initial_state(scenario)
+    for name, X_WB, w, v in (("chaser", s.X_WC, s.w_WC, s.v_WC), ("target", s.X_WT, s.w_WT, s.v_WT)):
+        body = plant.GetBodyByName(name)
+        plant.SetFreeBodyPose(plant_context, body, X_WB)
+        plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(w=w, v=v))
+
+
+def body_properties_in(plant: MultibodyPlant, plant_context) -> tuple[dict, dict]:
+    """(mass, principal moments) of each spacecraft, read from the plant's Context."""
+    mass, inertia = {}, {}
+    for name in BODIES:
+        body = plant.GetBodyByName(name)
+        mass[name] = body.get_mass(plant_context)
+        inertia[name] = body.CalcSpatialInertiaInBodyFrame(plant_context).CalcRotationalInertia().get_moments()
+    return mass, inertia
+
+
+def body_layout(plant: MultibodyPlant) -> dict:
+    """name -> (position start, velocity start) of each spacecraft in the plant's state."""
+    nq = plant.num_positions()
+    return {
+        name: (plant.GetBodyByName(name).floating_positions_start(), nq + plant.GetBodyByName(name).floating_velocities_start_in_v())
+        for name in BODIES
+    }
 
 
 def frame_kinematics_selector(plant: MultibodyPlant, bodies) -> Selector:

@@ -23,7 +23,7 @@ from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.scenario import NumericalScenario, dump_scenario
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
 
-STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged")
+STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged", "interlock")  # "interlock": HIL runs only.
 BODIES = ("chaser", "target")
 
 
@@ -50,14 +50,15 @@ class NumericalRun:
     samples: dict = dataclasses.field(default_factory=dict)  # The arrays of timeseries.npz.
 
 
-def finish_run(run: NumericalRun) -> NumericalRun:
+def finish_run(run: NumericalRun, loads: Optional[dict] = None) -> NumericalRun:
     """Completes a run from its logs: a non-finite state is `diverged`, a run told to
-    continue after docking is `docked`; the body-axis loads and the samples."""
+    continue after docking is `docked`; the body-axis loads (`loads`, else
+    `body_axis_loads` of the logs) and the samples."""
     if run.status != "diverged" and not np.all(np.isfinite(run.x_step)):
         run.status, run.message = "diverged", "non-finite state"
     if run.status == "timeout" and np.any(run.geometry_step[:, G["docked"]] > 0.5):
         run.status = "docked"  # Docked but told to keep going (stop_on_docking: false).
-    run.loads_step = body_axis_loads(run.x_step, run.force_step, run.body_layout)
+    run.loads_step = loads if loads is not None else body_axis_loads(run.x_step, run.force_step, run.body_layout)
     run.samples = timeseries(run)
     return run
 
@@ -211,7 +212,9 @@ def timeseries(run: NumericalRun) -> dict:
     out["normal_force"] = contact_interp(f[:, [F["normal_force"]]])[:, 0]
     out["friction_force"] = contact_interp(f[:, [F["friction_force"]]])[:, 0]
     out["slip_speed"] = contact_interp(f[:, [F["slip_speed"]]])[:, 0]
-    out["penetration_rate"] = contact_interp(f[:, [F["penetration_rate"]]])[:, 0]
+    # δ̇ toward the closest drogue point, also while apart (the approach speed of the
+    # next impact, from which restitutions are measured).
+    out["penetration_rate"] = interp(g[:, [G["penetration_rate"]]])[:, 0]
     out["body_properties"] = body_properties(run.mass, run.inertia)
     return out
 

@@ -20,19 +20,19 @@ import time
 from typing import Callable, Optional, Sequence
 
 import numpy as np
-from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
 from docksim_drake.numerical_diagram import (
-    BODIES,
     MakeNumericalDiagram,
+    body_layout,
+    body_properties_in,
     contact_laws,
     docking_contact_parameters,
-    spatial_inertia,
+    set_spacecraft,
 )
 from docksim_drake.numerical_run import NumericalRun, finish_run
-from docksim_drake.scenario import X_CP, X_CPb, X_TD, NumericalScenario, drogue_profile, initial_state
+from docksim_drake.scenario import NumericalScenario, drogue_profile
 from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED
 
 # A hook called after every integrator step with the root context (progress bars,
@@ -58,12 +58,7 @@ class DockingSim:
         self.laws = contact_laws(scenario)
         self.context = self.diagram.CreateDefaultContext()
         self.simulator = Simulator(self.diagram, self.context)
-        self._bodies = {name: self.plant.GetBodyByName(name) for name in BODIES}
-        self._frames = {name: self.plant.GetFrameByName(name) for name in ("probe_base", "probe_tip", "drogue_base")}
-        self.body_layout = {
-            name: (body.floating_positions_start(), self.plant.num_positions() + body.floating_velocities_start_in_v())
-            for name, body in self._bodies.items()
-        }
+        self.body_layout = body_layout(self.plant)
         self.scenario: Optional[NumericalScenario] = None
         self.scenario_name = ""
 
@@ -84,17 +79,7 @@ class DockingSim:
         context, plant = self.context, self.plant
         self.diagram.SetDefaultContext(context)
         context.SetTime(0.0)
-        plant_context = plant.GetMyMutableContextFromRoot(context)
-        for body_name, body in self._bodies.items():
-            M = spatial_inertia(getattr(scenario, body_name))
-            body.SetMass(plant_context, M.get_mass())
-            body.SetSpatialInertiaInBodyFrame(plant_context, M)
-        for frame_name, X in (
-            ("probe_base", X_CPb(scenario)),
-            ("probe_tip", X_CP(scenario)),
-            ("drogue_base", X_TD(scenario)),
-        ):
-            self._frames[frame_name].SetPoseInParentFrame(plant_context, X)
+        set_spacecraft(plant, plant.GetMyMutableContextFromRoot(context), scenario)
         self.contact.SetParameters(context, docking_contact_parameters(scenario))
         self.monitor.SetParameters(
             self.monitor.GetMyMutableContextFromRoot(context),
@@ -102,11 +87,6 @@ class DockingSim:
             scenario.escape_distance,
             scenario.stop_on_docking,
         )
-        s = initial_state(scenario)
-        for body_name, X_WB, w, v in (("chaser", s.X_WC, s.w_WC, s.v_WC), ("target", s.X_WT, s.w_WT, s.v_WT)):
-            body = self._bodies[body_name]
-            plant.SetFreeBodyPose(plant_context, body, X_WB)
-            plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(w=w, v=v))
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)  # A new integrator.
         self.simulator.ResetStatistics()
         for logger in self.loggers:
@@ -122,48 +102,12 @@ class DockingSim:
         if self.scenario is None:
             raise RuntimeError("DockingSim.run: call reset(scenario) first")
         scenario = self.scenario
-        simulator = self.simulator
-        if hooks:
-
-            def monitor(root_context):
-                for hook in hooks:
-                    hook(root_context)
-                return EventStatus.DidNothing()
-
-            simulator.set_monitor(monitor)
-        else:
-            simulator.clear_monitor()
-        status, message = "timeout", ""
-        wall_start = time.perf_counter()
-        try:
-            simulator.Initialize()
-            simulator.AdvanceTo(scenario.duration)
-            # Finish the last log period, so that the last sample is an integrator step
-            # (each AdvanceTo takes at least one step before the monitor stops it again).
-            t_last = math.ceil(self.context.get_time() / scenario.log_period - 1e-9) * scenario.log_period
-            t_last = min(t_last, scenario.duration)
-            while self.context.get_time() < t_last - 1e-12:
-                simulator.AdvanceTo(t_last)
-            outcome = self.monitor.outcome(self.monitor.GetMyContextFromRoot(self.context))
-            if outcome == ESCAPED:
-                status = "escaped"
-            elif outcome == DOCKED:
-                status = "docked"
-        except KeyboardInterrupt:
-            status = "interrupted"
-        except (RuntimeError, ValueError, ArithmeticError) as e:
-            status, message = "diverged", str(e).splitlines()[0]
-        wall = time.perf_counter() - wall_start
-        simulator.clear_monitor()
+        status, message, wall = advance(self.simulator, self.monitor, scenario.duration, scenario.log_period, hooks)
         logs = [logger.FindLog(self.context) for logger in self.loggers]
         n = min(log.num_samples() for log in logs)
         t_step = logs[0].sample_times()[:n].copy()
         x_step, geometry_step, force_step = (log.data()[:, :n].T.copy() for log in logs)
-        plant_context = self.plant.GetMyContextFromRoot(self.context)
-        mass, inertia = {}, {}
-        for body_name, body in self._bodies.items():  # The truth, from the Context.
-            mass[body_name] = body.get_mass(plant_context)
-            inertia[body_name] = body.CalcSpatialInertiaInBodyFrame(plant_context).CalcRotationalInertia().get_moments()
+        mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(self.context))  # The truth.
         run = NumericalRun(
             scenario_name=self.scenario_name,
             scenario=scenario,
@@ -174,7 +118,7 @@ class DockingSim:
             geometry_step=geometry_step,
             force_step=force_step,
             wall_time_s=wall,
-            steps=simulator.get_integrator().get_num_steps_taken(),
+            steps=self.simulator.get_integrator().get_num_steps_taken(),
             body_layout=dict(self.body_layout),
             mass=mass,
             inertia=inertia,
@@ -184,6 +128,48 @@ class DockingSim:
             exponent=self.contact.coefficients(self.context).exponent,
         )
         return finish_run(run)
+
+
+def advance(simulator, monitor, duration: float, log_period: float, hooks: Sequence[StepHook] = ()) -> tuple[str, str, float]:
+    """Runs `simulator` from its Context's state until `monitor` (a DockingMonitor in its
+    diagram) ends the run or `duration` is reached, then on to the next multiple of
+    `log_period`, so that the last log sample is a step.  Returns (status, message, wall
+    time [s]): "docked", "escaped" or "timeout"; "interrupted" on Ctrl-C
+    (KeyboardInterrupt), "diverged" with the reason on an integrator or system failure;
+    everything simulated until then stays in the Context's logs."""
+    context = simulator.get_context()
+    if hooks:
+
+        def on_step(root_context):
+            for hook in hooks:
+                hook(root_context)
+            return EventStatus.DidNothing()
+
+        simulator.set_monitor(on_step)
+    else:
+        simulator.clear_monitor()
+    status, message = "timeout", ""
+    wall_start = time.perf_counter()
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(duration)
+        # Finish the last log period, so that the last sample is a step (each AdvanceTo
+        # takes at least one step before the monitor stops it again).
+        t_last = min(math.ceil(context.get_time() / log_period - 1e-9) * log_period, duration)
+        while context.get_time() < t_last - 1e-12:
+            simulator.AdvanceTo(t_last)
+        outcome = monitor.outcome(monitor.GetMyContextFromRoot(context))
+        if outcome == ESCAPED:
+            status = "escaped"
+        elif outcome == DOCKED:
+            status = "docked"
+    except KeyboardInterrupt:
+        status = "interrupted"
+    except (RuntimeError, ValueError, ArithmeticError) as e:
+        status, message = "diverged", str(e).splitlines()[0]
+    wall = time.perf_counter() - wall_start
+    simulator.clear_monitor()
+    return status, message, wall
 
 
 def simulate(scenario: NumericalScenario, scenario_name: str = "", *, hooks: Sequence[StepHook] = ()) -> NumericalRun:

@@ -1,0 +1,114 @@
+# Named scenarios of the HIL diagram (docksim hil --scenario NAME): a numerical scenario
+# (the fields of diagrams/numerical.yaml, over the same thesis defaults) plus a `rig`
+# section: the loop, the lab mounting, the hexapod, the F/T sensor and the latencies.
+# Each entry is applied over the defaults in docksim_drake/hil_scenario.py; state only
+# what changes.  SI units: m, kg, s, Hz, N, N m; angles in `!Rpy {deg: ...}` and
+# `*_deg` fields are degrees.  The lab frames (L lab, H hexapod base, Pl platform, P
+# probe tip, S sensor, D drogue) are explained in docs/physics.md §6 and the README.
+#
+# The default lab (hil_scenario.LabMounting): the hexapod stands on the floor (H = L,
+# z up); the probe points up from the platform, its tip centre 300 mm above it; the
+# drogue hangs mouth down from the sensor of an overhead reaction table at 1.285 m.  So
+# the thesis approach (220 mm from 20 mm in front of the mouth to docked) runs along the
+# hexapod's vertical axis, centred on its neutral height: ±110 mm of platform travel.
+
+# The schema defaults: an aligned approach on the axis, the default (non-ideal) rig.
+Defaults: {}
+
+# The thesis worst case (Tables 3.2/3.3) on a perfect rig: ideal legs (no lag, no limits
+# but the stroke check), an ideal sensor (no noise, bias, filter, quantisation or
+# range), no latency.  It must reproduce the numerical model.
+IdealThesis:
+  initial: &thesis_initial !WorldPoses
+    chaser:
+      X_W:
+        translation: [-3.0651, -0.3331, 0.0]   # [m]
+        rotation: !Rpy { deg: [0.0, 0.0, 7.5] }
+      v_B: [0.1, 0.0, 0.0]                     # [m/s], chaser body axes
+      w_B: [0.0, 0.0, 0.0]                     # [rad/s]
+    target:
+      X_W:
+        translation: [0.0, 0.0, 0.0]           # [m]
+        rotation: !Rpy { deg: [0.0, 180.0, 0.0] }
+      v_B: [0.0, 0.0, 0.0]
+      w_B: [0.0, 0.0, 0.0]
+  rig: &ideal_rig
+    name: IdealThesis
+    hexapod:
+      ideal: true
+    sensor:
+      ideal: true
+
+# The thesis worst case on a realistic high-performance rig.  Values marked (assumption)
+# stand in for a datasheet; the others follow public figures or the thesis.
+DefaultThesis:
+  initial: *thesis_initial
+  rig: &default_rig
+    name: DefaultThesis
+    rate_hz: 10000.0             # [Hz] thesis Table 5.1's loop rate.
+    seed: 20140301               # [-] sensor noise seed.
+    hexapod:
+      ideal: false
+      geometry:
+        base_radius: 0.60            # [m] a hexapod sized for this probe (public figures)
+        platform_radius: 0.35        # [m]
+        base_half_angle_deg: 20.0    # [deg] joint pairs ±20°
+        platform_half_angle_deg: 20.0
+        neutral_height: 0.80         # [m]
+      servo:
+        natural_frequency_hz: 100.0  # [Hz] the top of what hydraulic 6-DOF tables reach (45–100 Hz)
+        damping_ratio: 0.7           # [-] (assumption) a well-tuned position loop
+      stroke: 0.15                   # [m] ± leg stroke (public figures); the thesis path needs ≈ ±0.1 m
+      velocity_limit: 0.5            # [m/s] (assumption) over twice the 0.22 m/s the thesis run needs at the tip
+      acceleration_limit: 300.0      # [m/s²] (assumption) the thesis run's impacts ask ≈ 180 m/s² at the tip
+      encoder_resolution: 1.0e-6     # [m] (assumption) a 1 µm leg encoder
+      fk_tolerance: 1.0e-9           # [m]
+      fk_max_iterations: 10          # [-]
+    sensor:
+      ideal: false
+      # WrenchVector order: torques [N m] about S, then forces [N], S axes (x down the drogue axis).
+      bias: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0]          # (assumption) what remains after taring
+      noise_std: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0]     # (assumption) a 6-axis sensor of this range class
+      cutoff_hz: 1000.0                             # [Hz] (assumption) first-order anti-alias filter
+      sample_rate_hz: 7000.0                        # [Hz] sensors of this class stream at up to ≈ 7 kHz
+      resolution: [0.05, 0.05, 0.05, 0.5, 0.5, 0.5] # (assumption) ADC step
+      range: [500.0, 500.0, 500.0, 6000.0, 6000.0, 6000.0]  # full scale: the thesis loads at S (323 N m, 1.28 kN axial, 3.87 kN lateral) × 1.5
+    contact_gate_N: 10.0         # [N] (assumption) above the bias and 4σ of the noise: without it, the 2 N bias acting at S,
+                                 # 2.2 m ahead of the chaser's centre of mass, turns the chaser and moves the tip ≈ 10 mm before contact.
+    latency:
+      command_samples: 1         # [samples] (assumption) one loop period from the simulation to the hexapod
+      measurement_samples: 1     # [samples] (assumption) one loop period from the sensor to the simulation
+    tolerances:
+      docking_time_rel: 0.01     # [-]
+      peak_force_rel: 0.05       # [-]
+      tip_rms_m: 1.0e-3          # [m]
+
+# Head on: on the axis, aligned, 0.1 m/s (as numerical.yaml's HeadOn).
+IdealHeadOn:
+  initial: &head_on_initial !Approach
+    axial_gap: 0.020                 # [m] in front of the mouth plane
+    lateral_offset: [0.0, 0.0]       # [m] (y, z) in D
+    misalignment_deg: [0.0, 0.0, 0.0]
+    closing_speed: 0.1               # [m/s]
+  rig:
+    <<: *ideal_rig
+    name: IdealHeadOn
+
+DefaultHeadOn:
+  initial: *head_on_initial
+  rig:
+    <<: *default_rig
+    name: DefaultHeadOn
+
+# Off nominal in all three axes (as numerical.yaml's OffNominal), on the default rig.
+DefaultOffNominal:
+  initial: !Approach
+    axial_gap: 0.030                 # [m]
+    lateral_offset: [0.040, -0.030]  # [m] (y, z) in D
+    misalignment_deg: [0.0, 3.0, -4.0]
+    closing_speed: 0.08              # [m/s]
+    lateral_velocity: [-0.002, 0.001]  # [m/s] (y, z) in D
+    angular_velocity: [0.0, 0.002, -0.001]  # [rad/s] chaser body axes
+  rig:
+    <<: *default_rig
+    name: DefaultOffNominal

@@ -1,0 +1,536 @@
+"""Running the HIL diagram and turning its logs into results (docs/architecture.md,
+"The HIL diagram"; README "The HIL rig").
+
+`HilSim` builds the HIL diagram once for a structure (`hil_structure`) and resets it
+per scenario, as `runner.DockingSim` does for the numerical model; `run()` returns a
+`HilRun`: the simulated spacecraft in the numerical model's own format (a
+`NumericalRun`, so that every numerical key of summary.json and timeseries.npz means
+what it means there) and the rig's own logs.  `summarize_hil`, `compare` and
+`write_hil_run` make summary.json, comparison.json and the time series.
+
+What "the contact" is on the rig: the hardware contact (the contact unit fed with the
+hexapod's achieved pose, in the lab L).  Its force, point and normal are reported in W
+through the simulated drogue (X_WL = X_WD · X_LD⁻¹), and its loads in each body's axes
+through the achieved probe attitude (the chaser's) and the table (the target's), about
+each centre of mass.  What the simulation receives instead is the measured wrench.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+from pydrake.common import RandomGenerator
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from docksim_drake.events import contact_intervals
+from docksim_drake.hil_diagram import (
+    MakeHilDiagram,
+    hil_structure,
+    platform_command_parameters,
+    rig_contact_parameters,
+)
+from docksim_drake.hil_scenario import HilScenario, LabFrames, interlock_parameters, numerical_part, stewart_parameters
+from docksim_drake.numerical_diagram import BODIES, body_layout, body_properties_in, set_spacecraft
+from docksim_drake.numerical_run import (
+    NumericalRun,
+    body_columns,
+    finish_run,
+    rotation_matrices,
+    summarize,
+    timeseries,
+    total_kinetic_energy,
+)
+from docksim_drake.outputs import write_csv, write_json, write_npz, write_text
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
+from docksim_drake.stewart import inverse_kinematics, jacobian
+from docksim_drake.runner import StepHook, StructureError, advance
+from docksim_drake.scenario import X_CP, X_TD, drogue_profile, dump_scenario
+from docksim_drake.systems.force_torque_table import LatchForceTorqueTable, set_bias
+from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
+from docksim_drake.systems.stewart_platform import LEG_STATE, StewartParameters, StewartPlatform
+from docksim_drake.vectors import pose_vector, rigid_transform
+
+
+class HilSim:
+    """The HIL diagram, its Context and its Simulator, built once."""
+
+    def __init__(self, scenario: HilScenario):
+        self.built = MakeHilDiagram(scenario)
+        self.diagram = self.built.diagram
+        self.plant = self.built.plant
+        self.monitor = self.built.monitor
+        self.key = hil_structure(scenario)
+        self.context = self.diagram.CreateDefaultContext()
+        self.simulator = Simulator(self.diagram, self.context)
+        self.body_layout = body_layout(self.plant)
+        self.scenario: Optional[HilScenario] = None
+        self.scenario_name = ""
+
+    @staticmethod
+    def structure(scenario: HilScenario):
+        """What must agree for two scenarios to share one HilSim."""
+        return hil_structure(scenario)
+
+    def accepts(self, scenario: HilScenario) -> bool:
+        return self.structure(scenario) == self.key
+
+    def reset(self, scenario: HilScenario, name: str = "") -> None:
+        """Puts the Context, the random seed, the hexapod, the delays, the sensor and the
+        logs back for `scenario`."""
+        if not self.accepts(scenario):
+            raise StructureError("the rig's structure (laws, loop rate, ideal parts, sensor stages, latencies) differs from the built diagram's")
+        b, context = self.built, self.context
+        self.diagram.SetDefaultContext(context)
+        self.diagram.SetRandomContext(context, RandomGenerator(scenario.rig.seed))  # First: it resets the states.
+        context.SetTime(0.0)
+        set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario)
+        frames = LabFrames(scenario)
+        b.plant.GetFrameByName("sensor").SetPoseInParentFrame(self.plant.GetMyMutableContextFromRoot(context), frames.X_TS)
+        b.contact.SetParameters(context, rig_contact_parameters(scenario))
+        b.monitor.SetParameters(
+            b.monitor.GetMyMutableContextFromRoot(context),
+            drogue_profile(scenario).depth,
+            scenario.escape_distance,
+            scenario.stop_on_docking,
+        )
+        command_context = b.platform_command.GetMyMutableContextFromRoot(context)
+        b.platform_command.SetParameters(command_context, platform_command_parameters(scenario))
+        b.applier.SetX_TS(b.applier.GetMyMutableContextFromRoot(context), pose_vector(frames.X_TS))
+        stewart_context = b.stewart.GetMyMutableContextFromRoot(context)
+        b.stewart.SetPlatformParameters(stewart_context, stewart_parameters(scenario))
+        b.interlock.SetParameters(b.interlock.GetMyMutableContextFromRoot(context), interlock_parameters(scenario))
+        # The rig starts where the simulation starts, moving as it moves: the hexapod on
+        # the initial command, the command delay full of it (no start-up transient).
+        kinematics = np.array(b.platform_command.get_platform_command_output_port().Eval(command_context))
+        b.stewart.SetInitialState(stewart_context, rigid_transform(kinematics[:7]), kinematics[7:13])
+        if b.command_latency is not None:
+            delay_context = b.command_latency.GetMyMutableContextFromRoot(context)
+            size = delay_context.get_discrete_state_vector().size()
+            delay_context.SetDiscreteState(np.tile(kinematics, size // len(kinematics)))
+        table = b.force_torque_table
+        table_context = table.GetMyMutableContextFromRoot(context)
+        if not scenario.rig.sensor.ideal:
+            set_bias(table, table_context, scenario.rig.sensor.bias)
+        LatchForceTorqueTable(table, table_context)
+        ApplySimulatorConfig(scenario.simulator_config, self.simulator)
+        self.simulator.ResetStatistics()
+        for logger in b.loggers:
+            if logger is not None:
+                logger.FindMutableLog(context).Clear()
+        self.scenario = scenario
+        self.scenario_name = name
+
+    def run(self, hooks: Sequence[StepHook] = ()) -> "HilRun":
+        """Simulates the scenario of the last `reset` until docked, escaped or its
+        duration; Ctrl-C or a failure keep everything simulated (see runner.advance)."""
+        if self.scenario is None:
+            raise RuntimeError("HilSim.run: call reset(scenario) first")
+        scenario, b = self.scenario, self.built
+        status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks)
+        reason, value, limit = b.interlock.status(b.interlock.GetMyContextFromRoot(self.context))
+        interlock = None
+        if reason != "none" and status in ("timeout", "docked", "escaped", "diverged"):
+            status, message = "interlock", f"{reason}: {value:.6g} (limit {limit:.6g})"
+            interlock = {"reason": reason, "time_s": self.context.get_time(), "value": value, "limit": limit}
+        logs = {name: logger.FindLog(self.context) for name, logger in zip(b.loggers._fields, b.loggers) if logger is not None}
+        n = min(log.num_samples() for log in logs.values())
+        t = logs["state"].sample_times()[:n].copy()
+        data = {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
+        mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(self.context))
+        coefficients = b.contact.coefficients(self.context)
+        frames = LabFrames(scenario)
+        geometry_W, force_W = _lab_to_world(data["contact_geometry"], data["contact_force"], data["state"], self.body_layout, scenario, frames)
+        run = NumericalRun(
+            scenario_name=self.scenario_name,
+            scenario=numerical_part(scenario),
+            status=status,
+            message=message,
+            t_step=t,
+            x_step=data["state"],
+            geometry_step=geometry_W,
+            force_step=force_W,
+            wall_time_s=wall,
+            steps=max(n - 1, 0),
+            body_layout=dict(self.body_layout),
+            mass=mass,
+            inertia=inertia,
+            docking_threshold=scenario.probe.tip_radius + scenario.contact.docking_tolerance,
+            capture_threshold=scenario.drogue.cylinder_length,
+            stiffness=coefficients.stiffness,
+            exponent=coefficients.exponent,
+        )
+        data["hexapod_command"] = _delayed(data["platform_command"], scenario.rig.latency.command_samples)
+        if "leg_state" not in data:
+            data["leg_state"] = ideal_leg_state(b.stewart, data["platform_kinematics"], stewart_parameters(scenario))
+        data["leg_length_commands"] = leg_lengths_of(b.stewart, data["hexapod_command"])
+        run = finish_run(run, loads=rig_loads(data["contact_force"], data["platform_kinematics"][:, :7], scenario, frames))
+        return HilRun(scenario_name=self.scenario_name, scenario=scenario, run=run, rig=data, period=b.period, interlock=interlock)
+
+
+def _delayed(rows: np.ndarray, samples: int) -> np.ndarray:
+    """The rows as a consumer `samples` loop steps late sees them (the first row held)."""
+    if samples <= 0:
+        return rows
+    return np.concatenate((np.repeat(rows[:1], samples, axis=0), rows[:-samples]), axis=0)
+
+
+def leg_lengths_of(stewart: StewartPlatform, kinematics: np.ndarray) -> np.ndarray:
+    """The inverse kinematics (K, 6) of platform poses in the lab (FRAME_KINEMATICS rows)."""
+    H = stewart.X_LH.inverse()
+    return np.array([inverse_kinematics(stewart.geometry, H @ rigid_transform(row[:7]))[1] for row in kinematics])
+
+
+def ideal_leg_state(stewart: StewartPlatform, kinematics: np.ndarray, p: StewartParameters) -> np.ndarray:
+    """LEG_STATE rows of an ideal hexapod that followed `kinematics` (its achieved poses
+    and twists, in the lab): the inverse kinematics, J · V, and the stroke and velocity
+    flags; what the ideal StewartPlatform's `leg_state` output gives, computed after the
+    run rather than at every loop step."""
+    H = stewart.X_LH.inverse()
+    R_HL = H.rotation().matrix()
+    l0 = stewart.geometry.neutral_leg_length
+    out = np.zeros((len(kinematics), LEG_STATE.size))
+    for k, row in enumerate(kinematics):
+        X_HPl = H @ rigid_transform(row[:7])
+        lengths = inverse_kinematics(stewart.geometry, X_HPl)[1]
+        rates = jacobian(stewart.geometry, X_HPl) @ np.concatenate((R_HL @ row[7:10], R_HL @ row[10:13]))
+        out[k, LEG_STATE["true_leg_lengths"]] = out[k, LEG_STATE["leg_lengths"]] = lengths
+        out[k, LEG_STATE["leg_velocities"]] = rates
+        out[k, LEG_STATE["limit_flags"].start] = float(np.any(np.abs(lengths - l0) > p.stroke))
+        out[k, LEG_STATE["limit_flags"].start + 1] = float(np.any(np.abs(rates) > p.velocity_limit))
+    return out
+
+
+@dataclasses.dataclass
+class HilRun:
+    scenario_name: str
+    scenario: HilScenario
+    run: NumericalRun  # The simulated spacecraft and the hardware contact, in the numerical format.
+    rig: dict  # Per-step logs of the rig (HilLoggers names): contact in L, commands, legs, wrenches.
+    period: float  # Loop period [s].
+    interlock: Optional[dict] = None  # {reason, time_s, value, limit} of a trip, else None.
+
+    @property
+    def status(self) -> str:
+        return self.run.status
+
+
+# ---------------------------------------------------------------------------
+# From the lab to the simulation's world, and the loads on each body.
+
+
+def _poses(pose: np.ndarray):
+    """(R (K,3,3), p (K,3)) of PoseVector rows."""
+    q = pose[:, :4] / np.linalg.norm(pose[:, :4], axis=1, keepdims=True)
+    return rotation_matrices(q), pose[:, 4:7]
+
+
+def _rotate(R, v):
+    return np.einsum("nij,nj->ni", R, v)
+
+
+def _lab_to_world(geometry_L, force_L, x, layout, scenario, frames):
+    """The contact unit's logs re-expressed from L in the simulation's W, through the
+    drogue: X_WL = X_WD · X_LD⁻¹ at every step (D is the same frame in both)."""
+    series = body_columns(x, layout)
+    R_WT = rotation_matrices(series["target_quaternion_W"])
+    X_TD_ = X_TD(scenario)
+    R_WD = R_WT @ X_TD_.rotation().matrix()
+    p_WD = series["target_position_W"] + _rotate(R_WT, np.broadcast_to(X_TD_.translation(), (len(x), 3)))
+    R_DL = frames.X_LD.rotation().inverse().matrix()
+    R_WL = R_WD @ R_DL
+    p_WL = p_WD - _rotate(R_WL, np.broadcast_to(frames.X_LD.translation(), (len(x), 3)))
+
+    def point(v):
+        return p_WL + _rotate(R_WL, v)
+
+    def vector(v):
+        return _rotate(R_WL, v)
+
+    g, f = geometry_L.copy(), force_L.copy()
+    apart = g[:, G["penetration"]] <= 0.0
+    for name in ("p_WC",):
+        g[:, G[name]] = point(geometry_L[:, G[name]])
+    for name in ("n_W", "v_r_W", "p_AoC_W", "p_BoC_W"):
+        g[:, G[name]] = vector(geometry_L[:, G[name]])
+    f[:, F["F_W"]] = vector(force_L[:, F["F_W"]])
+    f[:, F["p_WC"]] = np.where(apart[:, None], 0.0, point(force_L[:, F["p_WC"]]))
+    for name in ("probe_wrench", "drogue_wrench"):  # Directions only; the loads come from rig_loads.
+        f[:, F[name]] = np.concatenate((vector(force_L[:, F[name]][:, :3]), vector(force_L[:, F[name]][:, 3:])), axis=1)
+    return g, f
+
+
+def rig_loads(force_L: np.ndarray, platform_pose: np.ndarray, scenario: HilScenario, frames: LabFrames) -> dict:
+    """The hardware contact's loads in each body's axes about its centre of mass (the
+    `body_axis_loads` of the numerical model): the chaser carried by the achieved
+    platform (X_LC = X_LPl · X_PlP · X_CP⁻¹, P parallel to C), the target by the table
+    (X_LT = X_LD · X_TD⁻¹)."""
+    R_LPl, p_LPl = _poses(platform_pose)
+    K = len(force_L)
+    R_PlP = frames.X_PlP.rotation().matrix()
+    R_LC = R_LPl @ R_PlP
+    p_LP = p_LPl + _rotate(R_LPl, np.broadcast_to(frames.X_PlP.translation(), (K, 3)))
+    p_LCo = p_LP - _rotate(R_LC, np.broadcast_to(X_CP(scenario).translation(), (K, 3)))
+    X_LT = frames.X_LD @ X_TD(scenario).inverse()
+    R_LT = X_LT.rotation().matrix()
+    F_L = force_L[:, F["F_W"]]
+    p_LC = force_L[:, F["p_WC"]]
+    apart = np.all(F_L == 0.0, axis=1)
+    tau_C_L = np.cross(p_LC - p_LCo, F_L)
+    tau_T_L = np.cross(p_LC - X_LT.translation(), -F_L)
+    tau_C_L[apart] = 0.0
+    tau_T_L[apart] = 0.0
+    return {
+        "F_C": np.einsum("nji,nj->ni", R_LC, F_L),
+        "tau_C": np.einsum("nji,nj->ni", R_LC, tau_C_L),
+        "F_T": -F_L @ R_LT,
+        "tau_T": tau_T_L @ R_LT,
+    }
+
+
+# ---------------------------------------------------------------------------
+# The rig's own results.
+
+
+def impact_restitutions(t: np.ndarray, penetration: np.ndarray, penetration_rate: np.ndarray) -> list[Optional[float]]:
+    """e = −δ̇_out / δ̇_in of every impact of a sampled run: the normal closing speed at
+    the last sample before the onset and the opening speed at the first sample after
+    the release (None for an impact cut by the run's start or end)."""
+    out = []
+    for a, b in contact_intervals(penetration):
+        if a == 0 or b >= len(t) - 1 or not penetration_rate[a - 1] > 0.0:
+            out.append(None)
+            continue
+        out.append(float(-penetration_rate[b + 1] / penetration_rate[a - 1]))
+    return out
+
+
+@dataclasses.dataclass
+class Reference:
+    """The numerical reference of a HIL run: its summary and its time series (the
+    arrays of timeseries.npz), computed in the same process or read from a run folder."""
+
+    summary: dict
+    samples: dict
+
+    @property
+    def restitution(self) -> list[Optional[float]]:
+        s = self.samples
+        return impact_restitutions(s["t"], s["penetration"], s["penetration_rate"])
+
+    def probe_tip_at(self, t: np.ndarray) -> np.ndarray:
+        """p_DP (len(t), 3) resampled at the times t (clamped to the run)."""
+        s = self.samples
+        return np.stack([np.interp(t, s["t"], c) for c in s["probe_tip_in_drogue"].T], axis=1)
+
+
+def loop_energy(hil: HilRun) -> np.ndarray:
+    """E(t) − E(0) at every step [J] (docs/physics.md §6, the loop-energy ledger): the
+    simulated spacecraft's kinetic energy minus the work the contact did on the rig's
+    hardware.  Over each loop period the contact force F of its start acts while the
+    hardware's relative velocity at the contact point goes from v_r[n] to v_r[n+1], so
+    the period's work is F[n] · (v_r[n] + v_r[n+1]) / 2 · Δt: the work of a sampled loop's
+    force along the hardware's sampled motion.  The Hertz potential and the energy the
+    contact law dissipated are inside that work, so a perfect loop keeps the ledger at
+    zero (within 1e-6 J over the thesis run); what remains is the energy the loop
+    injected (> 0) or removed."""
+    run, g, f = hil.run, hil.rig["contact_geometry"], hil.rig["contact_force"]
+    ke = total_kinetic_energy(body_columns(run.x_step, run.body_layout), run.mass, run.inertia)
+    v_r = g[:, G["v_r_W"]]  # Both in L.
+    power = np.einsum("ij,ij->i", f[:-1, F["F_W"]], 0.5 * (v_r[1:] + v_r[:-1]))
+    work = np.concatenate(([0.0], np.cumsum(power * np.diff(run.t_step))))
+    return ke - ke[0] - work
+
+
+def simulated_probe_in_drogue(hil: HilRun) -> np.ndarray:
+    """p_DP_D (K, 3) of the simulated spacecraft at every step: what the rig is told to
+    realise (the probe_tip_in_drogue_cmd of timeseries.npz)."""
+    run, scenario = hil.run, hil.scenario
+    series = body_columns(run.x_step, run.body_layout)
+    K = len(run.t_step)
+    R_WC = rotation_matrices(series["chaser_quaternion_W"])
+    R_WT = rotation_matrices(series["target_quaternion_W"])
+    p_WP = series["chaser_position_W"] + _rotate(R_WC, np.broadcast_to(X_CP(scenario).translation(), (K, 3)))
+    X_TD_ = X_TD(scenario)
+    p_WD = series["target_position_W"] + _rotate(R_WT, np.broadcast_to(X_TD_.translation(), (K, 3)))
+    R_WD = R_WT @ X_TD_.rotation().matrix()
+    return np.einsum("nji,nj->ni", R_WD, p_WP - p_WD)
+
+
+def summarize_hil(hil: HilRun, reference: Optional[Reference] = None) -> dict:
+    """summary.json of a HIL run: every numerical key (the hardware contact; the
+    simulated spacecraft) and the `hil` block."""
+    summary = summarize(hil.run)
+    rig, run = hil.rig, hil.run
+    iterations = rig["leg_state"][:, LEG_STATE["fk_iterations"]]
+    error = np.linalg.norm(run.geometry_step[:, G["p_DP_D"]] - simulated_probe_in_drogue(hil), axis=1)
+    energy = loop_energy(hil)
+    hil_restitution = impact_restitutions(run.t_step, run.geometry_step[:, G["penetration"]], run.geometry_step[:, G["penetration_rate"]])
+    ref_restitution = reference.restitution if reference is not None else []
+    measured = rig["measured_wrench_S"]
+    flags = rig["leg_state"][:, LEG_STATE["limit_flags"]]
+    summary["hil"] = {
+        "rig": hil.scenario.rig.name or hil.scenario_name,
+        "rate_hz": hil.scenario.rig.rate_hz,
+        "fk_iterations": {"max": int(iterations.max()) if len(iterations) else 0, "mean": float(iterations.mean()) if len(iterations) else 0.0},
+        "tracking_error_m": {"rms": float(np.sqrt(np.mean(error**2))), "max": float(error.max())},
+        "restitution": {"hil": hil_restitution, "reference": ref_restitution},
+        "loop_energy_J": {"final": float(energy[-1]), "max": float(energy.max())},
+        "measured_peak_force_N": {
+            "axial_S": float(np.abs(measured[:, 3]).max()),
+            "lateral_S": float(np.hypot(measured[:, 4], measured[:, 5]).max()),
+        },
+        "limits_hit": {
+            name: bool(flags[:, i].max() > 0.5) for i, name in enumerate(("stroke", "velocity", "acceleration", "fk_not_converged"))
+        },
+        "sensor_saturated": bool(rig["sensor_saturated"][:, 0].max() > 0.5),
+        "interlock": hil.interlock,
+    }
+    return summary
+
+
+def _tip_difference(hil: HilRun, reference: Reference) -> np.ndarray:
+    """|p_DP(HIL) − p_DP(reference)| at the HIL's steps within both runs [m]."""
+    t = hil.run.t_step
+    t = t[t <= reference.samples["t"][-1] + 1e-12]
+    return np.linalg.norm(hil.run.geometry_step[: len(t), G["p_DP_D"]] - reference.probe_tip_at(t), axis=1)
+
+
+def _delta(hil: Optional[float], ref: Optional[float]) -> dict:
+    out = {"hil": hil, "reference": ref, "delta": None, "relative": None}
+    if hil is not None and ref is not None:
+        out["delta"] = hil - ref
+        out["relative"] = (hil - ref) / ref if ref != 0 else None
+    return out
+
+
+def compare(hil_summary: dict, hil: HilRun, reference: Reference) -> dict:
+    """comparison.json: the HIL against the numerical reference on the same scenario."""
+    reference_summary = reference.summary
+    tol = hil.scenario.rig.tolerances
+    deltas = {
+        "docking_time_s": _delta(hil_summary["docking_time_s"], reference_summary["docking_time_s"]),
+        "first_contact_time_s": _delta(hil_summary["first_contact_time_s"], reference_summary["first_contact_time_s"]),
+        "max_penetration_m": _delta(hil_summary["max_penetration_m"], reference_summary["max_penetration_m"]),
+        "peak_force_N": {
+            body: {
+                axis: _delta(hil_summary["peak_force_N"][body][axis], reference_summary["peak_force_N"][body][axis])
+                for axis in hil_summary["peak_force_N"][body]
+            }
+            for body in BODIES
+        },
+        "restitution": [
+            _delta(h, r) for h, r in zip(hil_summary["hil"]["restitution"]["hil"], hil_summary["hil"]["restitution"]["reference"])
+        ],
+    }
+    difference = _tip_difference(hil, reference)
+    deltas["probe_tip_in_drogue_m"] = {"rms": float(np.sqrt(np.mean(difference**2))), "max": float(difference.max())}
+    checks = {
+        "same_outcome": hil_summary["docked"] == reference_summary["docked"],
+        "docking_time": _within(deltas["docking_time_s"], tol.docking_time_rel),
+        "peak_chaser_axial": _within(deltas["peak_force_N"]["chaser"]["axial"], tol.peak_force_rel),
+        "peak_chaser_shear": _within(deltas["peak_force_N"]["chaser"]["shear"], tol.peak_force_rel),
+        "probe_tip_rms": deltas["probe_tip_in_drogue_m"]["rms"] <= tol.tip_rms_m,
+    }
+    return {
+        "scenario": hil_summary["scenario"],
+        "rig": hil_summary["hil"]["rig"],
+        "reference": reference_summary,
+        "deltas": deltas,
+        "loop_energy_J": hil_summary["hil"]["loop_energy_J"],
+        "tolerances": dataclasses.asdict(tol),
+        "checks": checks,
+        "passed": all(checks.values()),
+    }
+
+
+def _within(delta: dict, rel: float) -> bool:
+    if delta["hil"] is None and delta["reference"] is None:
+        return True  # Neither docked: nothing to compare.
+    return delta["relative"] is not None and abs(delta["relative"]) <= rel
+
+
+def reference_from_run(run: NumericalRun) -> Reference:
+    """The Reference of a numerical run made in this process."""
+    return Reference(summarize(run), run.samples)
+
+
+def reference_from_folder(run_dir: Path) -> Reference:
+    """The Reference read from a numerical run folder (summary.json, timeseries.npz);
+    raises ValueError naming the file at fault."""
+    import json
+
+    run_dir = Path(run_dir)
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+        with np.load(run_dir / "timeseries.npz", allow_pickle=False) as data:
+            samples = {k: data[k] for k in ("t", "penetration", "penetration_rate", "probe_tip_in_drogue")}
+    except (OSError, ValueError, KeyError) as e:
+        raise ValueError(f"{run_dir}: not a numerical run folder ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
+    if "hil" in summary:
+        raise ValueError(f"{run_dir}: a HIL run folder, not a numerical reference")
+    return Reference(summary, samples)
+
+
+def reference_platform_path(scenario: HilScenario, samples: dict, stride: int = 10):
+    """The platform poses X_HPl in the hexapod base that the rig is commanded along the
+    reference run (every `stride`-th sample), and their times: what
+    `stewart.check_path` checks before a HIL run."""
+    frames = LabFrames(scenario)
+    R_WC = rotation_matrices(samples["chaser_quaternion_W"][::stride])
+    R_WT = rotation_matrices(samples["target_quaternion_W"][::stride])
+    R_TD = X_TD(scenario).rotation().matrix()
+    R_DC = np.einsum("nji,njk->nik", R_WT @ R_TD, R_WC)  # P is parallel to C.
+    X_HL = frames.X_LH.inverse()
+    path = []
+    for R, p in zip(R_DC, samples["probe_tip_in_drogue"][::stride]):
+        path.append(X_HL @ frames.platform_pose(RigidTransform(RotationMatrix(R), p)))
+    return path, samples["t"][::stride]
+
+
+def _sample_rows(t_rig: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Rows of the loop's logs at the time-series samples t (on the loop's grid)."""
+    return np.clip(np.searchsorted(t_rig, t - 1e-9), 0, len(t_rig) - 1)
+
+
+def _force_then_torque(wrench: np.ndarray) -> np.ndarray:
+    return np.concatenate((wrench[:, 3:6], wrench[:, 0:3]), axis=1)
+
+
+def hil_timeseries(hil: HilRun, reference: Optional[Reference] = None) -> dict:
+    """timeseries.npz of a HIL run: every numerical array, the rig's, and the
+    reference's tip path on the same times."""
+    out = dict(hil.run.samples)
+    rows = _sample_rows(hil.run.t_step, out["t"])
+    rig = hil.rig
+    out["probe_tip_in_drogue_cmd"] = simulated_probe_in_drogue(hil)[rows]
+    out["leg_length_cmd"] = rig["leg_length_commands"][rows]
+    out["leg_length"] = rig["leg_state"][rows][:, LEG_STATE["leg_lengths"]]
+    out["leg_velocity"] = rig["leg_state"][rows][:, LEG_STATE["leg_velocities"]]
+    out["true_wrench_S"] = _force_then_torque(rig["true_wrench_S"])[rows]
+    out["measured_wrench_S"] = _force_then_torque(rig["measured_wrench_S"])[rows]
+    out["loop_energy"] = loop_energy(hil)[rows]
+    if reference is not None:
+        out["reference_probe_tip_in_drogue"] = reference.probe_tip_at(out["t"])
+    return out
+
+
+def write_hil_run(hil: HilRun, reference: Reference, out_dir: Path) -> tuple[dict, dict]:
+    """Writes summary.json, comparison.json, timeseries.npz/.csv and scenario.yaml into
+    `out_dir`, each atomically; returns (summary, comparison)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary = summarize_hil(hil, reference)
+    comparison = compare(summary, hil, reference)
+    samples = hil_timeseries(hil, reference)
+    text = dump_scenario(hil.scenario)
+    write_text(out_dir / "scenario.yaml", f"{hil.scenario_name or 'Scenario'}:\n" + "".join(f"  {line}\n" for line in text.splitlines()))
+    write_npz(out_dir / "timeseries.npz", samples)
+    write_csv(out_dir / "timeseries.csv", samples)
+    write_json(out_dir / "comparison.json", comparison)
+    write_json(out_dir / "summary.json", summary)
+    return summary, comparison
