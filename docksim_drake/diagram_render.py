@@ -95,5 +95,19 @@ def docking_scene_diagram():
     return MakeDockingScene(load_scenario(), StartLocalMeshcat(quiet=True)).diagram
 
 
+def hil_diagram():
+    """The HIL diagram of the DefaultThesis preset (every rig stage present) as `docksim
+    hil` runs it."""
+    from docksim_drake.hil_diagram import MakeHilDiagram
+    from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, HilScenario
+    from docksim_drake.scenario import load_scenario
+
+    return MakeHilDiagram(load_scenario(DEFAULT_HIL_FILE, "DefaultThesis", schema=HilScenario)).diagram
+
+
 # name -> builder of the Diagram rendered to diagrams/<name>.dot/.svg.
-DIAGRAMS: dict[str, Callable[[], object]] = {"numerical": numerical_diagram, "docking_scene": docking_scene_diagram}
+DIAGRAMS: dict[str, Callable[[], object]] = {
+    "numerical": numerical_diagram,
+    "docking_scene": docking_scene_diagram,
+    "hil": hil_diagram,
+}

@@ -14,6 +14,7 @@ simulation S is a frame fixed to the target with X_TS = X_TD · X_SD⁻¹.
 import copy
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -89,7 +90,7 @@ class Latency:
 class Interlocks:
     """The rig's safety interlocks: a trip stops the run (status `interlock`)."""
 
-    contact_force_limit: float = 4500.0  # Largest contact force |F| (thesis Table 5.1); .inf: not checked [N].
+    contact_force_limit: typing.Optional[float] = 4500.0  # Largest contact force |F| (thesis Table 5.1); null: not checked [N].
     leg_stroke: bool = True  # Trip when a leg reaches its stroke [-].
     leg_velocity: bool = True  # Trip when a leg reaches its velocity limit [-].
     sensor_saturation: bool = True  # Trip when the sensor reads full scale on any channel [-].
@@ -185,7 +186,8 @@ class LabFrames:
 def interlock_parameters(scenario: HilScenario) -> list[float]:
     """RigInterlock's parameter vector."""
     i = scenario.rig.interlocks
-    return [i.contact_force_limit, float(i.leg_stroke), float(i.leg_velocity), float(i.sensor_saturation), float(i.fk_not_converged)]
+    limit = math.inf if i.contact_force_limit is None else i.contact_force_limit
+    return [limit, float(i.leg_stroke), float(i.leg_velocity), float(i.sensor_saturation), float(i.fk_not_converged)]
 
 
 def initial_probe_in_drogue(scenario: NumericalScenario) -> RigidTransform:
@@ -237,7 +239,7 @@ def validate_rig(s: HilScenario) -> None:
         raise ScenarioError(path, message) from None
     if not (math.isfinite(r.contact_gate_N) and r.contact_gate_N >= 0):
         raise ScenarioError("rig.contact_gate_N", f"must be a non-negative force, got {r.contact_gate_N} N")
-    if not r.interlocks.contact_force_limit > 0:
+    if r.interlocks.contact_force_limit is not None and not r.interlocks.contact_force_limit > 0:
         raise ScenarioError("rig.interlocks.contact_force_limit", f"must be positive, got {r.interlocks.contact_force_limit} N")
     for name in ("docking_time_rel", "peak_force_rel", "tip_rms_m"):
         v = getattr(r.tolerances, name)

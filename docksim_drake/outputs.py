@@ -61,7 +61,10 @@ def csv_columns(arrays: dict) -> tuple[list[str], np.ndarray]:
             cols.append(value[:, None].astype(float))
         else:
             width = value.shape[1]
-            suffixes = _SUFFIXES.get(width, tuple(str(i) for i in range(width)))
+            if key.endswith("wrench_S") and width == 6:  # Force then torque, as timeseries.npz stores them.
+                suffixes = ("fx", "fy", "fz", "tx", "ty", "tz")
+            else:
+                suffixes = _SUFFIXES.get(width, tuple(str(i) for i in range(width)))
             names.extend(f"{key}_{s}" for s in suffixes)
             cols.append(value.astype(float))
     return names, np.concatenate(cols, axis=1) if cols else np.zeros((n, 0))

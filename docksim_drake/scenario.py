@@ -497,7 +497,7 @@ def with_overrides(scenario: NumericalScenario, overrides: typing.Iterable[tuple
     for path, value in overrides:
         _set_path(scenario, path, value)
         try:  # Round trip through the typed loader: checks and converts the value's type.
-            scenario = yaml_load_typed(schema=type(scenario), data=yaml_dump_typed(scenario))
+            scenario = yaml_load_typed(schema=type(scenario), data=yaml_dump_typed(scenario), defaults=copy.deepcopy(scenario))
         except (RuntimeError, ValueError, TypeError) as e:
             raise ScenarioError(path, f"bad value {value!r}: {str(e).splitlines()[0]}") from None
     validate(scenario)

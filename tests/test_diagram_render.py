@@ -30,6 +30,12 @@ def test_checked_in_render_matches_the_builder(name):
              "wrench_split", "applied_wrenches", "docking_monitor", "state_logger"),
         ),
         (
+            "hil",
+            ("plant", "platform_command", "command_latency", "stewart_platform", "sensor_frame", "docking_contact",
+             "force_torque_table", "measurement_latency", "contact_gate", "measured_wrench_applier", "rig_interlock",
+             "docking_monitor"),
+        ),
+        (
             "docking_scene",
             ("plant", "scene_graph", "contact_visualizer", "relative_view_publisher", "meshcat_world_view",
              "meshcat_relative_view"),
