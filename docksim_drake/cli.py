@@ -235,7 +235,7 @@ def cmd_hil(args) -> int:
     if hil.status == "interrupted":
         return 130
     if hil.status == "interlock":
-        return 3
+        return 4
     return 1 if hil.status == "diverged" else 0
 
 

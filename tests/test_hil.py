@@ -165,7 +165,7 @@ def test_docksim_hil_reports_an_interlock_trip(tmp_path, capsys):
     # Head on, 5 mm above the base and on past docking, with a 200 N force limit.
     code = main(["hil", "--scenario", "DefaultHeadOn", "--out", str(out), "--set", "rig.interlocks.contact_force_limit=200",
                  "initial.axial_gap=-0.195", "stop_on_docking=false", "--no-progress", "--no-report", "--no-recording"])  # fmt: skip
-    assert code == 3
+    assert code == 4
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interlock"
     trip = summary["hil"]["interlock"]
