@@ -19,7 +19,7 @@ Stiffness and dissipation are calibrated on the head-on impact (the tip straight
 the drogue base at the thesis closing speed, reduced mass of the two spacecraft): the
 hydroelastic modulus or point stiffness is iterated until the peak contact force of a
 head-on run of *that* variant (same plant, same time step, same solver) equals the
-Hertz peak force K_c δ_max^1.5 with δ_max = (5 m v0² / (4 K_c))^(2/5) (SPEC §13, the
+Hertz peak force K_c δ_max^1.5 with δ_max = (5 m v0² / (4 K_c))^(2/5) (docs/physics.md §7, the
 law docksim uses).  Hunt-Crossley dissipation d = damping_ratio · δ_max^(γ − n) is the
 thesis damping law β δ^γ δ̇ (β = damping_ratio · K_c) written as K_c δ^n · d · δ̇ at
 the head-on δ_max.  Friction is Drake's Coulomb/Stribeck with the thesis μ_s, μ_d.
@@ -118,7 +118,7 @@ QUICK_VARIANTS = ("hydro_sap_1e-3", "point_sap_1e-3", "point_hull")
 
 
 # ---------------------------------------------------------------------------
-# Drogue geometry for Drake: the same profile (SPEC §3) as a wall of thickness h.
+# Drogue geometry for Drake: the same profile (docs/physics.md §3.1) as a wall of thickness h.
 
 
 def wall_rows(profile: DrogueProfile, thickness: float, spacing: float) -> list[tuple[tuple[float, float], tuple[float, float]]]:
@@ -268,7 +268,7 @@ def drogue_hull_points(profile: DrogueProfile, thickness: float = WALL_THICKNESS
 
 
 # ---------------------------------------------------------------------------
-# Hertz head-on reference (SPEC §13) and the calibrated parameters.
+# Hertz head-on reference (docs/physics.md §7) and the calibrated parameters.
 
 
 def reduced_mass(scenario: NumericalScenario) -> float:
@@ -278,7 +278,7 @@ def reduced_mass(scenario: NumericalScenario) -> float:
 
 def hertz_head_on(scenario: NumericalScenario, speed: float) -> dict:
     """Peak penetration, peak force and duration of a Hertz impact of the reduced mass
-    at `speed` (SPEC §13), and the Hunt-Crossley dissipation equivalent to the
+    at `speed` (docs/physics.md §7), and the Hunt-Crossley dissipation equivalent to the
     thesis damping law at that peak."""
     K = contact_stiffness(scenario)
     n = scenario.contact.exponent

@@ -40,7 +40,7 @@ def variant(bench, name):
 
 
 def hertz_peak(scenario) -> float:
-    """SPEC §13: F_max = K_c δ_max^1.5, δ_max = (5 m v0² / (4 K_c))^(2/5), m the
+    """docs/physics.md §7: F_max = K_c δ_max^1.5, δ_max = (5 m v0² / (4 K_c))^(2/5), m the
     reduced mass of the two spacecraft, v0 the thesis closing speed."""
     m = scenario.chaser.mass * scenario.target.mass / (scenario.chaser.mass + scenario.target.mass)
     v0 = math.hypot(*scenario.initial.chaser.v_B)
