@@ -183,7 +183,7 @@ def cmd_hil(args) -> int:
         write_hil_run,
     )
     from docksim_drake.hil_scenario import HilScenario, numerical_part, stewart_geometry
-    from docksim_drake.numerical_run import result_table, write_run
+    from docksim_drake.numerical_run import result_table
     from docksim_drake.progress import SimProgress
     from docksim_drake.runner import simulate
     from docksim_drake.stewart import check_path

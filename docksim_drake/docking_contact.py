@@ -26,7 +26,7 @@ from pydrake.systems.primitives import Demultiplexer
 
 from docksim_drake.contact_law import ContactCoefficients, ContactLaws
 from docksim_drake.geometry import DrogueProfile
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY, DETECTOR_PARAMETERS
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
 from docksim_drake.systems.cone_collision_detector import ConeCollisionDetector
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, HuntCrossleyContact
 from docksim_drake.vectors import WRENCH_SIZE, pose_vector

@@ -18,7 +18,6 @@ each centre of mass.  What the simulation receives instead is the measured wrenc
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 from typing import Optional, Sequence
 
@@ -42,7 +41,6 @@ from docksim_drake.numerical_run import (
     finish_run,
     rotation_matrices,
     summarize,
-    timeseries,
     total_kinetic_energy,
 )
 from docksim_drake.outputs import write_csv, write_json, write_npz, write_text

@@ -19,7 +19,6 @@ import math
 import time
 from typing import Callable, Optional, Sequence
 
-import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 

@@ -23,7 +23,6 @@ time of `--repeat` runs.
 import argparse
 import statistics
 import sys
-import time
 
 from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.framework import CacheIndex

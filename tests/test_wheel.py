@@ -3,7 +3,6 @@ virtual environment, `docksim numerical` and `docksim verify --quick` run from a
 working directory outside the repository (docs/architecture.md, "Data in the package")."""
 
 import json
-import os
 import subprocess
 import sys
 import venv
