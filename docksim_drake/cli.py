@@ -285,7 +285,47 @@ def cmd_verify(args) -> int:
     return 0 if report["passed"] else 1
 
 
+def cmd_sweep(args) -> int:
+    from docksim_drake.sweep import SweepError, load_sweep_spec, run_sweep
+    from docksim_drake.sweep_report import make_sweep_report, report_table
+
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers: must be at least 1, got {args.workers}")
+    spec, _, base_text = load_sweep_spec(args.spec, model=args.model)
+    out = args.out or (args.db.parent if args.db else _default_out(spec.name))
+    _check_out_dir(out)
+    db = args.db or out / "sweep.sqlite"
+    if db.exists() and not db.is_file():
+        raise UsageError(f"--db: {db} exists and is not a file")
+    print(f"docksim sweep: {spec.name} ({spec.model} model, base {spec.base_name}), database {db}", file=sys.stderr)
+    try:
+        result = run_sweep(spec, db, base_text=base_text, workers=args.workers, scheduler=args.dask_scheduler,
+                           progress=not args.no_progress, log=lambda line: print(line, file=sys.stderr))
+    except SweepError as e:
+        raise UsageError(str(e)) from None
+    print(f"{spec.name}: {result.status}: {result.cases_run} cases run now ({result.failures} failed or invalid) in "
+          f"{result.wall_time_s:.1f} s, {result.cases_per_min:.1f} cases/min on {result.executor}; {result.cases_total} in the database")
+    if result.status == "interrupted":
+        print(f"docksim sweep: interrupted; the finished cases are in {db}; run again with --db {db} to finish", file=sys.stderr)
+        return 130
+    if result.status == "failed":
+        print(f"docksim sweep: {result.message}", file=sys.stderr)
+        return 1
+    report = make_sweep_report(db, out)
+    print(report_table(report.summary))
+    print(f"results in {out}/ ({db.name}, report.html, sweep_summary.json, plots/"
+          + (", worst_docked_case.yaml)" if report.worst_case_file else ")"))
+    return 0
+
+
 def cmd_report(args) -> int:
+    if args.run_dir.is_file():  # A sweep database (docksim sweep), not a run folder.
+        from docksim_drake.sweep_report import make_sweep_report, report_table
+
+        report = make_sweep_report(args.run_dir)
+        print(report_table(report.summary))
+        print(f"report in {report.html} (plots/, sweep_summary.json; {report.wall_time_s:.1f} s)")
+        return 0
     from docksim_drake.report import ReportError, make_report, requirements_table, verdict_line
 
     try:
@@ -374,7 +414,8 @@ def build_parser() -> argparse.ArgumentParser:
         "(a folder written by docksim numerical), and check the hardware requirements the run puts on "
         "the HIL rig against a rig specification.",
     )
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder (summary.json, timeseries.npz, scenario.yaml)")
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR|DB",
+                   help="run folder (summary.json, timeseries.npz, scenario.yaml), or a sweep database (docksim sweep)")
     p.add_argument(
         "--rig",
         type=Path,
@@ -404,6 +445,22 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"positioning accuracy needed, as a fraction in (0, 1] of the peak penetration (default: {DEFAULT_ACCURACY_FRACTION:g})",
     )
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser(
+        "sweep",
+        help="run a grid or Monte Carlo sweep of a scenario into an SQLite file (resumable)",
+        description="Run the cases of a sweep spec (diagrams/sweeps/*.yaml) in local worker processes or on a "
+        "dask.distributed cluster; every finished case is a row of the SQLite database, a rerun with the same "
+        "--db runs only the missing cases; then write report.html into --out.",
+    )
+    p.add_argument("spec", type=Path, metavar="SPEC.yaml", help="sweep spec, e.g. diagrams/sweeps/capture_envelope.yaml")
+    p.add_argument("--workers", type=int, help="local worker processes (default: the core count; 1 runs in this process)")
+    p.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on this dask.distributed scheduler, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--db", type=Path, metavar="FILE", help="SQLite database (default: OUT/sweep.sqlite); an existing one is resumed")
+    p.add_argument("--out", type=Path, help="results folder (default: the database's folder, else runs/<spec>-<UTC timestamp>/)")
+    p.add_argument("--model", help="model to run (default: the spec's model, else numerical)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder written by docksim numerical")
