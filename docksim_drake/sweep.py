@@ -186,11 +186,11 @@ def run_task(task: Task) -> dict:
         row["built"] = int(built)
         try:
             runner.reset(scenario, task.case_id)
-            run = runner.run()
+            run = runner.run(())
         except BaseException:
             _drop_runner(task.model, scenario)
             raise
-        if run.status == "interrupted":
+        if getattr(run, "status", "") == "interrupted":
             raise KeyboardInterrupt
         summary = resolve(task.model.summarize)(run)
         row.update(resolve(task.model.row)(run, summary))
@@ -208,6 +208,14 @@ def run_task(task: Task) -> dict:
 
 # ---------------------------------------------------------------------------
 # Executors: in process, local processes, a dask cluster.
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # Not on Linux.
+        return os.cpu_count() or 1
 
 
 def _ignore_sigint() -> None:
@@ -448,10 +456,10 @@ def run_sweep(
         if executor is None:
             if scheduler:
                 executor = DaskExecutor(scheduler)
-            elif (workers or os.cpu_count() or 1) == 1:
+            elif (workers or default_workers()) == 1:
                 executor = SerialExecutor()
             else:
-                executor = LocalExecutor(min(workers or os.cpu_count() or 1, max(len(todo), 1)))
+                executor = LocalExecutor(min(workers or default_workers(), max(len(todo), 1)))
             log(f"docksim sweep: {spec.name}: running on {executor.description}")
         bar.add(len(todo))
         columns_of = {}

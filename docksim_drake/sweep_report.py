@@ -156,7 +156,8 @@ def fig_envelope(spec: SweepSpec, rows: list[dict], x: str, y: typing.Optional[s
     ax.set_title(f"Capture envelope ({len(docked)} docked of {len(ok)})")
     legend = ax.legend(loc="best", fontsize=8)
     for handle in legend.legend_handles:
-        if hasattr(handle, "set_facecolor") and handle.get_label() != "capture boundary":
+        if hasattr(handle, "set_array") and handle.get_label() != "capture boundary":
+            handle.set_array(None)  # Neutral markers in the legend: the colour is the force.
             handle.set_facecolor("0.85")
     cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, pad=0.02)
     cb.set_label("peak |F| on the chaser [kN]")
@@ -422,7 +423,8 @@ def _render(summary, spec, rows, figures, worst_file, css, esc) -> str:
     else:
         parts.append("<table>")
         for p, v in w["params"].items():
-            parts.append(f"<tr><th><code>{esc(p)}</code></th><td class='num'>{esc(v)}</td></tr>")
+            shown = f"{v:.6g}" if isinstance(v, float) else v  # Exact values: worst_docked_case.yaml.
+            parts.append(f"<tr><th><code>{esc(p)}</code></th><td class='num'>{esc(shown)}</td></tr>")
         parts.append(f"<tr><th>docking time</th><td class='num'>{_fmt(w['docking_time_s'])} s</td></tr>")
         parts.append(f"<tr><th>impacts</th><td class='num'>{w['impacts']}</td></tr>")
         parts.append(f"<tr><th>max penetration</th><td class='num'>{_fmt(w['max_penetration_m'] * 1e3)} mm</td></tr>")

@@ -1,0 +1,48 @@
+"""Benchmark of `docksim sweep` (not a test): cases per minute of one spec with 1 and
+with N worker processes, the speed-up, and a check that the runs gave the same rows.
+
+    python scripts/bench_sweep.py [SPEC.yaml] [--workers 1 2]
+
+Default spec: diagrams/sweeps/monte_carlo.yaml (300 cases).  Each run starts from an
+empty database in a temporary folder; the wall time includes starting the workers.
+"""
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+from docksim_drake.resources import data_path
+from docksim_drake.sweep import load_sweep_spec, run_sweep
+from docksim_drake.sweep_store import SweepStore
+
+# Columns that say where and how fast a case ran, not what it gave.
+RUN_COLUMNS = {"wall_time_s", "sim_wall_time_s", "built", "worker", "finished_utc", "sweep_run"}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("spec", nargs="?", type=Path, default=data_path("diagrams", "sweeps/monte_carlo.yaml"))
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    args = p.parse_args(argv)
+    spec, _, text = load_sweep_spec(args.spec)
+    rates, rows = {}, {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in args.workers:
+            db = Path(tmp) / f"w{n}.sqlite"
+            result = run_sweep(spec, db, base_text=text, workers=n, progress=False)
+            rates[n] = result.cases_per_min
+            store = SweepStore(db)
+            rows[n] = {r["case_id"]: {k: v for k, v in r.items() if k not in RUN_COLUMNS} for r in store.rows()}
+            walls = sorted(r["wall_time_s"] for r in store.rows())
+            store.close()
+            print(f"{spec.name}: {n} worker(s): {result.cases_run} cases in {result.wall_time_s:.1f} s = "
+                  f"{result.cases_per_min:.1f} cases/min ({result.executor}; median case {walls[len(walls) // 2]:.3f} s)")
+    base = args.workers[0]
+    for n in args.workers[1:]:
+        print(f"speed-up {n} vs {base} worker(s): {rates[n] / rates[base]:.2f}×; same rows: {rows[n] == rows[base]}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
