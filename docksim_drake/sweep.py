@@ -458,8 +458,9 @@ def run_sweep(
                 executor = DaskExecutor(scheduler)
             elif (workers or default_workers()) == 1:
                 executor = SerialExecutor()
-            else:
-                executor = LocalExecutor(min(workers or default_workers(), max(len(todo), 1)))
+            else:  # No more workers than cases, unless refinement rounds will bring more.
+                n = workers or default_workers()
+                executor = LocalExecutor(n if spec.refine else min(n, len(todo)))
             log(f"docksim sweep: {spec.name}: running on {executor.description}")
         bar.add(len(todo))
         columns_of = {}

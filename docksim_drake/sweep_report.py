@@ -200,8 +200,9 @@ def fig_heatmap(spec: SweepSpec, values: dict, title: str, unit: str, diverging:
             if np.isfinite(Z[j, i]):
                 ax.text(i, j, f"{Z[j, i]:.3g}", ha="center", va="center", fontsize=7, color="k",
                         bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.6))
-    ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
-    ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+    label = lambda v: f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
+    ax.set_xticks(range(len(xs)), [label(v) for v in xs])
+    ax.set_yticks(range(len(ys)), [label(v) for v in ys])
     ax.set_xlabel(xp)
     ax.set_ylabel(yp)
     ax.grid(False)
