@@ -152,8 +152,11 @@ def hil_row(run, summary: dict) -> dict:
     block the rig's restitution per impact and the energy its loop injected."""
     out = summary_columns(summary)
     hil = summary["hil"]
-    out["restitution"] = json.dumps([float(e) for e in hil["restitution"]])
-    out["loop_energy_J"] = hil["loop_energy_J"]
+    e = hil["restitution"]
+    e = e["hil"] if isinstance(e, dict) else e  # hil_run.summarize_hil: {"hil": [...], "reference": [...]}.
+    out["restitution"] = json.dumps([None if v is None else float(v) for v in e])
+    energy = hil["loop_energy_J"]
+    out["loop_energy_J"] = energy["final"] if isinstance(energy, dict) else energy  # {"final", "max"} there.
     out["message"] = getattr(run, "message", "")
     return out
 
@@ -189,7 +192,7 @@ register_model(
     )
 )
 # The HIL rig registers here, e.g.
-#   register_model(SweepModel(name="hil", runner="docksim_drake.hil_runner:HilSim",
-#       load="docksim_drake.hil_scenario:load_hil_scenario", summarize="docksim_drake.hil_run:summarize",
+#   register_model(SweepModel(name="hil", runner="docksim_drake.hil_run:HilSim",
+#       load="<its loader (filename, name, overrides)>", summarize="docksim_drake.hil_run:summarize_hil",
 #       row="docksim_drake.sweep_models:hil_row", scenario_file=("diagrams", "hil.yaml"),
 #       command="hil", reference="numerical"))

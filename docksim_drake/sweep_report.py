@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from docksim_drake.html_report import esc, new_figure, num, page, plot_style, png
 from docksim_drake.outputs import write_atomic, write_json, write_text
 from docksim_drake.scenario import ScenarioError, dump_scenario
 from docksim_drake.sweep_models import BODY_AXES, get_model, model_names, resolve
@@ -36,6 +37,10 @@ from docksim_drake.sweep_store import StoreError, SweepStore
 FAILED = ("error", "invalid")
 Z95 = 1.959963984540054  # Two-sided 95 % standard normal quantile.
 WORST_CASE_NAME = "WorstDockedCase"
+_CSS = """
+figure { margin: 1.4em 0; } figure img { border: 1px solid #e5e8eb; }
+figcaption { font-size: 0.92em; color: #424a53; margin-top: 0.3em; }
+"""
 
 
 @dataclasses.dataclass
@@ -107,15 +112,11 @@ def boundary_segments(spec: SweepSpec, docked: typing.Callable[[str], typing.Opt
 
 
 def _figure(width=6.4, height=4.6):
-    from docksim_drake.report import _new_figure
-
-    fig, axes = _new_figure(width, height, margins=(0.95, 1.1, 0.6, 0.4))
+    fig, axes = new_figure(width, height, margins=(0.95, 1.1, 0.6, 0.4))
     return fig, axes[0]
 
 
 def _png(fig) -> bytes:
-    from docksim_drake.report import _png as png
-
     return png(fig)
 
 
@@ -217,7 +218,7 @@ def fig_heatmap(spec: SweepSpec, values: dict, title: str, unit: str, diverging:
 
 def _first(text: typing.Optional[str]) -> typing.Optional[float]:
     values = json.loads(text) if text else []
-    return float(values[0]) if values else None
+    return float(values[0]) if values and values[0] is not None else None
 
 
 def fidelity_rows(rows: list[dict], references: dict) -> list[dict]:
@@ -263,9 +264,7 @@ def _worst_case_text(model_name: str, base_name: str, base_text: str, params: di
 
 
 def _fmt(v, digits=4) -> str:
-    from docksim_drake.report import _num
-
-    return _num(v, digits)
+    return num(v, digits)
 
 
 def summarize_sweep(db: typing.Union[str, Path]) -> tuple[dict, SweepSpec, list[dict], list[dict], dict]:
@@ -329,8 +328,6 @@ def make_sweep_report(db: typing.Union[str, Path], out_dir: typing.Union[str, Pa
     """Writes report.html, plots/*.png, sweep_summary.json and worst_docked_case.yaml
     into `out_dir` (default: the database's folder).  Raises ScenarioError for a file
     that is not a sweep database."""
-    from docksim_drake.report import _CSS, _esc
-
     t0 = time.perf_counter()
     db = Path(db)
     summary, spec, rows, refs, first = summarize_sweep(db)
@@ -338,6 +335,30 @@ def make_sweep_report(db: typing.Union[str, Path], out_dir: typing.Union[str, Pa
     (out / "plots").mkdir(parents=True, exist_ok=True)
     flags = {r["case_id"]: bool(r["docked"]) if r["status"] not in FAILED else None for r in rows}
     segments = boundary_segments(spec, flags.get) if spec.grid else []
+    with plot_style():
+        figures = _figures(spec, rows, refs, segments)
+    fidelity = fidelity_rows(rows, {r["case_id"]: r for r in refs}) if refs else []
+    summary["fidelity"] = fidelity
+    worst_file = None
+    if summary["worst_docked"] is not None and spec.model in model_names():
+        try:
+            text = _worst_case_text(spec.model, spec.base_name, first["base_scenario"], summary["worst_docked"]["params"])
+            worst_file = out / "worst_docked_case.yaml"
+            write_text(worst_file, text)
+        except ScenarioError as e:
+            summary["worst_docked"]["scenario_error"] = str(e)
+    plots = []
+    for name, data, _ in figures:
+        path = out / "plots" / f"{name}.png"
+        write_atomic(path, data)
+        plots.append(path)
+    write_json(out / "sweep_summary.json", summary)
+    html_path = out / "report.html"
+    write_text(html_path, _render(summary, spec, rows, figures, worst_file))
+    return SweepReport(html_path, out / "sweep_summary.json", plots, worst_file, summary, time.perf_counter() - t0)
+
+
+def _figures(spec: SweepSpec, rows: list[dict], refs: list[dict], segments: list) -> list[tuple[str, bytes, str]]:
     figures: list[tuple[str, bytes, str]] = []
     for i, (x, y) in enumerate(spec.envelope_axes):
         on_grid = y is not None and {x, y} == {p for p, _ in spec.grid} and len(spec.grid) == 2
@@ -350,45 +371,24 @@ def make_sweep_report(db: typing.Union[str, Path], out_dir: typing.Union[str, Pa
         figures.append((f"envelope_{i + 1}", fig_envelope(spec, rows, x, y, segments if on_grid else []), caption))
     if any(r["status"] not in FAILED for r in rows):
         figures.append(("peak_forces", fig_peak_forces(rows), "Distribution of the peak contact force per body axis (body axes; axial = |x|, shear = √(y²+z²))."))
-    fidelity = []
-    if refs:
+    if refs and len(spec.grid) >= 2 and not spec.distributions:
         fidelity = fidelity_rows(rows, {r["case_id"]: r for r in refs})
-        if len(spec.grid) >= 2 and not spec.distributions:
-            for key, title, unit, div in (
-                ("docking_time_error_ms", "Docking-time error against the reference", "ms", True),
-                ("peak_force_error_pct", "Peak-force error (|F| on the chaser)", "%", True),
-                ("restitution_ratio", "Restitution ratio e/e_ref, first impact", "-", False),
-                ("loop_energy_J", "Energy injected by the loop", "J", True),
-            ):
-                values = {tuple(json.loads(f["lattice"])[1][:2]): f[key] for f in fidelity if f["lattice"]}
-                figures.append((f"fidelity_{key}", fig_heatmap(spec, values, title, unit, div), f"{title} [{unit}] over the grid."))
-    summary["fidelity"] = fidelity
-    worst_file = None
-    if summary["worst_docked"] is not None and spec.model in model_names():
-        try:
-            text = _worst_case_text(spec.model, spec.base_name, first["base_scenario"], summary["worst_docked"]["params"])
-            worst_file = out / "worst_docked_case.yaml"
-            write_text(worst_file, text)
-        except ScenarioError as e:
-            summary["worst_docked"]["scenario_error"] = str(e)
-    plots = []
-    for name, png, _ in figures:
-        path = out / "plots" / f"{name}.png"
-        write_atomic(path, png)
-        plots.append(path)
-    write_json(out / "sweep_summary.json", summary)
-    html_path = out / "report.html"
-    write_text(html_path, _render(summary, spec, rows, figures, worst_file, _CSS, _esc))
-    return SweepReport(html_path, out / "sweep_summary.json", plots, worst_file, summary, time.perf_counter() - t0)
+        for key, title, unit, div in (
+            ("docking_time_error_ms", "Docking-time error against the reference", "ms", True),
+            ("peak_force_error_pct", "Peak-force error (|F| on the chaser)", "%", True),
+            ("restitution_ratio", "Restitution ratio e/e_ref, first impact", "-", False),
+            ("loop_energy_J", "Energy injected by the loop", "J", True),
+        ):
+            values = {tuple(json.loads(f["lattice"])[1][:2]): f[key] for f in fidelity if f["lattice"]}
+            figures.append((f"fidelity_{key}", fig_heatmap(spec, values, title, unit, div), f"{title} [{unit}] over the grid."))
+    return figures
 
 
-def _render(summary, spec, rows, figures, worst_file, css, esc) -> str:
+def _render(summary, spec, rows, figures, worst_file) -> str:
     cap = summary["capture"]
     lo, hi = cap["wilson95"]
     model = get_model(spec.model) if spec.model in model_names() else None
     parts = [
-        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
-        f"<title>docksim sweep — {esc(spec.name)}</title>", f"<style>{css}</style></head><body>",
         f"<h1>Sweep: {esc(spec.name)}</h1>",
         f"<p class='meta'>Database <code>{esc(summary['db'])}</code> · model <b>{esc(spec.model)}</b> · base scenario "
         f"<b>{esc(spec.base_name)}</b> · swept: {esc(', '.join(spec.paths))}</p>",
@@ -465,8 +465,8 @@ def _render(summary, spec, rows, figures, worst_file, css, esc) -> str:
     parts.append(f"<h2>{n + 1}. Runs of this sweep</h2><table><tr><th>started</th><th>ended</th><th>status</th><th>cases run</th><th>failed</th><th>executor</th><th>code</th></tr>")
     for s in summary["runs"]:
         parts.append("<tr>" + "".join(f"<td>{esc(s[k])}</td>" for k in ("started_utc", "ended_utc", "status", "cases_run", "failures", "executor", "code_version")) + "</tr>")
-    parts.append("</table></body></html>")
-    return "\n".join(parts) + "\n"
+    parts.append("</table>")
+    return page(f"docksim sweep — {spec.name}", parts, _CSS)
 
 
 def report_table(summary: dict) -> str:
