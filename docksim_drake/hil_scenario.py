@@ -132,6 +132,13 @@ class HilScenario(NumericalScenario):
         validate_rig(self)
 
 
+def load_hil_scenario(filename=None, name: str = DEFAULT_HIL_SCENARIO, overrides=()) -> "HilScenario":
+    """`scenario.load_scenario` with the HIL schema (default file diagrams/hil.yaml)."""
+    from docksim_drake.scenario import load_scenario
+
+    return load_scenario(filename or DEFAULT_HIL_FILE, name, overrides, schema=HilScenario)
+
+
 # ---------------------------------------------------------------------------
 # Derived quantities.
 

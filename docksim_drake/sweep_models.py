@@ -191,8 +191,15 @@ register_model(
         command="numerical",
     )
 )
-# The HIL rig registers here, e.g.
-#   register_model(SweepModel(name="hil", runner="docksim_drake.hil_run:HilSim",
-#       load="<its loader (filename, name, overrides)>", summarize="docksim_drake.hil_run:summarize_hil",
-#       row="docksim_drake.sweep_models:hil_row", scenario_file=("diagrams", "hil.yaml"),
-#       command="hil", reference="numerical"))
+register_model(
+    SweepModel(
+        name="hil",
+        runner="docksim_drake.hil_run:HilSim",
+        load="docksim_drake.hil_scenario:load_hil_scenario",
+        summarize="docksim_drake.hil_run:summarize_hil",
+        row="docksim_drake.sweep_models:hil_row",
+        scenario_file=("diagrams", "hil.yaml"),
+        command="hil",
+        reference="numerical",
+    )
+)
