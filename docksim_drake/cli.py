@@ -2,7 +2,7 @@
 
 Every bad input or unusable output location ends in one line on stderr naming the
 field or option, exit code 2, and nothing written.  A run that diverges keeps what it
-simulated (exit code 1).  SIGINT and SIGTERM are handled alike at every phase
+simulated (exit code 1); so does a HIL run stopped by an interlock (exit code 4).  SIGINT and SIGTERM are handled alike at every phase
 (docksim_drake.signals): the first one stops the simulation, the outputs are written
 with further signals deferred, and the exit code is 130 (143 for SIGTERM).  Anything
 unexpected is one line too, exit code 3, with `--debug` for the traceback.
@@ -22,9 +22,11 @@ from pathlib import Path
 from docksim_drake import signals
 from docksim_drake.errors import UserError
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERLOCK = 0, 1, 2, 3, 4
 NUMERICAL_PRODUCTS = ("summary.json", "scenario.yaml", "timeseries.npz", "timeseries.csv", "recording.html", "preview.png",
                       "report.html", "requirements.json", "plots")
+HIL_PRODUCTS = ("summary.json", "comparison.json", "scenario.yaml", "timeseries.npz", "timeseries.csv", "recording.html",
+                "preview.png", "report.html", "requirements.json", "plots")
 VERIFY_PRODUCTS = ("verification.json", "verification.html", "plots")
 
 
@@ -143,7 +145,7 @@ def write_outputs(out: Path, write, *args):
 
 def run_exit_code(status: str) -> int:
     """The exit code of a run that ended with `status` (a signal overrides it)."""
-    code = {"interrupted": 130, "diverged": EXIT_FAILED}.get(status, EXIT_OK)
+    code = {"interrupted": 130, "diverged": EXIT_FAILED, "interlock": EXIT_INTERLOCK}.get(status, EXIT_OK)
     return signals.exit_code(code)
 
 
@@ -306,6 +308,111 @@ def cmd_bench(args) -> int:
     return signals.exit_code(EXIT_OK)
 
 
+def cmd_hil(args) -> int:
+    from docksim_drake.hil_run import (
+        HilSim,
+        reference_from_folder,
+        reference_from_run,
+        reference_platform_path,
+        write_hil_run,
+    )
+    from docksim_drake.hil_scenario import HilScenario, numerical_part, stewart_geometry
+    from docksim_drake.numerical_run import result_table
+    from docksim_drake.progress import SimProgress
+    from docksim_drake.runner import simulate
+    from docksim_drake.scenario import ScenarioError
+    from docksim_drake.stewart import check_path
+
+    out = out_folder(args, args.scenario)
+    scenario = load_from_args(args, schema=HilScenario)
+    if args.reference is not None:
+        try:
+            reference = reference_from_folder(args.reference)
+        except ValueError as e:
+            raise UsageError(f"--reference: {e}") from None
+    with claim_run_folder(out, scenario, HIL_PRODUCTS, args.force):
+        try:
+            _stderr(f"docksim hil: {args.scenario} from {args.scenario_file}")
+            if args.reference is not None:
+                _stderr(f"docksim hil: the numerical reference from {args.reference}")
+            else:
+                reference_run = simulate(numerical_part(scenario), args.scenario)
+                if reference_run.status == "interrupted":
+                    raise KeyboardInterrupt
+                reference = reference_from_run(reference_run)
+                _stderr(f"docksim hil: numerical reference {reference.summary['status']} in {reference_run.wall_time_s:.2f} s")
+            # The path the rig will be commanded along, checked against the hexapod's workspace first.
+            path, times = reference_platform_path(scenario, reference.samples)
+            check = check_path(stewart_geometry(scenario), path, scenario.rig.hexapod.stroke, times=times)
+            if not check.ok:
+                raise ScenarioError("rig.hexapod.stroke", f"the reference path leaves the hexapod's workspace: {check.message}")
+            sim = HilSim(scenario)
+            sim.reset(scenario, args.scenario)
+            with SimProgress(scenario.duration, label="HIL", enabled=not args.no_progress) as progress:
+                with signals.deferred():  # Only the loop itself is interruptible (runner.advance).
+                    hil = sim.run([progress])
+                    progress.close(hil.run.t_step[-1] if len(hil.run.t_step) else None)
+        except KeyboardInterrupt:
+            _stderr(f"docksim hil: interrupted ({signals.received_name() or 'KeyboardInterrupt'}) before the HIL run; nothing written")
+            return signals.exit_code(130)
+        summary, comparison = write_outputs(out, write_hil_run, hil, reference, out)
+        try:
+            if signals.received() is None and not args.no_recording:
+                meshcat = _start_meshcat(False)
+                if meshcat is not None:
+                    from docksim_drake.visualization import write_run_visualization
+
+                    _stderr(write_run_visualization(meshcat, hil.run, summary, out, preview=not args.no_preview))
+            if signals.received() is None and not args.no_report:
+                from docksim_drake.report import make_report, verdict_line
+
+                try:
+                    report = make_report(out)
+                    _stderr(f"report in {report.html} ({report.wall_time_s:.1f} s); " + verdict_line(report.requirements))
+                except (UserError, ValueError) as e:
+                    _stderr(f"docksim hil: no report: {e}")
+        except KeyboardInterrupt:
+            _stderr("docksim hil: interrupted: recording.html, preview.png and the report skipped")
+    with signals.deferred():
+        present = set(os.listdir(out))
+        written = [name + ("/" if name == "plots" else "") for name in HIL_PRODUCTS if name in present]
+        if signals.received() is not None:
+            _stderr(f"docksim hil: {signals.received_name()}: stopped; the run is saved in {out}/ ({', '.join(written)})")
+        _stdout(f"{args.scenario}: {hil.status}" + (f" ({hil.run.message})" if hil.run.message else ""))
+        _stdout(result_table(summary))
+        _stdout(hil_table(summary, comparison))
+        _stdout(f"results in {out}/ ({', '.join(written)})")
+    return run_exit_code(hil.status)
+
+
+def hil_table(summary: dict, comparison: dict) -> str:
+    """The HIL block of the result table, and the comparison's verdict."""
+    h, d = summary["hil"], comparison["deltas"]
+
+    def rel(delta):
+        return "—" if delta["relative"] is None else f"{delta['relative'] * 100:+.2f} %"
+
+    def restitution(values):
+        return ", ".join("—" if v is None else f"{v:.3f}" for v in values) or "—"
+
+    rows = [
+        ("rig", f"{h['rig']} at {h['rate_hz']:g} Hz"),
+        ("interlock", "—" if h["interlock"] is None else f"{h['interlock']['reason']} at {h['interlock']['time_s']:.4f} s "
+                                                           f"({h['interlock']['value']:.6g}, limit {h['interlock']['limit']:.6g})"),
+        ("tracking error rms / max", f"{h['tracking_error_m']['rms'] * 1e3:.4f} mm / {h['tracking_error_m']['max'] * 1e3:.4f} mm"),
+        ("FK iterations max / mean", f"{h['fk_iterations']['max']} / {h['fk_iterations']['mean']:.2f}"),
+        ("restitution HIL", restitution(h["restitution"]["hil"])),
+        ("restitution reference", restitution(h["restitution"]["reference"])),
+        ("loop energy final / max", f"{h['loop_energy_J']['final']:.4g} J / {h['loop_energy_J']['max']:.4g} J"),
+        ("vs reference: docking time", rel(d["docking_time_s"])),
+        ("vs reference: chaser axial / shear", f"{rel(d['peak_force_N']['chaser']['axial'])} / {rel(d['peak_force_N']['chaser']['shear'])}"),
+        ("vs reference: tip rms / max", f"{d['probe_tip_in_drogue_m']['rms'] * 1e3:.4f} mm / {d['probe_tip_in_drogue_m']['max'] * 1e3:.4f} mm"),
+        ("comparison", "PASSED" if comparison["passed"] else "FAILED: " + ", ".join(k for k, v in comparison["checks"].items() if not v)),
+    ]
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
+
+
 def cmd_verify(args) -> int:
     from docksim_drake.run_folder import RunFolder
     from docksim_drake.verification import run_verification, summary_table
@@ -325,22 +432,78 @@ def cmd_verify(args) -> int:
     return signals.exit_code(EXIT_OK if report["passed"] else EXIT_FAILED)
 
 
+def cmd_sweep(args) -> int:
+    from docksim_drake.run_folder import RunFolder, check_file, default_run_folder
+    from docksim_drake.sweep import SweepError, load_sweep_spec, run_sweep
+    from docksim_drake.sweep_report import make_sweep_report, report_table
+
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers: must be at least 1, got {args.workers}")
+    spec, _, base_text = load_sweep_spec(args.spec, model=args.model)
+    out = args.out or (args.db.parent if args.db else default_run_folder(spec.name))
+    db = args.db or out / "sweep.sqlite"
+    if args.db is not None:
+        check_file(db, "--db")
+    # A sweep folder is resumed, not replaced: claimed (locked) as it is.
+    with RunFolder(out, option="--out", reuse=out.is_dir()):
+        _stderr(f"docksim sweep: {spec.name} ({spec.model} model, base {spec.base_name}), database {db}")
+        try:
+            result = run_sweep(spec, db, base_text=base_text, workers=args.workers, scheduler=args.dask_scheduler,
+                               progress=not args.no_progress, log=_stderr)
+        except SweepError as e:
+            raise UsageError(str(e)) from None
+        _stdout(f"{spec.name}: {result.status}: {result.cases_run} cases run now ({result.failures} failed or invalid) in "
+                f"{result.wall_time_s:.1f} s, {result.cases_per_min:.1f} cases/min on {result.executor}; {result.cases_total} in the database")
+        if result.status == "interrupted" or signals.received() is not None:
+            _stderr(f"docksim sweep: interrupted; the finished cases are in {db}; run again with --db {db} to finish")
+            return signals.exit_code(130)
+        if result.status == "failed":
+            _stderr(f"docksim sweep: {result.message}")
+            return EXIT_FAILED
+        with signals.deferred():
+            report = make_sweep_report(db, out)
+    with signals.deferred():
+        _stdout(report_table(report.summary))
+        _stdout(f"results in {out}/ ({db.name}, report.html, sweep_summary.json, plots/"
+                + (", worst_docked_case.yaml)" if report.worst_case_file else ")"))
+    return signals.exit_code(EXIT_OK)
+
+
 def cmd_report(args) -> int:
-    from docksim_drake.report import run_report_command
+    from docksim_drake.report import ReportError, make_report, requirements_table, verdict_line
     from docksim_drake.requirements import DEFAULT_ACCURACY_FRACTION, DEFAULT_RIG_FILE, DEFAULT_SAFETY_FACTOR, DEFAULT_SAMPLES_PER_CONTACT
     from docksim_drake.run_folder import RunFolder
 
-    args.rig = DEFAULT_RIG_FILE if args.rig is None else args.rig
-    args.safety_factor = DEFAULT_SAFETY_FACTOR if args.safety_factor is None else args.safety_factor
-    args.samples_per_contact = DEFAULT_SAMPLES_PER_CONTACT if args.samples_per_contact is None else args.samples_per_contact
-    args.accuracy_fraction = DEFAULT_ACCURACY_FRACTION if args.accuracy_fraction is None else args.accuracy_fraction
+    if args.run_dir.is_file():  # A sweep database (docksim sweep), not a run folder.
+        from docksim_drake.sweep_report import make_sweep_report, report_table
+
+        with open(args.run_dir, "rb") as f:  # SQLite would make any other file a database.
+            if f.read(16) != b"SQLite format 3\x00":
+                raise UsageError(f"RUN_DIR|DB: {args.run_dir} is neither a run folder nor a sweep database")
+        with RunFolder(args.run_dir.parent, option="RUN_DIR", reuse=True), signals.deferred():
+            report = make_sweep_report(args.run_dir)
+        _stdout(report_table(report.summary))
+        _stdout(f"report in {report.html} (plots/, sweep_summary.json; {report.wall_time_s:.1f} s)")
+        return signals.exit_code(EXIT_OK)
     with RunFolder(args.run_dir, option="RUN_DIR", reuse=True):
         try:
-            code = run_report_command(args)
+            result = make_report(
+                args.run_dir,
+                rig_file=DEFAULT_RIG_FILE if args.rig is None else args.rig,
+                safety_factor=DEFAULT_SAFETY_FACTOR if args.safety_factor is None else args.safety_factor,
+                samples_per_contact=DEFAULT_SAMPLES_PER_CONTACT if args.samples_per_contact is None else args.samples_per_contact,
+                accuracy_fraction=DEFAULT_ACCURACY_FRACTION if args.accuracy_fraction is None else args.accuracy_fraction,
+            )
+        except ReportError as e:
+            raise UsageError(f"RUN_DIR: {e} (docksim numerical --out DIR writes a run folder)") from None
         except KeyboardInterrupt:
             _stderr(f"docksim report: interrupted ({signals.received_name() or 'KeyboardInterrupt'}); nothing written")
             return signals.exit_code(130)
-    return signals.exit_code(code)
+    with signals.deferred():
+        _stdout(requirements_table(result.requirements))
+        _stdout(verdict_line(result.requirements))
+        _stdout(f"report in {result.html} (plots/ with {len(result.plots)} figures, requirements.json; {result.wall_time_s:.1f} s)")
+    return signals.exit_code(EXIT_OK)
 
 
 def cmd_view(args) -> int:
@@ -376,6 +539,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-preview", action="store_true", help="skip preview.png (the headless-browser screenshot of recording.html)")
     p.set_defaults(func=cmd_numerical)
 
+    from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, DEFAULT_HIL_SCENARIO
+
+    p = add_subcommand(
+        sub,
+        "hil",
+        help="run a scenario through the HIL rig twin and compare it with the numerical model",
+        description="Simulate the hardware-in-the-loop rig (a Stewart platform carrying the probe, a force/torque "
+        "reaction table carrying the drogue, closed through the spacecraft dynamics at the loop rate) and compare "
+        "it with the numerical model on the same scenario.",
+    )
+    _add_scenario_arguments(p, DEFAULT_HIL_FILE, DEFAULT_HIL_SCENARIO)
+    _add_out_arguments(p, "run folder (default: runs/<scenario>-<UTC timestamp>/)")
+    p.add_argument("--reference", type=path_argument, metavar="RUN_DIR", help="numerical run folder to compare with (default: run the numerical model now)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-report", action="store_true", help="skip the report (plots/, report.html, requirements.json)")
+    p.add_argument("--no-recording", action="store_true", help="skip recording.html and preview.png")
+    p.add_argument("--no-preview", action="store_true", help="skip preview.png")
+    p.set_defaults(func=cmd_hil)
+
     p = add_subcommand(
         sub,
         "verify",
@@ -399,7 +581,8 @@ def build_parser() -> argparse.ArgumentParser:
         "(a folder written by docksim numerical), and check the hardware requirements the run puts on "
         "the HIL rig against a rig specification.",
     )
-    p.add_argument("run_dir", type=path_argument, metavar="RUN_DIR", help="run folder (summary.json, timeseries.npz, scenario.yaml)")
+    p.add_argument("run_dir", type=path_argument, metavar="RUN_DIR|DB",
+                   help="run folder (summary.json, timeseries.npz, scenario.yaml), or a sweep database (docksim sweep)")
     p.add_argument(
         "--rig",
         type=path_argument,
@@ -430,6 +613,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_report)
 
+    p = add_subcommand(
+        sub,
+        "sweep",
+        help="run a grid or Monte Carlo sweep of a scenario into an SQLite file (resumable)",
+        description="Run the cases of a sweep spec (diagrams/sweeps/*.yaml) in local worker processes or on a "
+        "dask.distributed cluster; every finished case is a row of the SQLite database, a rerun with the same "
+        "--db runs only the missing cases; then write report.html into --out.",
+    )
+    p.add_argument("spec", type=path_argument, metavar="SPEC.yaml", help="sweep spec, e.g. diagrams/sweeps/capture_envelope.yaml")
+    p.add_argument("--workers", type=int, help="local worker processes (default: the core count; 1 runs in this process)")
+    p.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on this dask.distributed scheduler, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--db", type=path_argument, metavar="FILE", help="SQLite database (default: OUT/sweep.sqlite); an existing one is resumed")
+    p.add_argument("--out", type=path_argument, help="results folder (default: the database's folder, else runs/<spec>-<UTC timestamp>/)")
+    p.add_argument("--model", help="model to run (default: the spec's model, else numerical)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
+
     p = add_subcommand(sub, "view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
     p.add_argument("run_dir", type=path_argument, metavar="RUN_DIR", help="run folder written by docksim numerical")
     p.add_argument("--port", type=int, default=0, help="port on localhost (default: any free port)")
@@ -448,9 +648,12 @@ def build_parser() -> argparse.ArgumentParser:
 PRELOAD = {
     "numerical": ("docksim_drake.runner", "docksim_drake.numerical_run", "docksim_drake.progress",
                   "docksim_drake.visualization", "docksim_drake.report"),
+    "hil": ("docksim_drake.hil_run", "docksim_drake.hil_scenario", "docksim_drake.runner", "docksim_drake.progress",
+            "docksim_drake.stewart", "docksim_drake.visualization", "docksim_drake.report"),
+    "sweep": ("docksim_drake.sweep", "docksim_drake.sweep_report"),
     "bench": ("docksim_drake.runner", "docksim_drake.numerical_run"),
     "verify": ("docksim_drake.verification",),
-    "report": ("docksim_drake.report",),
+    "report": ("docksim_drake.report", "docksim_drake.sweep_report"),
     "view": ("docksim_drake.visualization",),
 }
 COMMON_PRELOAD = ("docksim_drake.runner", "docksim_drake.numerical_run", "docksim_drake.report")
@@ -470,8 +673,9 @@ def _one_line(e: BaseException) -> str:
 
 def main(argv=None) -> int:
     """Runs one command; returns its exit code (README, "When things go wrong"):
-    0 done, 1 diverged / verification failed, 2 bad input or output location, 3 an
-    unexpected error (a bug: --debug shows the traceback), 130/143 SIGINT/SIGTERM."""
+    0 done, 1 diverged / verification or sweep failed, 2 bad input or output location,
+    3 an unexpected error (a bug: --debug shows the traceback), 4 a HIL run stopped by
+    an interlock, 130/143 SIGINT/SIGTERM."""
     exiting = argv is None  # The program's own main: the process ends right after.
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv[: argv.index("--")] if "--" in argv else "--debug" in argv

@@ -1,7 +1,7 @@
 """The schema of a run folder's summary.json and timeseries.npz (README, "Outputs"),
 checked before anything reads them (`docksim report`): keys, types, shapes, dtypes,
 zone codes, and a strictly increasing time axis.  A tampered or foreign file is a
-ScenarioError naming the file and the key, never a crash halfway through a report."""
+ReportError naming the file and the key, never a crash halfway through a report."""
 
 from __future__ import annotations
 
@@ -10,9 +10,21 @@ from typing import Any
 
 import numpy as np
 
+from docksim_drake.errors import UserError
 from docksim_drake.geometry import ZONE_NAMES
 from docksim_drake.numerical_run import BODIES, STATUSES
-from docksim_drake.typed_yaml import ScenarioError
+
+
+class ReportError(UserError, ValueError):
+    """A run folder the report cannot be made from; the message names the folder or
+    file at fault (`path`)."""
+
+    def __init__(self, path: str, message: str):
+        super().__init__(f"{path}: {message}")
+        self.path = path
+
+
+ScenarioError = ReportError  # The name the checks below raise.
 
 _NUMBER = "number"
 _OPTIONAL_NUMBER = "number or null"

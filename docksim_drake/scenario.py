@@ -1,7 +1,7 @@
-"""Scenario schema (SPEC §7): Drake-style dataclasses loaded with `yaml_load_typed`.
+"""Scenario schema (README, "Scenario files"): Drake-style dataclasses loaded with `yaml_load_typed`.
 
 A scenario file holds named scenarios; each one is applied on top of the defaults
-below (the thesis's parameters, SPEC §2), so an entry only states what it changes.
+below (the thesis's parameters, docs/physics.md §2), so an entry only states what it changes.
 Units are SI in every field; angles in YAML are degrees where the field says so.
 """
 
@@ -23,7 +23,7 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from docksim_drake.contact_law import DAMPING_LAWS, FRICTION_LAWS, hertz_stiffness
 from docksim_drake.geometry import DrogueProfile, detect
 from docksim_drake.resources import data_path
-from docksim_drake.typed_yaml import ScenarioError, YamlText, load_node, read_document, set_path
+from docksim_drake.typed_yaml import ScenarioError, YamlText, load_node, read_document, set_paths
 from docksim_drake.watchdog import STEPS_PER_CONTACT_PERIOD, contact_timescale
 
 DEFAULT_SCENARIO_FILE = data_path("diagrams", "numerical.yaml")
@@ -61,7 +61,7 @@ class Drogue:
     cylinder_radius: float = 0.035  # R_cyl, docking-cylinder radius [m].
     cylinder_length: float = 0.030  # L_cyl, docking-cylinder length [m].
     cone_length: float = 0.195  # L_cone, cylinder end to mouth plane [m].
-    mouth_radius: float = 0.133  # R_mouth; the thesis code's atan(98/195) cone (SPEC §2) [m].
+    mouth_radius: float = 0.133  # R_mouth; the thesis code's atan(98/195) cone (docs/physics.md §2.1) [m].
     face_radius: typing.Optional[float] = None  # R_face, outer radius of the front face; None: the target's half side [m].
     material: Material = field(default_factory=Material)  # Aluminium.
 
@@ -579,10 +579,7 @@ def with_overrides(scenario: NumericalScenario, overrides: typing.Iterable[tuple
     """A copy of `scenario` with each (dotted path `a.b[2].c`, value) set, then
     validated.  A value is YamlText (read as the file's text is) or a Python value; both
     go through the same schema checks and the typed loader.  Raises ScenarioError."""
-    schema = type(scenario)
-    scenario = copy.deepcopy(scenario)
-    for path, value in overrides:
-        scenario = set_path(scenario, path, value, schema)
+    scenario = set_paths(scenario, overrides, type(scenario))  # One dump, every override, one load.
     validate(scenario)
     return scenario
 

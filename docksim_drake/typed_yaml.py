@@ -611,13 +611,14 @@ def _field_type(tp, node, key, path: str):
     inner = _optional_of(tp)
     if inner is not None:
         tp = inner
-    if _is_union(tp):
+    variant = _is_union(tp)
+    if variant:
         tp = _choose_variant(node, tp, path)
     fields = fields_of(tp)
     if fields is None or not isinstance(node, yaml.MappingNode):
         raise ScenarioError(_join(path, key), f"no such field: {path or 'the scenario'} is {_describe(tp)}")
     if key not in fields:
-        shown = f"!{type_name(tp)}" if _is_union(tp) or dataclasses.is_dataclass(tp) else type_name(tp)
+        shown = f"!{type_name(tp)}" if variant else type_name(tp)
         raise ScenarioError(_join(path, key), f"no such field in {shown}; it has {', '.join(fields)}")
     return fields[key]
 
@@ -626,15 +627,36 @@ def set_path(obj, path: str, value, schema=None):
     """A copy of `obj` (loaded from `schema`, default its type) with the field at `path`
     ('a.b[2].c') set to `value` (a YamlText, or a Python value), checked and loaded
     through the same path as a file's values.  Raises ScenarioError."""
+    return set_paths(obj, [(path, value)], schema)
+
+
+def set_paths(obj, overrides, schema=None):
+    """`set_path` for several (path, value) pairs, in order, with one dump and one load."""
     schema = schema or type(obj)
-    parts = split_path(path)
+    overrides = list(overrides)
+    if not overrides:
+        return copy.deepcopy(obj)
     try:
         text = yaml_dump_typed(obj)
     except Exception as e:
-        raise ScenarioError(path, f"cannot apply: the scenario does not dump: {e}") from None
+        raise ScenarioError(overrides[0][0], f"cannot apply: the scenario does not dump: {e}") from None
     root = yaml.compose(text, Loader=_Loader) or yaml.MappingNode(_CORE + "map", [])
+    for path, value in overrides:
+        _put(root, schema, path, value)
+    check_node(root, schema, "")
+    try:  # Over a copy of `obj`: a field the dump leaves out (an unset Optional) keeps its value.
+        return yaml_load_typed(schema=schema, data=serialize(root), defaults=copy.deepcopy(obj))
+    except (RuntimeError, ValueError, TypeError, AttributeError, KeyError, AssertionError, yaml.YAMLError) as e:
+        message = " ".join(str(e).split()) or type(e).__name__
+        where = overrides[0][0] if len(overrides) == 1 else "--set"
+        raise ScenarioError(where, f"bad value: {message[:300]}") from None
+
+
+def _put(root, schema, path: str, value) -> None:
+    """Puts `value` at `path` in the node tree `root` of a dumped `schema` object."""
+    parts = split_path(path)
     new = _value_node(value, path)
-    parent, tp, where = None, schema, ""
+    tp, where = schema, ""
     node = root
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
@@ -668,9 +690,3 @@ def set_path(obj, path: str, value, schema=None):
         else:
             node = pair[1]
         tp = tp_field
-    check_node(root, schema, "")
-    try:
-        return yaml_load_typed(schema=schema, data=serialize(root), defaults=schema())
-    except (RuntimeError, ValueError, TypeError, AttributeError, KeyError, AssertionError, yaml.YAMLError) as e:
-        message = " ".join(str(e).split()) or type(e).__name__
-        raise ScenarioError(path, f"bad value: {message[:300]}") from None

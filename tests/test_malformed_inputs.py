@@ -16,6 +16,9 @@ import numpy as np
 import pytest
 
 from docksim_drake.cli import main
+from docksim_drake.resources import data_path
+
+SWEEP_SPEC = str(data_path("diagrams", "sweeps/monte_carlo.yaml"))
 
 THESIS_WORLD_POSES = textwrap.dedent(
     """\
@@ -240,6 +243,17 @@ OTHER = [
     ("view", "view-bad-port", lambda tmp: [*_with_recording(tmp), "--port", "70000"], "--port: must be in 0..65535"),
     ("view", "view-empty-dir", lambda tmp: [""], "argument RUN_DIR: is empty"),
     ("view", "view-port-text", lambda tmp: [str(tmp), "--port", "http"], "argument --port: invalid"),
+    ("hil", "hil-set-duration-true", sets("duration=true"), "duration: expected a number"),
+    ("hil", "hil-set-unknown-rig-field", sets("rig.nope=1"), "rig.nope: no such field in Rig"),
+    ("hil", "hil-set-rk2", sets("simulator_config.integration_scheme=runge_kutta2"), "simulator_config.max_step_size:"),
+    ("hil", "hil-out-proc", lambda tmp: ["--out", "/proc/docksim-hil"], "is on the pseudo file system /proc"),
+    ("hil", "hil-out-existing-run", _existing_run, "already holds a run"),
+    ("hil", "hil-reference-missing", lambda tmp: ["--reference", str(tmp / "none")], "--reference:"),
+    ("sweep", "sweep-spec-missing", lambda tmp: [str(tmp / "none.yaml")], "SPEC: no such file"),
+    ("sweep", "sweep-db-a-folder", lambda tmp: [SWEEP_SPEC, "--db", str(tmp)], "--db: "),
+    ("sweep", "sweep-out-a-file", lambda tmp: [SWEEP_SPEC, *_a_file(tmp)], "--out: "),
+    ("sweep", "sweep-out-proc", lambda tmp: [SWEEP_SPEC, "--out", "/proc/docksim-sweep"], "--out: "),
+    ("sweep", "sweep-workers-0", lambda tmp: [SWEEP_SPEC, "--workers", "0"], "--workers: must be at least 1"),
     ("bogus", "unknown-command", lambda tmp: [], "argument COMMAND: invalid choice"),
     ("numerical", "unknown-option", lambda tmp: ["--bogus"], "unrecognized arguments: --bogus"),
 ]
@@ -431,9 +445,11 @@ def test_report_refuses_bad_options_and_writes_nothing(run_folder, tmp_path, cap
 def test_report_on_a_missing_or_non_folder_run_dir(tmp_path, capsys):
     assert main(["report", str(tmp_path / "missing")]) == 2
     assert "RUN_DIR:" in capsys.readouterr().err
-    (tmp_path / "f").write_text("")
-    assert main(["report", str(tmp_path / "f")]) == 2
-    assert "RUN_DIR:" in capsys.readouterr().err
+    for content in ("", "not a database"):  # A file would be a sweep database; these are not.
+        (tmp_path / "f").write_text(content)
+        assert main(["report", str(tmp_path / "f")]) == 2
+        assert "is neither a run folder nor a sweep database" in capsys.readouterr().err
+        assert (tmp_path / "f").read_text() == content
     assert sorted(os.listdir(tmp_path)) == ["f"]
 
 

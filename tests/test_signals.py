@@ -190,9 +190,25 @@ def view_sigterm(tmp):
     return c.finish()
 
 
+def hil_simulation_sigterm(tmp):
+    c = Child(["hil", "--out", "run", "--no-report", "--no-recording"], tmp)
+    c.wait_for_stderr(r"HIL:\s+[1-9]\d*%\|")  # The rig loop is past 1 %.
+    c.send(signal.SIGTERM)
+    return c.finish()
+
+
+def sweep_sigint(tmp):
+    spec = str(Path(__file__).resolve().parent.parent / "diagrams" / "sweeps" / "monte_carlo.yaml")
+    c = Child(["sweep", spec, "--workers", "1", "--out", "sweep"], tmp)
+    c.wait_for_stderr(r"monte_carlo: [1-9]\d*/300 cases")  # A case has finished (of 300).
+    c.send(signal.SIGINT)
+    return c.finish()
+
+
 SCENARIOS = [
     startup_imports_sigint, startup_meshcat_sigterm, simulation_two_sigints, simulation_sigterm, csv_write_sigterm,
-    report_phase_sigterm, report_command_sigint, verify_sigterm, bench_sigint, view_sigterm,
+    report_phase_sigterm, report_command_sigint, verify_sigterm, bench_sigint, view_sigterm, hil_simulation_sigterm,
+    sweep_sigint,
 ]
 if find_chromium() is not None:
     SCENARIOS.append(preview_sigint_to_the_group)
@@ -331,3 +347,21 @@ def test_sigint_during_bench_writes_no_result(results):
 
 def test_sigterm_ends_docksim_view(results):
     result(results, "view_sigterm", 143)
+
+
+def test_sigterm_in_the_hil_loop_keeps_the_run(results):
+    r = result(results, "hil_simulation_sigterm", 143)
+    run = r["cwd"] / "run"
+    summary = valid_run_folder(run, "interrupted")
+    assert summary["reason"] == "interrupted by SIGTERM"
+    assert (run / "comparison.json").is_file()
+
+
+def test_sigint_during_a_sweep_keeps_the_finished_cases(results):
+    import sqlite3
+
+    r = result(results, "sweep_sigint", 130)
+    assert "interrupted; the finished cases are in" in r["stderr"]
+    db = r["cwd"] / "sweep" / "sweep.sqlite"
+    with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as con:
+        assert con.execute("select count(*) from cases").fetchone()[0] >= 1
