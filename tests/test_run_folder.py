@@ -214,3 +214,18 @@ def test_a_file_size_limit_is_an_error_not_a_kill(tmp_path):
         finally:
             resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
     assert os.listdir(tmp_path) == []
+
+
+def test_force_replaces_an_earlier_run_and_leaves_nothing_of_it(tmp_path, capsys):
+    """A second run with --force and --no-report into the first run's folder: the first
+    run's report.html, requirements.json and plots/ are gone."""
+    from docksim_drake.cli import main
+
+    out = tmp_path / "run"
+    short = ["--no-progress", "--no-preview", "--set", "duration=0.3"]
+    assert main(["numerical", "--out", str(out), *short]) == 0
+    assert (out / "report.html").is_file() and (out / "plots").is_dir()
+    assert main(["numerical", "--out", str(out), *short, "--no-report"]) == 2  # Refused without --force.
+    assert main(["numerical", "--out", str(out), *short, "--no-report", "--force"]) == 0
+    capsys.readouterr()
+    assert sorted(os.listdir(out)) == ["recording.html", "scenario.yaml", "summary.json", "timeseries.csv", "timeseries.npz"]
