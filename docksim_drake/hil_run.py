@@ -216,6 +216,11 @@ class HilRun:
     def status(self) -> str:
         return self.run.status
 
+    @property
+    def message(self) -> str:
+        """Why the run ended early (an interlock's reason, a divergence), else ""."""
+        return self.run.message
+
 
 # ---------------------------------------------------------------------------
 # From the lab to the simulation's world, and the loads on each body.
