@@ -7,7 +7,10 @@ half-plane (axial coordinate x, radius ρ) its cavity is the polyline
 
 i.e. the base disc, the docking-cylinder wall, the cone wall and the target's front face
 outside the mouth.  The free region is the cavity plus the half-space in front of the
-face.  Everything here is a pure function of floats: no Drake, no state.
+face.  Everything here is a pure function of floats: no Drake, no state.  The
+detector's functions are compiled (`docksim_drake/jit.py`): `detect_floats` is what the
+compiled hot path calls, `detect` and `closest_point_meridian` are the same functions
+for Python callers, with the profile as a `DrogueProfile`.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+
+from docksim_drake.jit import njit
 
 # Zone codes.  The index is what the detector outputs and what `timeseries.npz`
 # stores in `zone`; `ZONE_NAMES[code]` is its name.
@@ -52,10 +57,9 @@ class DrogueProfile(NamedTuple):
 
     def cavity_radius(self, x: float) -> float:
         """Radius of the cavity wall at axial position 0 ≤ x ≤ depth [m]."""
-        if x <= self.cylinder_length:
-            return self.cylinder_radius
-        s = (x - self.cylinder_length) / self.cone_length
-        return self.cylinder_radius + s * (self.mouth_radius - self.cylinder_radius)
+        return _cavity_radius(
+            float(self.cylinder_radius), float(self.cylinder_length), float(self.cone_length), float(self.mouth_radius), float(x)
+        )
 
 
 def _polyline(profile: DrogueProfile) -> tuple[tuple[float, float], ...]:
@@ -77,30 +81,35 @@ class DrogueContact(NamedTuple):
     docked: bool  # Tip centre within R_p + tolerance of the base.
 
 
-# Segment i joins vertex i and vertex i+1; its zone and its unit normal toward the
-# free side in the (x, ρ) half-plane.  The cone normal is computed per profile.
+# Segment i joins vertex i and vertex i+1; its zone (its unit normal toward the free
+# side in the (x, ρ) half-plane is in `_closest_point_meridian`).
 _SEGMENT_ZONES = (ZONE_BASE, ZONE_CYLINDER, ZONE_CONE, ZONE_FACE)
 # Vertex zones: the convex ring edges are their own features; the concave base corner
 # and the axis point belong to the base, the outer rim of the face to the face.
 _VERTEX_ZONES = (ZONE_BASE, ZONE_BASE, ZONE_CYLINDER_LIP, ZONE_MOUTH_LIP, ZONE_FACE)
 
 
-def _segment_free_normals(profile: DrogueProfile) -> tuple[tuple[float, float], ...]:
-    """Unit normal of each profile segment toward the free side, in (x, ρ)."""
-    dr = profile.mouth_radius - profile.cylinder_radius
-    L = profile.cone_length
-    h = math.hypot(L, dr)
-    # Cone wall: direction (L, dr); the free side is toward the axis.
-    return ((1.0, 0.0), (0.0, -1.0), (dr / h, -L / h), (1.0, 0.0))
-
-
 def is_free(profile: DrogueProfile, x: float, rho: float) -> bool:
     """True when (x, ρ) lies in the free region: cavity or in front of the face."""
-    if x >= profile.depth:
+    R_cyl, L_cyl, L_cone, R_mouth, _ = profile
+    return _is_free(float(R_cyl), float(L_cyl), float(L_cone), float(R_mouth), float(x), float(rho))
+
+
+@njit
+def _cavity_radius(R_cyl, L_cyl, L_cone, R_mouth, x):
+    if x <= L_cyl:
+        return R_cyl
+    s = (x - L_cyl) / L_cone
+    return R_cyl + s * (R_mouth - R_cyl)
+
+
+@njit
+def _is_free(R_cyl, L_cyl, L_cone, R_mouth, x, rho):
+    if x >= L_cyl + L_cone:
         return True
     if x < 0.0:
         return False
-    return rho <= profile.cavity_radius(x)
+    return rho <= _cavity_radius(R_cyl, L_cyl, L_cone, R_mouth, x)
 
 
 def closest_point_meridian(
@@ -111,12 +120,23 @@ def closest_point_meridian(
     Returns (x_c, ρ_c, signed distance, n_x, n_ρ, zone) with (n_x, n_ρ) the unit
     normal from the surface toward (x, ρ) on the free side.
     """
-    V = _polyline(profile)
+    return _closest_point_meridian(*(float(v) for v in profile), float(x), float(rho))
+
+
+@njit
+def _closest_point_meridian(R_cyl, L_cyl, L_cone, R_mouth, R_face, x, rho):
+    # The profile's five vertices (`_polyline`), compiled (docksim_drake/jit.py).
+    L = L_cyl + L_cone
+    Vx = (0.0, 0.0, L_cyl, L, L)
+    Vr = (0.0, R_cyl, R_cyl, R_mouth, R_face)
     best_d2 = math.inf
-    best = None
+    bcx = bcr = bdx = bdr = 0.0
+    bseg = 0
+    bzone = ZONE_NONE
+    bvertex = True
     for i in range(4):
-        ax, ar = V[i]
-        bx, br = V[i + 1]
+        ax, ar = Vx[i], Vr[i]
+        bx, br = Vx[i + 1], Vr[i + 1]
         ex, er = bx - ax, br - ar
         len2 = ex * ex + er * er
         t = ((x - ax) * ex + (rho - ar) * er) / len2
@@ -133,24 +153,30 @@ def closest_point_meridian(
         d2 = dx * dx + dr * dr
         # Prefer a segment interior over a vertex at an equal distance, so that a
         # point exactly on a wall is reported with that wall's zone and normal.
-        if d2 < best_d2 or (d2 == best_d2 and not on_vertex and best[5]):
+        if d2 < best_d2 or (d2 == best_d2 and not on_vertex and bvertex):
             best_d2 = d2
-            best = (cx, cr, dx, dr, i, on_vertex, zone)
-    cx, cr, dx, dr, seg, on_vertex, zone = best
-    dist = math.hypot(dx, dr)  # Not sqrt(best_d2): the squares of tiny offsets underflow.
-    sign = 1.0 if is_free(profile, x, rho) else -1.0
-    if on_vertex and dist > 0.0:
+            bcx, bcr, bdx, bdr, bseg, bvertex, bzone = cx, cr, dx, dr, i, on_vertex, zone
+    dist = math.hypot(bdx, bdr)  # Not sqrt(best_d2): the squares of tiny offsets underflow.
+    sign = 1.0 if _is_free(R_cyl, L_cyl, L_cone, R_mouth, x, rho) else -1.0
+    if bvertex and dist > 0.0:
         # Scaled first, so that the direction stays a unit vector even for subnormal
         # offsets, whose quotient by their (rounded) norm is not.
-        m = max(abs(dx), abs(dr))
-        ux, ur = dx / m, dr / m
+        m = max(abs(bdx), abs(bdr))
+        ux, ur = bdx / m, bdr / m
         h = math.hypot(ux, ur)
         nx, nr = sign * ux / h, sign * ur / h
-    else:
+    elif bseg == 2:
         # On a wall the normal is the wall's own: exact, and defined at d = 0.  (Inside
         # the material, q − c points away from the free side and `sign` flips it back.)
-        nx, nr = _segment_free_normals(profile)[seg]
-    return cx, cr, sign * dist, nx, nr, zone
+        # Cone wall: direction (L_cone, ΔR); the free side is toward the axis.
+        dR = R_mouth - R_cyl
+        h = math.hypot(L_cone, dR)
+        nx, nr = dR / h, -L_cone / h
+    elif bseg == 1:
+        nx, nr = 0.0, -1.0
+    else:
+        nx, nr = 1.0, 0.0
+    return bcx, bcr, sign * dist, nx, nr, bzone
 
 
 def signed_distance_meridian(profile: DrogueProfile, x, rho) -> np.ndarray:
@@ -188,27 +214,30 @@ def detect(
     docking_tolerance: float = 0.0,
 ) -> DrogueContact:
     """The closest drogue point to the probe tip centre p_DP (in D, [m])."""
-    x, y, z = float(p_DP[0]), float(p_DP[1]), float(p_DP[2])
+    d, penetration, cx, cy, cz, nx, ny, nz, zone, captured, docked = detect_floats(
+        *(float(v) for v in profile),
+        float(p_DP[0]), float(p_DP[1]), float(p_DP[2]),
+        float(tip_radius), float(docking_tolerance),
+    )  # fmt: skip
+    return DrogueContact(d, penetration, (cx, cy, cz), (nx, ny, nz), int(zone), bool(captured), bool(docked))
+
+
+@njit
+def detect_floats(R_cyl, L_cyl, L_cone, R_mouth, R_face, x, y, z, tip_radius, docking_tolerance):
+    """`detect` on floats, for compiled callers: (distance, penetration, p_DC (3), n_D
+    (3), zone, captured, docked)."""
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         nan = math.nan
-        return DrogueContact(nan, nan, (nan, nan, nan), (nan, nan, nan), ZONE_NONE, False, False)
+        return nan, nan, nan, nan, nan, nan, nan, nan, ZONE_NONE, False, False
     rho = math.hypot(y, z)
     if rho > 1e-100:  # Beyond subnormals, where y / ρ loses its precision.
         ey, ez = y / rho, z / rho
     else:
         ey, ez = 1.0, 0.0  # Any fixed radial direction on the axis.
-    cx, cr, d, nx, nr, zone = closest_point_meridian(profile, x, rho)
-    captured = 0.0 <= x <= profile.cylinder_length and rho <= profile.cylinder_radius
+    cx, cr, d, nx, nr, zone = _closest_point_meridian(R_cyl, L_cyl, L_cone, R_mouth, R_face, x, rho)
+    captured = 0.0 <= x <= L_cyl and rho <= R_cyl
     docked = captured and x <= tip_radius + docking_tolerance
-    return DrogueContact(
-        distance=d,
-        penetration=tip_radius - d,
-        p_DC=(cx, cr * ey, cr * ez),
-        n_D=(nx, nr * ey, nr * ez),
-        zone=zone,
-        captured=captured,
-        docked=docked,
-    )
+    return d, tip_radius - d, cx, cr * ey, cr * ez, nx, nr * ey, nr * ez, zone, captured, docked
 
 
 def sample_surface(profile: DrogueProfile, spacing: float) -> np.ndarray:

@@ -25,6 +25,8 @@ from pydrake.common.containers import namedview
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform, RotationMatrix
 
+from docksim_drake.jit import njit
+
 PoseVector = namedview("PoseVector", ("qw", "qx", "qy", "qz", "x", "y", "z"))
 SpatialVelocityVector = namedview("SpatialVelocityVector", ("wx", "wy", "wz", "vx", "vy", "vz"))
 WrenchVector = namedview("WrenchVector", ("tx", "ty", "tz", "fx", "fy", "fz"))
@@ -50,9 +52,10 @@ def rigid_transform(pose: np.ndarray) -> RigidTransform:
     return RigidTransform(RotationMatrix(Quaternion(q)), np.asarray(pose[4:7], dtype=float))
 
 
+@njit
 def rotation_rows(qw: float, qx: float, qy: float, qz: float) -> tuple:
     """R (row major, 9 floats) of the quaternion (w, x, y, z), normalised here: the
-    hot-path form, with no numpy or Drake objects."""
+    hot-path form, with no numpy or Drake objects (compiled: docksim_drake/jit.py)."""
     s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
     xx, yy, zz = s * qx * qx, s * qy * qy, s * qz * qz
     xy, xz, yz = s * qx * qy, s * qx * qz, s * qy * qz
@@ -67,7 +70,12 @@ def rotation_rows(qw: float, qx: float, qy: float, qz: float) -> tuple:
 def quaternion_from_rows(r: tuple) -> tuple[float, float, float, float]:
     """The unit quaternion (w, x, y, z), w ≥ 0, of a row-major rotation matrix
     (Shepperd's method: no division by a small number)."""
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    return quaternion_from_matrix(*(float(v) for v in r))
+
+
+@njit
+def quaternion_from_matrix(r00, r01, r02, r10, r11, r12, r20, r21, r22) -> tuple[float, float, float, float]:
+    """`quaternion_from_rows` on the nine floats, for compiled callers."""
     trace = r00 + r11 + r22
     if trace >= max(r00, r11, r22):
         w = 0.5 * math.sqrt(max(0.0, 1.0 + trace))

@@ -3,7 +3,7 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY, DETECTOR_PARAMETERS, contact_geometry
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY, DETECTOR_PARAMETERS, contact_geometry_into
 from docksim_drake.vectors import FRAME_KINEMATICS
 
 __all__ = ["CONTACT_GEOMETRY", "DETECTOR_PARAMETERS", "ConeCollisionDetector"]
@@ -67,13 +67,10 @@ class ConeCollisionDetector(LeafSystem):
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
 
     def _calc_geometry(self, context, output):
-        # Hot path (every derivative evaluation): plain floats, no small numpy ops.
-        output.SetFromVector(
-            np.array(
-                contact_geometry(
-                    context.get_numeric_parameter(self._parameters_index).get_value().tolist(),
-                    self._probe_input.Eval(context).tolist(),
-                    self._drogue_input.Eval(context).tolist(),
-                )
-            )
+        # Hot path (every derivative evaluation): one compiled call, written in place.
+        contact_geometry_into(
+            output.get_mutable_value(),
+            context.get_numeric_parameter(self._parameters_index).get_value(),
+            self._probe_input.Eval(context),
+            self._drogue_input.Eval(context),
         )

@@ -7,10 +7,13 @@ from docksim_drake.contact_law import (
     MIN_IMPACT_SPEED,
     ContactCoefficients,
     ContactLaws,
-    contact_force,
+    contact_force_code,
+    damping_code,
+    friction_code,
     uses_impact_speed,
 )
 from docksim_drake.geometry import ZONE_NONE
+from docksim_drake.jit import njit
 from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
 from docksim_drake.vectors import VectorLayout
 
@@ -34,7 +37,56 @@ CONTACT_FORCE = VectorLayout(
 CONTACT_LAW_PARAMETERS = VectorLayout("ContactLawParameters", [(name, 1) for name in ContactCoefficients._fields])
 
 _G = {name: CONTACT_GEOMETRY[name] for name in CONTACT_GEOMETRY.names()}
-_F_SIZE = CONTACT_FORCE.size
+# The indices `contact_force_into` reads (it writes CONTACT_FORCE in its order, below).
+_PENETRATION = CONTACT_GEOMETRY["penetration"]
+_RATE = CONTACT_GEOMETRY["penetration_rate"]
+_ZONE = CONTACT_GEOMETRY["zone"]
+_N_W = CONTACT_GEOMETRY["n_W"].start
+_V_R_W = CONTACT_GEOMETRY["v_r_W"].start
+_P_WC = CONTACT_GEOMETRY["p_WC"].start
+_P_AOC_W = CONTACT_GEOMETRY["p_AoC_W"].start
+_P_BOC_W = CONTACT_GEOMETRY["p_BoC_W"].start
+assert CONTACT_FORCE.groups == (
+    ("probe_wrench", 6), ("drogue_wrench", 6), ("F_W", 3), ("p_WC", 3), ("normal_force", 1), ("friction_force", 1),
+    ("penetration", 1), ("penetration_rate", 1), ("zone", 1), ("impact_speed", 1), ("slip_speed", 1),
+)  # fmt: skip
+
+
+@njit
+def contact_force_into(out, damping, friction, coefficients, g, impact_speed) -> None:
+    """The CONTACT_FORCE vector into `out` from a CONTACT_GEOMETRY vector `g`: the laws as
+    their codes (contact_law.DAMPING_*, FRICTION_*), the coefficients a float64 array in
+    ContactCoefficients order, `impact_speed` the latched v_i (0 when the law needs
+    none).  Compiled (docksim_drake/jit.py): the contact law's hot path."""
+    delta = g[_PENETRATION]
+    if not delta > 0.0:
+        out[:] = 0.0
+        out[20] = delta
+        out[21] = g[_RATE]
+        out[22] = ZONE_NONE
+        out[23] = impact_speed
+        return
+    nx, ny, nz = g[_N_W], g[_N_W + 1], g[_N_W + 2]
+    vrx, vry, vrz = g[_V_R_W], g[_V_R_W + 1], g[_V_R_W + 2]
+    Fx, Fy, Fz, f_n, f_t = contact_force_code(damping, friction, coefficients, delta, nx, ny, nz, vrx, vry, vrz, impact_speed)
+    rax, ray, raz = g[_P_AOC_W], g[_P_AOC_W + 1], g[_P_AOC_W + 2]
+    rbx, rby, rbz = g[_P_BOC_W], g[_P_BOC_W + 1], g[_P_BOC_W + 2]
+    vn = vrx * nx + vry * ny + vrz * nz
+    sx, sy, sz = vrx - vn * nx, vry - vn * ny, vrz - vn * nz
+    # r × F on the probe's carrier; r × (−F) on the drogue's.
+    out[0], out[1], out[2] = ray * Fz - raz * Fy, raz * Fx - rax * Fz, rax * Fy - ray * Fx
+    out[3], out[4], out[5] = Fx, Fy, Fz
+    out[6], out[7], out[8] = rbz * Fy - rby * Fz, rbx * Fz - rbz * Fx, rby * Fx - rbx * Fy
+    out[9], out[10], out[11] = -Fx, -Fy, -Fz
+    out[12], out[13], out[14] = Fx, Fy, Fz
+    out[15], out[16], out[17] = g[_P_WC], g[_P_WC + 1], g[_P_WC + 2]
+    out[18] = f_n
+    out[19] = f_t
+    out[20] = delta
+    out[21] = -vn
+    out[22] = g[_ZONE]
+    out[23] = impact_speed
+    out[24] = (sx * sx + sy * sy + sz * sz) ** 0.5
 
 
 class HuntCrossleyContact(LeafSystem):
@@ -69,6 +121,8 @@ class HuntCrossleyContact(LeafSystem):
         super().__init__()
         self._laws = ContactLaws(*laws).check()
         self._needs_impact_speed = uses_impact_speed(self._laws.damping)
+        self._damping_code = damping_code(self._laws.damping)
+        self._friction_code = friction_code(self._laws.friction)
         self._parameters_index = self.DeclareNumericParameter(BasicVector(np.asarray(coefficients, dtype=float)))
         self._geometry_input = self.DeclareVectorInputPort("contact_geometry", CONTACT_GEOMETRY.size)
         self._impact_speed_index = self.DeclareDiscreteState(1)
@@ -106,48 +160,18 @@ class HuntCrossleyContact(LeafSystem):
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(coefficients, dtype=float))
 
     def _calc_force(self, context, output):
-        # Hot path (every derivative evaluation): plain floats, no small numpy ops.
-        g = self._geometry_input.Eval(context).tolist()
-        delta = g[_G["penetration"]]
+        # Hot path (every derivative evaluation): one compiled call, written in place.
         impact_speed = 0.0
         if self._needs_impact_speed:
             impact_speed = context.get_discrete_state(self._impact_speed_index).GetAtIndex(0)
-        if not delta > 0.0:
-            out = np.zeros(_F_SIZE)
-            out[CONTACT_FORCE["penetration"]] = delta
-            out[CONTACT_FORCE["penetration_rate"]] = g[_G["penetration_rate"]]
-            out[CONTACT_FORCE["zone"]] = ZONE_NONE
-            out[CONTACT_FORCE["impact_speed"]] = impact_speed
-            output.SetFromVector(out)
-            return
-        coefficients = ContactCoefficients._make(context.get_numeric_parameter(self._parameters_index).get_value().tolist())
-        nx, ny, nz = g[_G["n_W"]]
-        vrx, vry, vrz = g[_G["v_r_W"]]
-        (Fx, Fy, Fz), f_n, f_t = contact_force(self._laws, coefficients, delta, (nx, ny, nz), (vrx, vry, vrz), impact_speed)
-        rax, ray, raz = g[_G["p_AoC_W"]]
-        rbx, rby, rbz = g[_G["p_BoC_W"]]
-        vn = vrx * nx + vry * ny + vrz * nz
-        sx, sy, sz = vrx - vn * nx, vry - vn * ny, vrz - vn * nz
-        output.SetFromVector(
-            np.array(
-                (
-                    # r × F on the probe's carrier; r × (−F) on the drogue's.
-                    ray * Fz - raz * Fy, raz * Fx - rax * Fz, rax * Fy - ray * Fx,
-                    Fx, Fy, Fz,
-                    rbz * Fy - rby * Fz, rbx * Fz - rbz * Fx, rby * Fx - rbx * Fy,
-                    -Fx, -Fy, -Fz,
-                    Fx, Fy, Fz,
-                    *g[_G["p_WC"]],
-                    f_n,
-                    f_t,
-                    delta,
-                    -vn,
-                    g[_G["zone"]],
-                    impact_speed,
-                    (sx * sx + sy * sy + sz * sz) ** 0.5,
-                )
-            )
-        )  # fmt: skip
+        contact_force_into(
+            output.get_mutable_value(),
+            self._damping_code,
+            self._friction_code,
+            context.get_numeric_parameter(self._parameters_index).get_value(),
+            self._geometry_input.Eval(context),
+            impact_speed,
+        )
 
     def _latch_impact(self, context, discrete_state):
         # While apart, follow the approach speed; from the onset of an impact, hold it:
