@@ -83,28 +83,33 @@ class DockingMonitor(LeafSystem):
         return int(self._outcome_output.Eval(context)[0])
 
     def _calc_outcome(self, context, output):
-        g = self._geometry_input.Eval(context)
+        output.SetAtIndex(0, self._outcome_now(context, self._geometry_input.Eval(context)))
+
+    def _outcome_now(self, context, g) -> int:
         seen = context.get_discrete_state(self._contact_seen_index).GetAtIndex(0) > 0.5
         escape_x = context.get_numeric_parameter(self._parameters_index).GetAtIndex(0)
         if g[_DOCKED] > 0.5:
-            code = DOCKED
-        elif (seen or g[_PENETRATION] > 0.0) and g[_X_D] > escape_x:
-            code = ESCAPED
-        else:
-            code = RUNNING
-        output.SetAtIndex(0, code)
+            return DOCKED
+        if (seen or g[_PENETRATION] > 0.0) and g[_X_D] > escape_x:
+            return ESCAPED
+        return RUNNING
 
     def _update_contact_seen(self, context, discrete_state):
         if self._geometry_input.Eval(context)[_PENETRATION] > 0.0:
             discrete_state.get_mutable_vector(self._contact_seen_index).SetAtIndex(0, 1.0)
 
     def _check_termination(self, context):
-        if not math.isfinite(self._geometry_input.Eval(context)[_PENETRATION]):
+        # Every step: the outcome computed here, not through the output port (one Python
+        # callback fewer per step).
+        g = self._geometry_input.Eval(context)
+        if not math.isfinite(g[_PENETRATION]):
             # A non-finite state never recovers; stop instead of letting error control
             # shrink the next step forever.  (Raised, not EventStatus.Failed, which
             # crashes pydrake 1.51 when the Simulator reports it.)
             raise RuntimeError("the state is no longer finite: the integration diverged")
-        code = self.outcome(context)
+        code = self._outcome_now(context, g)
+        if code == RUNNING:
+            return EventStatus.Succeeded()
         stop_on_docking = context.get_numeric_parameter(self._parameters_index).GetAtIndex(1) > 0.5
         if code == ESCAPED or (code == DOCKED and stop_on_docking):
             return EventStatus.ReachedTermination(self, OUTCOME_NAMES[code])

@@ -3,7 +3,7 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
-from docksim_drake.rig_kinematics import sensor_wrench_to_bodies
+from docksim_drake.rig_kinematics import sensor_wrench_into
 from docksim_drake.vectors import POSE_SIZE, WRENCH_SIZE
 
 
@@ -36,7 +36,6 @@ class MeasuredWrenchApplier(LeafSystem):
         self._chaser, self._target = tuple(chaser), tuple(target)
         self._v_chaser = chaser[1] - num_positions
         self._v_target = target[1] - num_positions
-        self._nv = num_velocities
         self._X_TS_index = self.DeclareNumericParameter(BasicVector(np.asarray(X_TS, dtype=float)))
         self._wrench_input = self.DeclareVectorInputPort("measured_wrench_S", WRENCH_SIZE)
         self._state_input = self.DeclareVectorInputPort("plant_state", num_positions + num_velocities)
@@ -65,14 +64,14 @@ class MeasuredWrenchApplier(LeafSystem):
         context.get_mutable_numeric_parameter(self._X_TS_index).SetFromVector(np.asarray(X_TS, dtype=float))
 
     def _calc_force(self, context, output):
-        forces = sensor_wrench_to_bodies(
-            context.get_numeric_parameter(self._X_TS_index).get_value().tolist(),
-            self._wrench_input.Eval(context).tolist(),
-            self._state_input.Eval(context).tolist(),
-            self._chaser,
-            self._target,
+        # Hot path (every loop step): one compiled call, written in place.
+        sensor_wrench_into(
+            output.get_mutable_value(),
+            context.get_numeric_parameter(self._X_TS_index).get_value(),
+            self._wrench_input.Eval(context),
+            self._state_input.Eval(context),
+            self._chaser[0],
+            self._target[0],
+            self._v_chaser,
+            self._v_target,
         )
-        out = np.empty(self._nv)
-        out[self._v_chaser : self._v_chaser + 6] = forces[0:6]
-        out[self._v_target : self._v_target + 6] = forces[6:12]
-        output.SetFromVector(out)

@@ -3,7 +3,7 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
-from docksim_drake.rig_kinematics import PLATFORM_COMMAND, PLATFORM_COMMAND_PARAMETERS, platform_command
+from docksim_drake.rig_kinematics import PLATFORM_COMMAND, PLATFORM_COMMAND_PARAMETERS, platform_command_into
 
 
 class PlatformCommand(LeafSystem):
@@ -54,13 +54,13 @@ class PlatformCommand(LeafSystem):
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
 
     def _calc_command(self, context, output):
-        output.SetFromVector(
-            np.array(
-                platform_command(
-                    context.get_numeric_parameter(self._parameters_index).get_value().tolist(),
-                    self._state_input.Eval(context).tolist(),
-                    self._chaser,
-                    self._target,
-                )
-            )
+        # Hot path (every loop step): one compiled call, written in place.
+        platform_command_into(
+            output.get_mutable_value(),
+            context.get_numeric_parameter(self._parameters_index).get_value(),
+            self._state_input.Eval(context),
+            self._chaser[0],
+            self._chaser[1],
+            self._target[0],
+            self._target[1],
         )

@@ -5,6 +5,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
+from docksim_drake.jit import njit
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE
 from docksim_drake.vectors import VectorLayout, WRENCH_SIZE
 
@@ -40,30 +41,58 @@ INTERLOCK = VectorLayout(
     ],
 )
 
-_F_W = CONTACT_FORCE["F_W"]
+_F_W = CONTACT_FORCE["F_W"].start
+_NON_FINITE, _CONTACT_FORCE, _LEG_STROKE, _LEG_VELOCITY, _SENSOR_SATURATION, _FK_NOT_CONVERGED = (
+    REASON_CODE[name] for name in REASONS[1:]
+)
+_NO_FLAGS = np.zeros(0)
 
 
 def interlock_check(parameters, contact_force, limit_flags, saturated: float, finite: bool) -> tuple[int, float, float]:
     """(reason code, value, limit) of the first limit crossed, in the order of REASONS;
     (0, 0, 0) when all hold.  `limit_flags` are the hexapod's StewartLimitFlags (stroke,
     velocity, acceleration, fk_not_converged), or None for a rig without them."""
-    force_limit, stroke, velocity, saturation, fk = parameters
+    code, value, limit = interlock_check_arrays(
+        np.asarray(parameters, dtype=float),
+        np.asarray(contact_force, dtype=float),
+        np.asarray(limit_flags if limit_flags is not None else (), dtype=float),
+        limit_flags is not None,
+        float(saturated),
+        bool(finite),
+    )
+    return int(code), value, limit
+
+
+@njit
+def interlock_check_arrays(parameters, contact_force, limit_flags, with_legs, saturated, finite):
+    """`interlock_check` on float64 arrays, for compiled callers (`with_legs` False: no
+    `limit_flags`)."""
+    force_limit, stroke, velocity, saturation, fk = parameters[0], parameters[1], parameters[2], parameters[3], parameters[4]
     if not finite:
-        return REASON_CODE["non_finite"], math.nan, 0.0
-    fx, fy, fz = contact_force[_F_W]
+        return _NON_FINITE, math.nan, 0.0
+    fx, fy, fz = contact_force[_F_W], contact_force[_F_W + 1], contact_force[_F_W + 2]
     force = math.sqrt(fx * fx + fy * fy + fz * fz)
     if force > force_limit:
-        return REASON_CODE["contact_force"], force, force_limit
-    if limit_flags is not None:
+        return _CONTACT_FORCE, force, force_limit
+    if with_legs:
         if stroke > 0.5 and limit_flags[0] > 0.5:
-            return REASON_CODE["leg_stroke"], 1.0, 1.0
+            return _LEG_STROKE, 1.0, 1.0
         if velocity > 0.5 and limit_flags[1] > 0.5:
-            return REASON_CODE["leg_velocity"], 1.0, 1.0
+            return _LEG_VELOCITY, 1.0, 1.0
     if saturation > 0.5 and saturated > 0.5:
-        return REASON_CODE["sensor_saturation"], 1.0, 1.0
-    if limit_flags is not None and fk > 0.5 and limit_flags[3] > 0.5:
-        return REASON_CODE["fk_not_converged"], 1.0, 1.0
+        return _SENSOR_SATURATION, 1.0, 1.0
+    if with_legs and fk > 0.5 and limit_flags[3] > 0.5:
+        return _FK_NOT_CONVERGED, 1.0, 1.0
     return 0, 0.0, 0.0
+
+
+@njit
+def all_finite(values) -> bool:
+    """True when every entry of the float64 array `values` is finite."""
+    total = 0.0
+    for v in values:
+        total += v * 0.0  # NaN for ±inf and NaN, else 0 (a sum of the values could overflow).
+    return total == 0.0
 
 
 class RigInterlock(LeafSystem):
@@ -124,24 +153,29 @@ class RigInterlock(LeafSystem):
         return REASONS[int(code)], float(value), float(limit)
 
     def _calc(self, context, output):
+        output.SetFromVector(self._check_now(context))
+
+    def _check_now(self, context) -> tuple[int, float, float]:
+        # Hot path (the per-step check): compiled checks on the inputs' arrays.
         force = self._force_input.Eval(context)
-        finite = bool(
-            np.isfinite(self._state_input.Eval(context)).all()
-            and np.isfinite(self._wrench_input.Eval(context)).all()
-            and np.isfinite(force).all()
-        )
-        flags = self._legs_input.Eval(context)[self._flags].tolist() if self._legs_input is not None else None
-        output.SetFromVector(
-            interlock_check(
-                context.get_numeric_parameter(self._parameters_index).get_value().tolist(),
-                force.tolist(),
-                flags,
-                self._saturated_input.Eval(context)[0],
-                finite,
-            )
+        finite = all_finite(self._state_input.Eval(context)) and all_finite(self._wrench_input.Eval(context)) and all_finite(force)
+        if self._legs_input is not None:
+            flags, with_legs = self._legs_input.Eval(context)[self._flags], True
+        else:
+            flags, with_legs = _NO_FLAGS, False
+        return interlock_check_arrays(
+            context.get_numeric_parameter(self._parameters_index).get_value(),
+            force,
+            flags,
+            with_legs,
+            self._saturated_input.Eval(context)[0],
+            finite,
         )
 
     def _check(self, context):
-        if self._output.Eval(context)[0] > 0.5:
-            return EventStatus.ReachedTermination(self, "interlock: " + REASONS[int(self._output.Eval(context)[0])])
+        # Every step: checked here, not through the output port (one Python callback
+        # fewer per step).
+        code = self._check_now(context)[0]
+        if code > 0:
+            return EventStatus.ReachedTermination(self, "interlock: " + REASONS[code])
         return EventStatus.Succeeded()
