@@ -48,10 +48,11 @@ platform joint from the platform origin and u_i the leg's unit vector (base join
 platform joint), both in H: the 6×6 Jacobian row i is [(r_i × u_i)ᵀ, u_iᵀ].
 
 Hot path.  The `StewartPlatform` LeafSystem calls these kinematics 10 000 times per
-simulated second, so the functions that take a ``pose`` work on plain floats: a pose is
-the 7-tuple ``(qw, qx, qy, qz, x, y, z)`` of X_HPl (the `PoseVector` layout) and a
-Jacobian is a row-major list of 36 floats.  The `RigidTransform` functions
-(`inverse_kinematics`, `jacobian`, `forward_kinematics`) wrap the same code.
+simulated second, so the functions that take a ``pose`` work on plain floats, compiled
+(docksim_drake/jit.py): a pose is the 7-tuple ``(qw, qx, qy, qz, x, y, z)`` of X_HPl (the
+`PoseVector` layout) and a Jacobian is a row-major list (or float64 array) of 36 floats.
+The `RigidTransform` functions (`inverse_kinematics`, `jacobian`, `forward_kinematics`)
+wrap the same code, as do the servo's `servo_discretization` and `encoder_reading`.
 """
 
 from __future__ import annotations
@@ -64,13 +65,8 @@ from typing import NamedTuple, Sequence
 import numpy as np
 from pydrake.math import RigidTransform
 
+from docksim_drake.jit import njit
 from docksim_drake.vectors import pose_vector, rigid_transform, rotation_rows
-
-try:  # The LAPACK gufunc behind np.linalg.solve, without its ~3 µs of Python-side
-    # checks (paid twice per 10 kHz step); a singular matrix gives non-finite values.
-    from numpy.linalg._umath_linalg import solve1 as _lapack_solve1
-except ImportError:  # pragma: no cover - a numpy without it: the public function.
-    _lapack_solve1 = None
 
 DEFAULT_STROKE = 0.15  # [m] ± about the neutral leg length (default geometry's legs).
 
@@ -124,6 +120,13 @@ class StewartGeometry:
             for a, b in zip(self.platform_joints, self.base_joints)
         )
 
+    @functools.cached_property
+    def joint_array(self) -> np.ndarray:
+        """`joints` as a read-only (6, 4) float64 array, for the compiled kinematics."""
+        array = np.array(self.joints, dtype=float)
+        array.setflags(write=False)
+        return array
+
     @property
     def home_pose(self) -> RigidTransform:
         """X_HPl at home: the platform level, neutral_height above the base."""
@@ -159,7 +162,19 @@ def _circle_points(radius: float, angles: Sequence[float]) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------
-# Hot-path kinematics on plain floats.
+# Hot-path kinematics, compiled (docksim_drake/jit.py).  The `*_into` and tuple forms
+# are what the StewartPlatform's compiled update calls: `joints` a (6, 4) float64 array
+# (`StewartGeometry.joint_array`), a pose a 7-tuple of floats, the Jacobian a float64
+# array of 36, row-major.  The list-returning functions are the same code for Python
+# callers, with `joints` as `StewartGeometry.joints` (or the array).
+
+
+def _joint_array(joints) -> np.ndarray:
+    return np.asarray(joints, dtype=float).reshape(6, 4)
+
+
+def _pose_tuple(pose) -> tuple:
+    return tuple(float(pose[i]) for i in range(7))
 
 
 def pose_leg_lengths(joints, pose) -> list[float]:
@@ -167,37 +182,50 @@ def pose_leg_lengths(joints, pose) -> list[float]:
 
     ``joints`` is `StewartGeometry.joints`; the quaternion is normalised here.
     """
+    lengths = np.empty(6)
+    leg_lengths_into(lengths, _joint_array(joints), _pose_tuple(pose))
+    return lengths.tolist()
+
+
+@njit
+def leg_lengths_into(lengths, joints, pose) -> None:
+    """`pose_leg_lengths` into `lengths` (6)."""
     r00, r01, _, r10, r11, _, r20, r21, _ = rotation_rows(pose[0], pose[1], pose[2], pose[3])
     px, py, pz = pose[4], pose[5], pose[6]
-    sqrt = math.sqrt
-    out = []
-    for ax, ay, bx, by in joints:  # Joints at z = 0 in Pl and in H.
+    for i in range(6):  # Joints at z = 0 in Pl and in H.
+        ax, ay, bx, by = joints[i, 0], joints[i, 1], joints[i, 2], joints[i, 3]
         sx = r00 * ax + r01 * ay + px - bx
         sy = r10 * ax + r11 * ay + py - by
         sz = r20 * ax + r21 * ay + pz
-        out.append(sqrt(sx * sx + sy * sy + sz * sz))
-    return out
+        lengths[i] = math.sqrt(sx * sx + sy * sy + sz * sz)
 
 
 def pose_legs_and_jacobian(joints, pose) -> tuple[list[float], list[float]]:
     """The six leg lengths [m] and the Jacobian (row-major, 36 floats) at the pose 7-tuple
     of X_HPl: l̇ = J · V_HPl with V_HPl = [w; v] in H at the Pl origin."""
+    lengths, J = np.empty(6), np.empty(36)
+    legs_and_jacobian_into(lengths, J, _joint_array(joints), _pose_tuple(pose))
+    return lengths.tolist(), J.tolist()
+
+
+@njit
+def legs_and_jacobian_into(lengths, J, joints, pose) -> None:
+    """`pose_legs_and_jacobian` into `lengths` (6) and `J` (36)."""
     r00, r01, _, r10, r11, _, r20, r21, _ = rotation_rows(pose[0], pose[1], pose[2], pose[3])
     px, py, pz = pose[4], pose[5], pose[6]
-    sqrt = math.sqrt
-    lengths = []
-    J = []
-    for ax, ay, bx, by in joints:  # Joints at z = 0 in Pl and in H.
+    for i in range(6):  # Joints at z = 0 in Pl and in H.
+        ax, ay, bx, by = joints[i, 0], joints[i, 1], joints[i, 2], joints[i, 3]
         rx = r00 * ax + r01 * ay
         ry = r10 * ax + r11 * ay
         rz = r20 * ax + r21 * ay
         sx, sy, sz = rx + px - bx, ry + py - by, rz + pz
-        length = sqrt(sx * sx + sy * sy + sz * sz)
+        length = math.sqrt(sx * sx + sy * sy + sz * sz)
         k = 1.0 / length
         ux, uy, uz = sx * k, sy * k, sz * k
-        lengths.append(length)
-        J += (ry * uz - rz * uy, rz * ux - rx * uz, rx * uy - ry * ux, ux, uy, uz)
-    return lengths, J
+        lengths[i] = length
+        j = 6 * i
+        J[j], J[j + 1], J[j + 2] = ry * uz - rz * uy, rz * ux - rx * uz, rx * uy - ry * ux
+        J[j + 3], J[j + 4], J[j + 5] = ux, uy, uz
 
 
 def jacobian_times(J, V) -> list[float]:
@@ -212,23 +240,56 @@ def jacobian_times(J, V) -> list[float]:
 
 def solve6(J, b) -> np.ndarray:
     """x with J x = b for a row-major 6×6 J (36 floats or an array): LU with partial
-    pivoting (LAPACK).  A singular J gives non-finite entries (numpy may warn), never an
-    exception."""
-    A = np.array(J, dtype=float).reshape(6, 6)
-    b = np.array(b, dtype=float)
-    if _lapack_solve1 is not None:
-        return _lapack_solve1(A, b)
-    try:  # pragma: no cover - only without the gufunc.
-        return np.linalg.solve(A, b)
-    except np.linalg.LinAlgError:  # pragma: no cover
-        return np.full(6, math.nan)
+    pivoting.  A singular J gives non-finite entries, never an exception."""
+    x = np.empty(6)
+    solve6_into(x, np.asarray(J, dtype=float).reshape(36), np.asarray(b, dtype=float))
+    return x
+
+
+@njit(error_model="numpy")
+def solve6_into(x, J, b) -> None:
+    """`solve6` into `x` (6): Gaussian elimination with partial pivoting on a copy of J
+    (36, row-major); NaN when a pivot is exactly zero or not finite."""
+    A = J.copy()
+    for i in range(6):
+        x[i] = b[i]
+    for k in range(6):
+        p = k
+        big = abs(A[6 * k + k])
+        for i in range(k + 1, 6):
+            if abs(A[6 * i + k]) > big:
+                p, big = i, abs(A[6 * i + k])
+        if not (big > 0.0 and big < math.inf):
+            x[:] = math.nan
+            return
+        if p != k:
+            for j in range(6):
+                A[6 * k + j], A[6 * p + j] = A[6 * p + j], A[6 * k + j]
+            x[k], x[p] = x[p], x[k]
+        pivot = A[6 * k + k]
+        for i in range(k + 1, 6):
+            m = A[6 * i + k] / pivot
+            if m != 0.0:
+                for j in range(k + 1, 6):
+                    A[6 * i + j] -= m * A[6 * k + j]
+                x[i] -= m * x[k]
+    for k in range(5, -1, -1):
+        total = x[k]
+        for j in range(k + 1, 6):
+            total -= A[6 * k + j] * x[j]
+        x[k] = total / A[6 * k + k]
 
 
 def apply_twist(pose, delta) -> tuple[float, ...]:
     """The pose 7-tuple of X_HPl moved by the twist increment ``delta`` = [Δθ; Δp] (in H, at
     the Pl origin): R ← exp(Δθ×) R (a rotation by the angle-axis vector Δθ, no Euler
     angles, no singularity), p ← p + Δp.  The quaternion is renormalised, with qw ≥ 0."""
-    tx, ty, tz = delta[0], delta[1], delta[2]
+    return apply_twist_tuple(_pose_tuple(pose), *(float(delta[i]) for i in range(6)))
+
+
+@njit
+def apply_twist_tuple(pose, tx, ty, tz, dpx, dpy, dpz) -> tuple:
+    """`apply_twist` with the increment as six floats."""
     theta2 = tx * tx + ty * ty + tz * tz
     if theta2 < 1e-8:  # sin(θ/2)/θ by its series: exact to double precision here.
         c = 1.0 - theta2 / 8.0 + theta2 * theta2 / 384.0
@@ -247,10 +308,7 @@ def apply_twist(pose, delta) -> tuple[float, ...]:
     n = math.sqrt(w * w + x * x + y * y + z * z)
     if w < 0.0:
         n = -n
-    return (
-        w / n, x / n, y / n, z / n,
-        pose[4] + delta[3], pose[5] + delta[4], pose[6] + delta[5],
-    )  # fmt: skip
+    return (w / n, x / n, y / n, z / n, pose[4] + dpx, pose[5] + dpy, pose[6] + dpz)
 
 
 class PoseSolution(NamedTuple):
@@ -273,19 +331,37 @@ def forward_kinematics_pose(joints, lengths, pose, tolerance: float, max_iterati
     converged; the last finite pose is returned).  The Jacobian at the returned pose
     comes with it, so that a caller gets the twist from the legs' rates with one solve.
     """
+    J = np.empty(36)
+    pose, iterations, converged, residual = forward_kinematics_into(
+        J, _joint_array(joints), np.asarray(lengths, dtype=float), _pose_tuple(pose), float(tolerance), int(max_iterations)
+    )
+    return PoseSolution(pose, iterations, converged, residual, J.tolist())
+
+
+@njit
+def forward_kinematics_into(J, joints, lengths, pose, tolerance, max_iterations):
+    """`forward_kinematics_pose`, the Jacobian at the returned pose into `J` (36):
+    returns (pose, iterations, converged, residual)."""
+    fitted = np.empty(6)
+    e = np.empty(6)
+    delta = np.empty(6)
     iterations = 0
     while True:
-        fitted, J = pose_legs_and_jacobian(joints, pose)
-        e = [m - f for m, f in zip(lengths, fitted)]
-        residual = max(abs(e[0]), abs(e[1]), abs(e[2]), abs(e[3]), abs(e[4]), abs(e[5]))
+        legs_and_jacobian_into(fitted, J, joints, pose)
+        residual = 0.0
+        for i in range(6):
+            e[i] = lengths[i] - fitted[i]
+            a = abs(e[i])
+            if a > residual or a != a:  # A NaN residual stays NaN (not converged).
+                residual = a
         if residual <= tolerance:
-            return PoseSolution(pose, iterations, True, residual, J)
+            return pose, iterations, True, residual
         if iterations >= max_iterations:
-            return PoseSolution(pose, iterations, False, residual, J)
-        delta = solve6(J, e).tolist()
-        if not math.isfinite(sum(delta)):
-            return PoseSolution(pose, iterations, False, residual, J)
-        pose = apply_twist(pose, delta)
+            return pose, iterations, False, residual
+        solve6_into(delta, J, e)
+        if not math.isfinite(delta[0] + delta[1] + delta[2] + delta[3] + delta[4] + delta[5]):
+            return pose, iterations, False, residual
+        pose = apply_twist_tuple(pose, delta[0], delta[1], delta[2], delta[3], delta[4], delta[5])
         iterations += 1
 
 
@@ -467,11 +543,16 @@ def check_path(
 def encoder_reading(lengths, resolution: float) -> list[float]:
     """What a leg encoder of step ``resolution`` [m] reads for the true ``lengths`` [m]: the
     nearest multiple of the step (halves round up); ``resolution`` 0 = exact."""
-    if resolution > 0.0:
-        floor = math.floor
-        return [resolution * floor(x / resolution + 0.5) for x in lengths]
-    return list(lengths)
+    resolution = float(resolution)
+    return [encoder_value(float(x), resolution) for x in lengths]
 
+
+@njit
+def encoder_value(length: float, resolution: float) -> float:
+    """`encoder_reading` of one length."""
+    if resolution > 0.0:
+        return resolution * math.floor(length / resolution + 0.5)
+    return length
 
 
 def servo_discretization(natural_frequency: float, damping_ratio: float, period: float) -> tuple[float, ...]:
@@ -494,6 +575,12 @@ def servo_discretization(natural_frequency: float, damping_ratio: float, period:
         raise ValueError(f"the servo damping ratio must be non-negative, got {damping_ratio!r}")
     if not period > 0.0:
         raise ValueError(f"the period must be positive, got {period!r} s")
+    return servo_constants(float(natural_frequency), float(damping_ratio), float(period))
+
+
+@njit
+def servo_constants(natural_frequency: float, damping_ratio: float, period: float) -> tuple:
+    """`servo_discretization` without the argument checks, for compiled callers."""
     w = 2.0 * math.pi * natural_frequency
     T = period
     q = (damping_ratio * damping_ratio - 1.0) * (w * T) ** 2  # (μT)², signed.

@@ -19,16 +19,20 @@ from pydrake.systems.framework import (
     ValueProducer,
 )
 
+from docksim_drake.jit import njit
 from docksim_drake.stewart import (
     DEFAULT_STROKE,
     StewartGeometry,
     encoder_reading,
-    forward_kinematics_pose,
+    encoder_value,
+    forward_kinematics_into,
     jacobian_times,
+    leg_lengths_into,
     pose_leg_lengths,
     pose_legs_and_jacobian,
+    servo_constants,
     servo_discretization,
-    solve6,
+    solve6_into,
 )
 from docksim_drake.vectors import FRAME_KINEMATICS, POSE_SIZE, VELOCITY_SIZE, VectorLayout, pose_vector, rotation_rows
 
@@ -119,6 +123,125 @@ LEG_STATE = VectorLayout(
 )
 
 
+assert LEG_STATE.groups == (
+    ("true_leg_lengths", 6), ("leg_velocities", 6), ("leg_lengths", 6), ("fk_iterations", 1), ("limit_flags", 4)
+)  # `stewart_update_into` writes them by index, in this order.
+
+
+# -- The hexapod's frames and its per-period update, compiled (docksim_drake/jit.py) ----
+# `lab` is X_LH as 16 floats: its quaternion (w, x, y, z), p_LH, and R_LH row-major.
+
+
+@njit
+def pose_in_H(lab, bw, bx, by, bz, px, py, pz) -> tuple:
+    """X_HPl = X_HL · X_LPl for the pose of X_LPl (quaternion normalised, qw ≥ 0)."""
+    aw, ax, ay, az = lab[0], -lab[1], -lab[2], -lab[3]  # q_HL.
+    w = aw * bw - ax * bx - ay * by - az * bz
+    x = aw * bx + ax * bw + ay * bz - az * by
+    y = aw * by - ax * bz + ay * bw + az * bx
+    z = aw * bz + ax * by - ay * bx + az * bw
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0.0:
+        n = -n
+    dx, dy, dz = px - lab[4], py - lab[5], pz - lab[6]
+    # R_HL = R_LHᵀ.
+    return (
+        w / n, x / n, y / n, z / n,
+        lab[7] * dx + lab[10] * dy + lab[13] * dz,
+        lab[8] * dx + lab[11] * dy + lab[14] * dz,
+        lab[9] * dx + lab[12] * dy + lab[15] * dz,
+    )  # fmt: skip
+
+
+@njit
+def pose_in_L(lab, bw, bx, by, bz, px, py, pz) -> tuple:
+    """X_LPl = X_LH · X_HPl for the pose of X_HPl (qw ≥ 0)."""
+    aw, ax, ay, az = lab[0], lab[1], lab[2], lab[3]
+    w = aw * bw - ax * bx - ay * by - az * bz
+    x = aw * bx + ax * bw + ay * bz - az * by
+    y = aw * by - ax * bz + ay * bw + az * bx
+    z = aw * bz + ax * by - ay * bx + az * bw
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    return (
+        w, x, y, z,
+        lab[4] + lab[7] * px + lab[8] * py + lab[9] * pz,
+        lab[5] + lab[10] * px + lab[11] * py + lab[12] * pz,
+        lab[6] + lab[13] * px + lab[14] * py + lab[15] * pz,
+    )  # fmt: skip
+
+
+@njit
+def stewart_update_into(kinematics, legs, command, parameters, joints, lab, period, l0) -> None:
+    """One period of the non-ideal hexapod (StewartPlatform's docstring), in place: the
+    state groups `kinematics` (13) and `legs` (LEG_STATE) hold the state before the
+    update and receive the state after it; `command` is the platform command (13, in L),
+    `parameters` the StewartParametersVector, `joints` StewartGeometry.joint_array, `l0`
+    the neutral leg length."""
+    f_n, zeta, v_max, a_max, stroke, resolution, tolerance, max_iterations = (
+        parameters[0], parameters[1], parameters[2], parameters[3],
+        parameters[4], parameters[5], parameters[6], parameters[7],
+    )  # fmt: skip
+    a00, a01, a10, a11, b0, b1 = servo_constants(f_n, zeta, period)
+    dv_max = a_max * period
+    lo, hi = l0 - stroke, l0 + stroke
+    c, k = command, kinematics
+    commands = np.empty(6)
+    leg_lengths_into(commands, joints, pose_in_H(lab, c[0], c[1], c[2], c[3], c[4], c[5], c[6]))
+    warm = pose_in_H(lab, k[0], k[1], k[2], k[3], k[4], k[5], k[6])  # Read before it is overwritten.
+    half_T = 0.5 * period
+    stroke_hit = velocity_hit = acceleration_hit = False
+    lengths = np.empty(6)
+    rates = np.empty(6)
+    read = np.empty(6)
+    for i in range(6):
+        l, v, c = legs[i], legs[6 + i], commands[i]
+        l_next = a00 * l + a01 * v + b0 * c
+        v_next = a10 * l + a11 * v + b1 * c
+        limited = False
+        if v_next - v > dv_max:
+            v_next, limited, acceleration_hit = v + dv_max, True, True
+        elif v - v_next > dv_max:
+            v_next, limited, acceleration_hit = v - dv_max, True, True
+        if v_next > v_max:
+            v_next, limited, velocity_hit = v_max, True, True
+        elif v_next < -v_max:
+            v_next, limited, velocity_hit = -v_max, True, True
+        if limited:
+            l_next = l + half_T * (v + v_next)
+        if l_next > hi:
+            l_next, v_next, stroke_hit = hi, 0.0, True
+        elif l_next < lo:
+            l_next, v_next, stroke_hit = lo, 0.0, True
+        lengths[i] = l_next
+        rates[i] = v_next
+        read[i] = encoder_value(l_next, resolution)
+    # Warm start: the last achieved pose.
+    J = np.empty(36)
+    pose, iterations, converged, _ = forward_kinematics_into(J, joints, read, warm, tolerance, int(max_iterations))
+    V_H = np.empty(6)
+    solve6_into(V_H, J, rates)
+    if math.isfinite(V_H[0] + V_H[1] + V_H[2] + V_H[3] + V_H[4] + V_H[5]):
+        r = lab[7:16]
+        for k in range(0, 6, 3):  # Both halves [w; v] to L axes; else the last finite twist stays.
+            x, y, z = V_H[k], V_H[k + 1], V_H[k + 2]
+            kinematics[7 + k] = r[0] * x + r[1] * y + r[2] * z
+            kinematics[8 + k] = r[3] * x + r[4] * y + r[5] * z
+            kinematics[9 + k] = r[6] * x + r[7] * y + r[8] * z
+    pose_L = pose_in_L(lab, pose[0], pose[1], pose[2], pose[3], pose[4], pose[5], pose[6])
+    for i in range(7):
+        kinematics[i] = pose_L[i]
+    for i in range(6):
+        legs[i] = lengths[i]
+        legs[6 + i] = rates[i]
+        legs[12 + i] = read[i]
+    legs[18] = iterations
+    legs[19] = 1.0 if stroke_hit else 0.0
+    legs[20] = 1.0 if velocity_hit else 0.0
+    legs[21] = 1.0 if acceleration_hit else 0.0
+    legs[22] = 0.0 if converged else 1.0
+
+
 class StewartStateGroups(NamedTuple):
     """The discrete state groups of the non-ideal mode (their DiscreteStateIndex), each
     also the state output port of the same kind; the ideal mode has no state (None)."""
@@ -161,14 +284,14 @@ class StewartPlatform(LeafSystem):
 
     Non-ideal (``ideal=False``), at every period each leg's closed loop
     l̈ = ω_n² (l_cmd − l) − 2ζ ω_n l̇, l_cmd the inverse kinematics of the pose command, is
-    advanced by its exact zero-order-hold discretisation (`servo_discretization`, cached
-    on the parameters).  Then the limits, in this order: the change of rate over the step
-    is clipped to ± acceleration_limit · period, the rate to ± velocity_limit (a clipped leg
-    moves by the trapezoid of its rates, i.e. at constant acceleration over the step), and
+    advanced by its exact zero-order-hold discretisation (`servo_discretization`).  Then
+    the limits, in this order: the change of rate over the step is clipped to
+    ± acceleration_limit · period, the rate to ± velocity_limit (a clipped leg moves by the trapezoid of its rates, i.e. at constant acceleration over the step), and
     a leg beyond its stroke stops at the stop with zero rate.  The encoders quantise the
     lengths to multiples of ``encoder_resolution`` (round to nearest); forward kinematics
     of those, warm-started from the last achieved pose, gives the achieved pose, and the
-    achieved twist is J⁻¹ at that pose times the leg rates.  All of it is discrete state
+    achieved twist is J⁻¹ at that pose times the leg rates (`stewart_update_into`, compiled:
+    docksim_drake/jit.py).  All of it is discrete state
     in two groups (`StewartStateGroups`), which are the state output ports
     ``platform_kinematics`` and ``leg_state`` (no Python per evaluation, no direct
     feedthrough): the hexapod breaks algebraic loops, and its outputs at a time are those
@@ -210,10 +333,10 @@ class StewartPlatform(LeafSystem):
         self._q_LH = tuple(q[:4])
         self._p_LH = tuple(q[4:])
         self._R_LH = rotation_rows(*self._q_LH)
-        w, x, y, z = self._q_LH
-        self._q_HL = (w, -x, -y, -z)
         r = self._R_LH
         self._R_HL = (r[0], r[3], r[6], r[1], r[4], r[7], r[2], r[5], r[8])
+        self._lab = np.array(self._q_LH + self._p_LH + tuple(self._R_LH), dtype=float)  # For the compiled code.
+        self._joint_array = geometry.joint_array
 
         self._command_input = self.DeclareVectorInputPort("platform_command", FRAME_KINEMATICS.size)
         self._parameter_index = self.DeclareNumericParameter(BasicVector(parameters.to_vector()))
@@ -372,43 +495,11 @@ class StewartPlatform(LeafSystem):
 
     def _pose_in_H(self, pose_L) -> tuple:
         """X_HPl = X_HL · X_LPl for a pose 7-list of X_LPl (quaternion normalised, qw ≥ 0)."""
-        aw, ax, ay, az = self._q_HL
-        bw, bx, by, bz, px, py, pz = pose_L
-        w = aw * bw - ax * bx - ay * by - az * bz
-        x = aw * bx + ax * bw + ay * bz - az * by
-        y = aw * by - ax * bz + ay * bw + az * bx
-        z = aw * bz + ax * by - ay * bx + az * bw
-        n = math.sqrt(w * w + x * x + y * y + z * z)
-        if w < 0.0:
-            n = -n
-        ox, oy, oz = self._p_LH
-        dx, dy, dz = px - ox, py - oy, pz - oz
-        r = self._R_HL
-        return (
-            w / n, x / n, y / n, z / n,
-            r[0] * dx + r[1] * dy + r[2] * dz,
-            r[3] * dx + r[4] * dy + r[5] * dz,
-            r[6] * dx + r[7] * dy + r[8] * dz,
-        )  # fmt: skip
+        return pose_in_H(self._lab, *(float(v) for v in pose_L[:7]))
 
     def _pose_in_L(self, pose_H) -> list:
         """X_LPl = X_LH · X_HPl for a pose 7-list of X_HPl (qw ≥ 0)."""
-        aw, ax, ay, az = self._q_LH
-        bw, bx, by, bz, px, py, pz = pose_H
-        w = aw * bw - ax * bx - ay * by - az * bz
-        x = aw * bx + ax * bw + ay * bz - az * by
-        y = aw * by - ax * bz + ay * bw + az * bx
-        z = aw * bz + ax * by - ay * bx + az * bw
-        if w < 0.0:
-            w, x, y, z = -w, -x, -y, -z
-        ox, oy, oz = self._p_LH
-        r = self._R_LH
-        return [
-            w, x, y, z,
-            ox + r[0] * px + r[1] * py + r[2] * pz,
-            oy + r[3] * px + r[4] * py + r[5] * pz,
-            oz + r[6] * px + r[7] * py + r[8] * pz,
-        ]  # fmt: skip
+        return list(pose_in_L(self._lab, *(float(v) for v in pose_H[:7])))
 
     @staticmethod
     def _rotate6(r, V) -> list:
@@ -451,56 +542,19 @@ class StewartPlatform(LeafSystem):
     # -- Discrete updates ---------------------------------------------------------------
 
     def _servo_update(self, context, discrete_state):
-        # Hot path (10 000 per simulated second): plain floats; discrete_state comes
-        # pre-initialised with the current state.
-        a00, a01, a10, a11, b0, b1, v_max, dv_max, lo, hi, resolution, tolerance, max_iterations = (
-            self._servo_cache.Eval(context)
-        )
+        # Hot path (10 000 per simulated second): one compiled call; discrete_state comes
+        # pre-initialised with the current state and is updated in place.
         g = self._groups
-        legs_now = discrete_state.value(g.legs).tolist()
-        kinematics_now = discrete_state.value(g.kinematics).tolist()
-        lengths_now, rates_now = legs_now[0:6], legs_now[6:12]
-        commands = self._command_cache.Eval(context)[1]
-        half_T = 0.5 * self._period
-        stroke_hit = velocity_hit = acceleration_hit = False
-        lengths = []
-        rates = []
-        for l, v, c in zip(lengths_now, rates_now, commands):
-            l_next = a00 * l + a01 * v + b0 * c
-            v_next = a10 * l + a11 * v + b1 * c
-            limited = False
-            if v_next - v > dv_max:
-                v_next, limited, acceleration_hit = v + dv_max, True, True
-            elif v - v_next > dv_max:
-                v_next, limited, acceleration_hit = v - dv_max, True, True
-            if v_next > v_max:
-                v_next, limited, velocity_hit = v_max, True, True
-            elif v_next < -v_max:
-                v_next, limited, velocity_hit = -v_max, True, True
-            if limited:
-                l_next = l + half_T * (v + v_next)
-            if l_next > hi:
-                l_next, v_next, stroke_hit = hi, 0.0, True
-            elif l_next < lo:
-                l_next, v_next, stroke_hit = lo, 0.0, True
-            lengths.append(l_next)
-            rates.append(v_next)
-        read = encoder_reading(lengths, resolution)
-        # Warm start: the last achieved pose.
-        solution = forward_kinematics_pose(
-            self._joints, read, self._pose_in_H(kinematics_now[:7]), tolerance, max_iterations,
-        )  # fmt: skip
-        V_HPl = solve6(solution.jacobian, rates).tolist()
-        V_L = self._rotate6(self._R_LH, V_HPl) if math.isfinite(sum(V_HPl)) else kinematics_now[7:]
-        discrete_state.set_value(g.kinematics, np.array(self._pose_in_L(solution.pose) + V_L))
-        discrete_state.set_value(
-            g.legs,
-            np.array(
-                lengths + rates + read
-                + [float(solution.iterations), float(stroke_hit), float(velocity_hit), float(acceleration_hit),
-                   float(not solution.converged)]
-            ),
-        )  # fmt: skip
+        stewart_update_into(
+            discrete_state.get_mutable_value(g.kinematics),
+            discrete_state.get_mutable_value(g.legs),
+            self._command_input.Eval(context),
+            context.get_numeric_parameter(self._parameter_index).get_value(),
+            self._joint_array,
+            self._lab,
+            self._period,
+            self._l0,
+        )
 
     # -- Outputs: the command's legs, and the ideal mode's direct feedthrough -------------
 
