@@ -6,8 +6,6 @@ run folder.  A run interrupted with Ctrl-C keeps what it simulated (status
 """
 
 import argparse
-import json
-import statistics
 import sys
 import time
 from datetime import datetime, timezone
@@ -137,40 +135,25 @@ def cmd_numerical(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from docksim_drake.numerical_run import summarize
-    from docksim_drake.runner import DockingSim
+    from docksim_drake.bench import DIAGRAMS, bench_table, print_progress, run_bench
+    from docksim_drake.outputs import write_json
 
-    scenario = _load(args)
     if args.repeat < 1:
         raise UsageError("--repeat: must be at least 1")
-    walls, summary = [], None
-    sim = DockingSim(scenario)  # Built once; every repeat resets it.
-    for i in range(args.repeat):
-        sim.reset(scenario, args.scenario)
-        run = sim.run()
-        summary = summarize(run)
-        walls.append(run.wall_time_s)
-        print(
-            f"  run {i + 1}/{args.repeat}: {summary['status']}, {summary['sim_time_s']:.3f} s simulated in "
-            f"{run.wall_time_s:.3f} s ({summary['realtime_factor']:.1f}× real time, {summary['steps']} steps)",
-            file=sys.stderr,
-        )
-    result = {
-        "scenario": args.scenario,
-        "repeat": args.repeat,
-        "status": summary["status"],
-        "sim_time_s": summary["sim_time_s"],
-        "steps": summary["steps"],
-        "docking_time_s": summary["docking_time_s"],
-        "wall_time_s": {"min": min(walls), "median": statistics.median(walls), "max": max(walls)},
-        "realtime_factor": {"best": summary["sim_time_s"] / min(walls), "median": summary["sim_time_s"] / statistics.median(walls)},
-    }
-    print(json.dumps(result, indent=2))
-    if args.out:
-        from docksim_drake.outputs import write_json
-
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        write_json(args.out, result)
+    diagrams = DIAGRAMS if args.diagram == "all" else (args.diagram,)
+    _load(args)  # A bad numerical scenario is refused before anything runs.
+    result = run_bench(
+        diagrams,
+        args.repeat,
+        scenario_file=args.scenario_file,
+        scenario_name=args.scenario,
+        overrides=[parse_set(item) for item in args.overrides],
+        log=print_progress,
+    )
+    print(bench_table(result))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    write_json(args.out, result)
+    print(f"results in {args.out}")
     return 0
 
 
@@ -467,10 +450,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=0, help="port on localhost (default: any free port)")
     p.set_defaults(func=cmd_view)
 
-    p = sub.add_parser("bench", help="time a scenario (default: the thesis worst case) over repeated runs")
+    p = sub.add_parser(
+        "bench",
+        help="time the numerical diagram, the HIL rig and sweeps (README, \"Performance\")",
+        description="Time the numerical diagram on a scenario (default: the thesis worst case), the HIL rig on "
+        "IdealThesis and DefaultThesis unpaced, and sweeps with 1 and 2 workers; every figure is the median of "
+        "--repeat runs, with the time per call of each system.  Prints tables and writes the JSON to --out.",
+    )
     _add_scenario_arguments(p)
-    p.add_argument("--repeat", type=int, default=5, help="number of runs (default: 5)")
-    p.add_argument("--out", type=Path, help="also write the result as JSON to this file")
+    p.add_argument(
+        "--diagram", choices=("numerical", "hil", "sweep", "all"), default="numerical", help="what to time (default: numerical)"
+    )
+    p.add_argument("--repeat", type=int, default=3, help="runs of each, the figures their medians (default: 3)")
+    p.add_argument("--out", type=Path, default=Path("bench.json"), help="the JSON results (default: bench.json)")
     p.set_defaults(func=cmd_bench)
     return parser
 

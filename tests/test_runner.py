@@ -139,8 +139,16 @@ def test_numerical_and_bench_agree_exactly(tmp_path, capsys):
     assert (out / "recording.html").is_file()
     bench_file = tmp_path / "bench.json"
     assert main(["bench", "--repeat", "1", "--out", str(bench_file)]) == 0
-    bench = json.loads(bench_file.read_text())
+    bench = json.loads(bench_file.read_text())["numerical"]
     assert bench["steps"] == summary["steps"] == 452
     assert bench["docking_time_s"] == summary["docking_time_s"]
     assert bench["sim_time_s"] == summary["sim_time_s"]
+    # Where the time went: the detector and the contact law once per derivative
+    # evaluation and once per step (the loggers and the monitor read them after it).
+    systems = {(row["system"], row["callback"]): row for row in bench["systems"]}
+    steps, evaluations = bench["steps"], bench["derivative_evaluations"]
+    for system in ("docking_contact::cone_collision_detector", "docking_contact::hunt_crossley_contact"):
+        calls = [row["calls_per_run"] for (name, _), row in systems.items() if name == system]
+        assert calls == [evaluations + steps + 1]  # + 1: the publish at initialization.
+    assert systems[("plant", "time derivatives (C++)")]["calls_per_run"] == evaluations
     capsys.readouterr()

@@ -95,6 +95,15 @@ def all_finite(values) -> bool:
     return total == 0.0
 
 
+@njit
+def interlock_step(parameters, contact_force, limit_flags, with_legs, saturated, state, wrench):
+    """`interlock_check_arrays` with the non-finite check of the plant state, the measured
+    wrench and the contact force done here: the per-step check in one compiled call
+    (`saturated` is the sensor's 1-vector)."""
+    finite = all_finite(state) and all_finite(wrench) and all_finite(contact_force)
+    return interlock_check_arrays(parameters, contact_force, limit_flags, with_legs, saturated[0], finite)
+
+
 class RigInterlock(LeafSystem):
     """The rig's safety interlocks (docs/physics.md §6): the contact force, the legs'
     stroke and velocity, the sensor's range, the forward kinematics, and a non-finite
@@ -156,20 +165,19 @@ class RigInterlock(LeafSystem):
         output.SetFromVector(self._check_now(context))
 
     def _check_now(self, context) -> tuple[int, float, float]:
-        # Hot path (the per-step check): compiled checks on the inputs' arrays.
-        force = self._force_input.Eval(context)
-        finite = all_finite(self._state_input.Eval(context)) and all_finite(self._wrench_input.Eval(context)) and all_finite(force)
+        # Hot path (the per-step check): one compiled call on the inputs' arrays.
         if self._legs_input is not None:
             flags, with_legs = self._legs_input.Eval(context)[self._flags], True
         else:
             flags, with_legs = _NO_FLAGS, False
-        return interlock_check_arrays(
+        return interlock_step(
             context.get_numeric_parameter(self._parameters_index).get_value(),
-            force,
+            self._force_input.Eval(context),
             flags,
             with_legs,
-            self._saturated_input.Eval(context)[0],
-            finite,
+            self._saturated_input.Eval(context),
+            self._state_input.Eval(context),
+            self._wrench_input.Eval(context),
         )
 
     def _check(self, context):
