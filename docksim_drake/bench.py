@@ -9,8 +9,9 @@ Three benchmarks, each figure the median of `repeat` runs in one process:
   derivative evaluations, the post-processing that `DockingSim.run` adds, and the time
   per call of each Python system and of the plant's time derivatives;
 - **hil**: the HIL presets (default IdealThesis and DefaultThesis) unpaced through
-  `HilSim`: CPU and wall time per 10 kHz loop step, the real-time factor, and the same
-  per-system breakdown (the plant's discrete step instead of its derivatives);
+  `HilSim`: CPU and wall time per 10 kHz loop step, the real-time factor, the
+  post-processing of `HilSim.run`, and the same per-system breakdown (the plant's
+  discrete step instead of its derivatives);
 - **sweep**: cases per minute of a Monte Carlo sweep with 1 and 2 worker processes and
   the speed-up, when `docksim sweep` is installed.
 
@@ -330,7 +331,7 @@ def bench_hil(scenario_file, names: Iterable[str], repeat: int, log: Log = lambd
         loop_steps = int(round(sim_time / period))
         simulator_steps = sim.simulator.get_num_steps_taken()
         sim.reset(scenario, name)
-        hil = sim.run()  # Once more, for the outcome (the interlock) and the results.
+        hil, _, total = _timed(sim.run)  # Once more, for the outcome (the interlock) and the results.
 
         timer = CallbackTimer()
         with timer.wrapping():
@@ -356,6 +357,7 @@ def bench_hil(scenario_file, names: Iterable[str], repeat: int, log: Log = lambd
             "cpu_time_s": _spread(cpu),
             "us_per_loop_step": {"wall": statistics.median(wall) / loop_steps * 1e6, "cpu": median_cpu / loop_steps * 1e6},
             "realtime_factor": {"wall": sim_time / statistics.median(wall), "cpu": sim_time / median_cpu},
+            "post_processing_s": max(total - hil.run.wall_time_s, 0.0),  # HilSim.run after the loop (one run).
             "systems": [
                 dict(row, us_per_loop_step=row["ms_per_run"] * 1e3 / loop_steps)
                 for row in _breakdown(rows, plant_row, median_cpu)
@@ -520,7 +522,8 @@ def bench_table(result: dict) -> str:
                             [(r["system"], r["callback"], _f(r["calls_per_run"], 0) if r["calls_per_run"] is not None else "—",
                               _f(r["us_per_call"], 2), _f(r["ms_per_run"], 2)) for r in n["systems"]]))  # fmt: skip
     for name, h in (result.get("hil") or {}).items():
-        parts.append(f"hil {name}: {h['loop_steps']} loop steps, {h['simulator_steps']} simulator steps")
+        parts.append(f"hil {name}: {h['loop_steps']} loop steps, {h['simulator_steps']} simulator steps; "
+                     f"post-processing {h['post_processing_s']:.2f} s")  # fmt: skip
         parts.append(_table(("system", "callback", "calls/run", "µs/call", "µs/loop step"),
                             [(r["system"], r["callback"], _f(r["calls_per_run"], 0) if r["calls_per_run"] is not None else "—",
                               _f(r["us_per_call"], 2), _f(r["us_per_loop_step"], 2)) for r in h["systems"]]))  # fmt: skip

@@ -45,7 +45,6 @@ from docksim_drake.numerical_run import (
 )
 from docksim_drake.outputs import write_csv, write_json, write_npz, write_text
 from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
-from docksim_drake.stewart import inverse_kinematics, jacobian
 from docksim_drake.runner import StepHook, StructureError, advance
 from docksim_drake.scenario import X_CP, X_TD, drogue_profile, dump_scenario
 from docksim_drake.systems.force_torque_table import LatchForceTorqueTable, set_bias
@@ -179,28 +178,15 @@ def _delayed(rows: np.ndarray, samples: int) -> np.ndarray:
 
 def leg_lengths_of(stewart: StewartPlatform, kinematics: np.ndarray) -> np.ndarray:
     """The inverse kinematics (K, 6) of platform poses in the lab (FRAME_KINEMATICS rows)."""
-    H = stewart.X_LH.inverse()
-    return np.array([inverse_kinematics(stewart.geometry, H @ rigid_transform(row[:7]))[1] for row in kinematics])
+    return stewart.leg_lengths_of(kinematics)
 
 
 def ideal_leg_state(stewart: StewartPlatform, kinematics: np.ndarray, p: StewartParameters) -> np.ndarray:
     """LEG_STATE rows of an ideal hexapod that followed `kinematics` (its achieved poses
     and twists, in the lab): the inverse kinematics, J · V, and the stroke and velocity
-    flags; what the ideal StewartPlatform's `leg_state` output gives, computed after the
-    run rather than at every loop step."""
-    H = stewart.X_LH.inverse()
-    R_HL = H.rotation().matrix()
-    l0 = stewart.geometry.neutral_leg_length
-    out = np.zeros((len(kinematics), LEG_STATE.size))
-    for k, row in enumerate(kinematics):
-        X_HPl = H @ rigid_transform(row[:7])
-        lengths = inverse_kinematics(stewart.geometry, X_HPl)[1]
-        rates = jacobian(stewart.geometry, X_HPl) @ np.concatenate((R_HL @ row[7:10], R_HL @ row[10:13]))
-        out[k, LEG_STATE["true_leg_lengths"]] = out[k, LEG_STATE["leg_lengths"]] = lengths
-        out[k, LEG_STATE["leg_velocities"]] = rates
-        out[k, LEG_STATE["limit_flags"].start] = float(np.any(np.abs(lengths - l0) > p.stroke))
-        out[k, LEG_STATE["limit_flags"].start + 1] = float(np.any(np.abs(rates) > p.velocity_limit))
-    return out
+    flags; what the ideal StewartPlatform's `leg_state` output gives (the same compiled
+    function), computed after the run rather than at every loop step."""
+    return stewart.ideal_leg_states(kinematics, p)
 
 
 @dataclasses.dataclass

@@ -16,12 +16,15 @@ hash of every source file of the package: any change to any of them compiles afr
 The directory is ``$DOCKSIM_CACHE_DIR`` (default ``$XDG_CACHE_HOME/docksim-drake``,
 else ``~/.cache/docksim-drake``) ``/numba-<hash>``; when it cannot be written, numba
 falls back to its own locations.  Other numba users in the process keep their settings.
+Directories of other sources unused for `STALE_DAYS` are removed.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import shutil
+import time
 from pathlib import Path
 
 import numba
@@ -47,7 +50,26 @@ def cache_dir() -> Path:
     return Path(base) / f"numba-{source_hash()}"
 
 
+STALE_DAYS = 7.0
+
+
+def prune_stale(directory: Path, days: float = STALE_DAYS) -> None:
+    """Removes the other ``numba-*`` directories beside `directory` untouched for `days`."""
+    try:
+        siblings = list(directory.parent.glob("numba-*"))
+    except OSError:
+        return
+    limit = time.time() - days * 86400.0
+    for path in siblings:
+        try:
+            if path != directory and path.is_dir() and path.stat().st_mtime < limit:
+                shutil.rmtree(path, ignore_errors=True)
+        except OSError:
+            pass
+
+
 _CACHE_DIR = str(cache_dir())
+prune_stale(Path(_CACHE_DIR))
 
 
 def njit(function=None, **options):

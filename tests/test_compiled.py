@@ -108,6 +108,12 @@ def test_the_cache_lives_under_a_hash_of_the_sources(tmp_path, monkeypatch):
     first = jit.cache_dir()
     assert first.parent == tmp_path and first.name == f"numba-{jit.source_hash()}"
     assert jit.source_hash() == jit.source_hash()  # Deterministic.
+    old, recent = tmp_path / "numba-0000", tmp_path / "numba-1111"
+    for path in (old, recent, first):
+        path.mkdir()
+    os.utime(old, (0.0, 0.0))
+    jit.prune_stale(first)
+    assert not old.exists() and recent.exists() and first.exists()
 
 
 def test_all_finite_and_the_interlock_order():

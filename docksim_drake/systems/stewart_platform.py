@@ -28,6 +28,7 @@ from docksim_drake.stewart import (
     forward_kinematics_into,
     jacobian_times,
     leg_lengths_into,
+    legs_and_jacobian_into,
     pose_leg_lengths,
     pose_legs_and_jacobian,
     servo_constants,
@@ -242,6 +243,52 @@ def stewart_update_into(kinematics, legs, command, parameters, joints, lab, peri
     legs[22] = 0.0 if converged else 1.0
 
 
+@njit
+def ideal_leg_state_into(legs, command, joints, lab, v_max, lo, hi) -> None:
+    """LEG_STATE into `legs` of the ideal hexapod on the platform command `command`
+    (FRAME_KINEMATICS in L): the inverse kinematics (no encoders), the rates J · V, and
+    the stroke ([lo, hi]) and velocity (v_max) flags."""
+    c = command
+    pose = pose_in_H(lab, c[0], c[1], c[2], c[3], c[4], c[5], c[6])
+    lengths = np.empty(6)
+    J = np.empty(36)
+    legs_and_jacobian_into(lengths, J, joints, pose)
+    V = np.empty(6)
+    for k in range(0, 6, 3):  # [w; v] from L to H axes: R_HL = R_LHᵀ.
+        x, y, z = c[7 + k], c[8 + k], c[9 + k]
+        V[k] = lab[7] * x + lab[10] * y + lab[13] * z
+        V[k + 1] = lab[8] * x + lab[11] * y + lab[14] * z
+        V[k + 2] = lab[9] * x + lab[12] * y + lab[15] * z
+    stroke_hit = velocity_hit = False
+    for i in range(6):
+        j = 6 * i
+        rate = J[j] * V[0] + J[j + 1] * V[1] + J[j + 2] * V[2] + J[j + 3] * V[3] + J[j + 4] * V[4] + J[j + 5] * V[5]
+        legs[i] = legs[12 + i] = lengths[i]
+        legs[6 + i] = rate
+        stroke_hit = stroke_hit or not (lo <= lengths[i] <= hi)
+        velocity_hit = velocity_hit or abs(rate) > v_max
+    legs[18] = 0.0
+    legs[19] = 1.0 if stroke_hit else 0.0
+    legs[20] = 1.0 if velocity_hit else 0.0
+    legs[21] = legs[22] = 0.0
+
+
+@njit
+def ideal_leg_states_into(legs, commands, joints, lab, v_max, lo, hi) -> None:
+    """`ideal_leg_state_into` for every row of `commands` (K, 13) into `legs` (K, 23)."""
+    for k in range(commands.shape[0]):
+        ideal_leg_state_into(legs[k], commands[k], joints, lab, v_max, lo, hi)
+
+
+@njit
+def leg_lengths_of_into(lengths, commands, joints, lab) -> None:
+    """The inverse kinematics (K, 6) into `lengths` of the platform poses in L, the rows of
+    `commands` (K, ≥ 7)."""
+    for k in range(commands.shape[0]):
+        c = commands[k]
+        leg_lengths_into(lengths[k], joints, pose_in_H(lab, c[0], c[1], c[2], c[3], c[4], c[5], c[6]))
+
+
 class StewartStateGroups(NamedTuple):
     """The discrete state groups of the non-ideal mode (their DiscreteStateIndex), each
     also the state output port of the same kind; the ideal mode has no state (None)."""
@@ -349,8 +396,8 @@ class StewartPlatform(LeafSystem):
             prerequisites_of_calc={parameter_ticket},
         )
         self._command_cache = self.DeclareCacheEntry(
-            "command kinematics (pose_HPl, leg lengths, Jacobian or None)",
-            ValueProducer(allocate=lambda: AbstractValue.Make((None, None, None)), calc=self._calc_command),
+            "command kinematics (pose_HPl, leg lengths)",
+            ValueProducer(allocate=lambda: AbstractValue.Make((None, None)), calc=self._calc_command),
             prerequisites_of_calc={command_ticket},
         )
 
@@ -366,7 +413,7 @@ class StewartPlatform(LeafSystem):
                 "leg_state",
                 LEG_STATE.size,
                 self._calc_leg_state_ideal,
-                {self._command_cache.ticket(), self._servo_cache.ticket(), command_ticket},
+                {self._servo_cache.ticket(), command_ticket},
             )
         else:
             home = self._pose_in_L(pose_vector(geometry.home_pose).tolist())
@@ -533,11 +580,7 @@ class StewartPlatform(LeafSystem):
 
     def _calc_command(self, context, value):
         pose_HPl = self._pose_in_H(self._command_input.Eval(context)[:POSE_SIZE].tolist())
-        if self._ideal:
-            lengths, J = pose_legs_and_jacobian(self._joints, pose_HPl)
-        else:
-            lengths, J = pose_leg_lengths(self._joints, pose_HPl), None
-        value.set_value((pose_HPl, lengths, J))
+        value.set_value((pose_HPl, pose_leg_lengths(self._joints, pose_HPl)))
 
     # -- Discrete updates ---------------------------------------------------------------
 
@@ -565,9 +608,29 @@ class StewartPlatform(LeafSystem):
         output.SetFromVector(self._command_input.Eval(context))
 
     def _calc_leg_state_ideal(self, context, output):
-        _, lengths, J = self._command_cache.Eval(context)
-        V_H = self._rotate6(self._R_HL, self._command_input.Eval(context)[POSE_SIZE:].tolist())
-        rates = jacobian_times(J, V_H)
         v_max, _, lo, hi = self._servo_cache.Eval(context)[6:10]
-        flags = [float(any(not lo <= x <= hi for x in lengths)), float(any(abs(x) > v_max for x in rates)), 0.0, 0.0]
-        output.SetFromVector(np.array(list(lengths) + list(rates) + list(lengths) + [0.0] + flags))
+        ideal_leg_state_into(
+            output.get_mutable_value(), self._command_input.Eval(context), self._joint_array, self._lab, v_max, lo, hi
+        )
+
+    # -- Whole runs, after the fact -------------------------------------------------------
+
+    def ideal_leg_states(self, kinematics, parameters: StewartParameters) -> np.ndarray:
+        """LEG_STATE rows (K, 23) of the ideal hexapod that followed the platform
+        kinematics `kinematics` (K, 13: FRAME_KINEMATICS rows in L) with `parameters`:
+        what the ideal mode's ``leg_state`` output gives, for a whole logged run."""
+        kinematics = np.ascontiguousarray(kinematics, dtype=float).reshape(-1, FRAME_KINEMATICS.size)
+        legs = np.empty((len(kinematics), LEG_STATE.size))
+        ideal_leg_states_into(
+            legs, kinematics, self._joint_array, self._lab,
+            float(parameters.velocity_limit), self._l0 - parameters.stroke, self._l0 + parameters.stroke,
+        )  # fmt: skip
+        return legs
+
+    def leg_lengths_of(self, poses) -> np.ndarray:
+        """The inverse kinematics (K, 6) of platform poses in L (rows starting with a
+        PoseVector, e.g. FRAME_KINEMATICS), for a whole logged run."""
+        poses = np.ascontiguousarray(poses, dtype=float)
+        lengths = np.empty((len(poses), 6))
+        leg_lengths_of_into(lengths, poses, self._joint_array, self._lab)
+        return lengths
