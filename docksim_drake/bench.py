@@ -23,8 +23,9 @@ callback).  The plant's C++ derivative (or discrete step) is timed on its own Co
 What remains of the integration's time is Drake's own work: the integrator or the
 event loop, the cache, the loggers, the C++ primitives and the C++ → Python calls.
 The instrumented runs give the per-call figures only; the totals come from the plain
-runs.  Timers read the wall clock, so on a busy machine they are inflated: compare CPU
-and wall totals to see how busy it was (`machine.load_average`).
+runs.  Per-call figures and the framework's rest are CPU time (the thread's clock), so
+that other jobs on a busy machine do not count; the wall-clock totals beside the CPU
+ones show how busy it was (`machine.load_average`).
 """
 
 from __future__ import annotations
@@ -83,6 +84,14 @@ class CallbackTimer:
         self._counts: dict = {}  # key -> [calls, own ns]
         self._systems: dict = {}  # key -> system
         self._stack: list = []  # Per running callback: ns spent in callbacks it triggered.
+        # The thread's CPU clock, so that other processes on a busy machine do not count;
+        # a reading costs ≈ 0.3 µs, which each call's own time has taken off.
+        self._clock = time.thread_time_ns
+        pairs = []
+        for _ in range(2001):
+            start = self._clock()
+            pairs.append(self._clock() - start)
+        self._overhead = statistics.median(pairs)
 
     @contextlib.contextmanager
     def wrapping(self):
@@ -112,7 +121,8 @@ class CallbackTimer:
         self._systems[key] = system
         record = self._counts.setdefault(key, [0, 0])
         stack = self._stack
-        clock = time.perf_counter_ns
+        clock = self._clock
+        overhead = self._overhead
 
         def timed(*args):
             stack.append(0)
@@ -120,12 +130,12 @@ class CallbackTimer:
             try:
                 return callback(*args)
             finally:
-                elapsed = clock() - start
+                elapsed = clock() - start - overhead
                 nested = stack.pop()
                 record[0] += 1
-                record[1] += elapsed - nested
+                record[1] += max(elapsed - nested, 0)
                 if stack:
-                    stack[-1] += elapsed
+                    stack[-1] += elapsed + overhead
 
         timed.__name__ = key[1]
         return timed
@@ -188,13 +198,13 @@ def _timed(function) -> tuple[object, float, float]:
 
 
 def _per_call(function, calls: int = 2000, rounds: int = 5) -> float:
-    """Median over `rounds` of the mean wall time of `function()` over `calls` calls [s]."""
+    """Median over `rounds` of the mean CPU time of `function()` over `calls` calls [s]."""
     results = []
     for _ in range(rounds):
-        start = time.perf_counter()
+        start = time.thread_time()
         for _ in range(calls):
             function()
-        results.append((time.perf_counter() - start) / calls)
+        results.append((time.thread_time() - start) / calls)
     return statistics.median(results)
 
 
@@ -302,9 +312,9 @@ def _plant_step_time(sim, steps: int = 2000, rounds: int = 5) -> float:
     period = plant.time_step()
     results = []
     for _ in range(rounds):
-        start = time.perf_counter()
+        start = time.thread_time()
         simulator.AdvanceTo(context.get_time() + steps * period)
-        results.append((time.perf_counter() - start) / steps)
+        results.append((time.thread_time() - start) / steps)
     return statistics.median(results)
 
 
