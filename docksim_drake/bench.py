@@ -46,7 +46,7 @@ from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME,
 
 DIAGRAMS = ("numerical", "hil", "sweep")
 HIL_PRESETS = ("IdealThesis", "DefaultThesis")
-SWEEP_SAMPLES = 24  # Monte Carlo cases per sweep run: a minute or two with one worker.
+SWEEP_SAMPLES = 48  # Monte Carlo cases per sweep run (≈ 10 s with one worker on the thesis model).
 SWEEP_WORKERS = (1, 2)
 
 Log = Callable[[str], None]
