@@ -171,9 +171,13 @@ def test_the_bench_timer_counts_every_callback_and_leaves_the_results_alone():
     assert all(calls == 0 for calls, _ in timer.stats().values())
 
 
-def test_the_sweep_bench_says_why_it_cannot_run():
+def test_the_sweep_bench_runs_both_worker_counts_or_says_why_not():
     reason = sweep_available()
-    if reason is None:
-        pytest.skip("docksim sweep is installed: the sweep benchmark runs (docksim bench --diagram sweep)")
-    result = bench_sweep(1)
-    assert result == {"available": False, "message": reason} and "docksim sweep" in reason
+    if reason is not None:
+        result = bench_sweep(1)
+        assert result == {"available": False, "message": reason} and "docksim sweep" in reason
+        return
+    result = bench_sweep(1, samples=4)
+    assert result["available"] and result["cases"] == 4
+    assert set(result["cases_per_minute"]) == {"1", "2"} and set(result["speedup"]) == {"2"}
+    assert all(rate > 0.0 for rate in result["cases_per_minute"].values())
