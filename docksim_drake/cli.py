@@ -257,54 +257,38 @@ def _run_extras(args, meshcat, run, summary, out: Path) -> None:
 
 
 def cmd_bench(args) -> int:
-    import json
-    import statistics
-
-    from docksim_drake.numerical_run import summarize
+    from docksim_drake.bench import DIAGRAMS, bench_table, print_progress, run_bench
     from docksim_drake.outputs import write_json
     from docksim_drake.run_folder import check_file
-    from docksim_drake.runner import DockingSim
+    from docksim_drake.scenario import parse_set
 
     if args.repeat < 1:
         raise UsageError("--repeat: must be at least 1")
-    if args.out is not None:
-        check_file(args.out, "--out")
-    scenario = load_from_args(args)
-    walls, summary = [], None
-    sim = DockingSim(scenario)  # Built once; every repeat resets it.
-    for i in range(args.repeat):
-        if signals.received() is not None:
-            _stderr(f"docksim bench: interrupted ({signals.received_name()}) after {i} runs; no result")
-            return signals.exit_code(130)
-        sim.reset(scenario, args.scenario)
-        run = sim.run()
-        summary = summarize(run)
-        walls.append(run.wall_time_s)
-        _stderr(
-            f"  run {i + 1}/{args.repeat}: {summary['status']}, {summary['sim_time_s']:.3f} s simulated in "
-            f"{run.wall_time_s:.3f} s ({summary['realtime_factor']:.1f}× real time, {summary['steps']} steps)"
+    check_file(args.out, "--out")
+    load_from_args(args)  # A bad numerical scenario is refused before anything runs.
+    diagrams = DIAGRAMS if args.diagram == "all" else (args.diagram,)
+    try:
+        result = run_bench(
+            diagrams,
+            args.repeat,
+            scenario_file=args.scenario_file,
+            scenario_name=args.scenario,
+            overrides=[parse_set(item) for item in args.overrides],
+            log=print_progress,
         )
-        if run.status in ("interrupted", "diverged"):
-            _stderr(f"docksim bench: run {i + 1} {run.status} ({run.message}); no result")
-            return run_exit_code(run.status)
-    result = {
-        "scenario": args.scenario,
-        "repeat": args.repeat,
-        "status": summary["status"],
-        "sim_time_s": summary["sim_time_s"],
-        "steps": summary["steps"],
-        "docking_time_s": summary["docking_time_s"],
-        "wall_time_s": {"min": min(walls), "median": statistics.median(walls), "max": max(walls)},
-        "realtime_factor": {"best": summary["sim_time_s"] / min(walls), "median": summary["sim_time_s"] / statistics.median(walls)},
-    }
-    _stdout(json.dumps(result, indent=2))
-    if args.out is not None:
+    except KeyboardInterrupt:
+        result = None
+    if result is None or signals.received() is not None:
+        _stderr(f"docksim bench: interrupted ({signals.received_name()}); no result")
+        return signals.exit_code(130)
+    _stdout(bench_table(result))
 
-        def write():
-            args.out.parent.mkdir(parents=True, exist_ok=True)
-            write_json(args.out, result)
+    def write():
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        write_json(args.out, result)
 
-        write_outputs(args.out.parent, write)
+    write_outputs(args.out.parent, write)
+    _stdout(f"results in {args.out}")
     return signals.exit_code(EXIT_OK)
 
 
@@ -635,10 +619,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=0, help="port on localhost (default: any free port)")
     p.set_defaults(func=cmd_view)
 
-    p = add_subcommand(sub, "bench", help="time a scenario (default: the thesis worst case) over repeated runs")
+    p = add_subcommand(
+        sub,
+        "bench",
+        help="time the numerical diagram, the HIL rig and sweeps (README, \"Performance\")",
+        description="Time the numerical diagram on a scenario (default: the thesis worst case), the HIL rig on "
+        "IdealThesis and DefaultThesis unpaced, and sweeps with 1 and 2 workers; every figure is the median of "
+        "--repeat runs, with the time per call of each system.  Prints tables and writes the JSON to --out.",
+    )
     _add_scenario_arguments(p, DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME)
-    p.add_argument("--repeat", type=int, default=5, help="number of runs (default: 5)")
-    p.add_argument("--out", type=path_argument, help="also write the result as JSON to this file")
+    p.add_argument(
+        "--diagram", choices=("numerical", "hil", "sweep", "all"), default="numerical", help="what to time (default: numerical)"
+    )
+    p.add_argument("--repeat", type=int, default=3, help="runs of each, the figures their medians (default: 3)")
+    p.add_argument("--out", type=path_argument, default=Path("bench.json"), help="the JSON results (default: bench.json)")
     p.set_defaults(func=cmd_bench)
     return parser
 

@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame
-from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.symbolic import Variable, if_then_else
 from pydrake.systems.primitives import LogVectorOutput, MatrixGain, SymbolicVectorSystem
 
@@ -199,6 +199,7 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
             mouth_x=drogue_profile(scenario).depth,
             escape_distance=scenario.escape_distance,
             stop_on_docking=scenario.stop_on_docking,
+            period=period,
         ),
     )
     builder.Connect(contact.GetOutputPort("contact_geometry"), monitor.get_contact_geometry_input_port())
@@ -221,7 +222,9 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
     builder.Connect(measured, interlock.GetInputPort("measured_wrench_S"))
 
     def log(port, name):
-        logger = LogVectorOutput(port, builder, publish_triggers={TriggerType.kPerStep, TriggerType.kForced})
+        # At the loop period, not per step: the sensor's own sample times (7 kHz) are
+        # Simulator stops too, and a per-step logger would record them as well.
+        logger = LogVectorOutput(port, builder, publish_period=period)
         logger.set_name(f"{name}_logger")
         return logger
 

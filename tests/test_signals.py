@@ -176,7 +176,7 @@ def verify_sigterm(tmp):
 
 def bench_sigint(tmp):
     c = Child(["bench", "--repeat", "100", "--out", "bench.json"], tmp)
-    c.wait_for_stderr(r"run 1/100")
+    c.wait_for_stderr(r" 1/100")
     c.send(signal.SIGINT)
     return c.finish()
 

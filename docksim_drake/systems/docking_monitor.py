@@ -40,10 +40,13 @@ class DockingMonitor(LeafSystem):
     ``EventStatus.ReachedTermination`` on DOCKED when ``stop_on_docking`` and always on
     ESCAPED, so ``Simulator.AdvanceTo`` returns early.  Whether a contact has happened
     is discrete state (updated every step), not a Python attribute; the escape plane
-    and ``stop_on_docking`` are numeric parameters (MONITOR_PARAMETERS).
+    and ``stop_on_docking`` are numeric parameters (MONITOR_PARAMETERS).  With a
+    ``period`` (a sampled diagram, the HIL rig) both events are periodic instead of
+    per-step, so that the Simulator's other stops (a sensor's own sample times) do not
+    run them.
     """
 
-    def __init__(self, mouth_x: float, escape_distance: float, stop_on_docking: bool = True):
+    def __init__(self, mouth_x: float, escape_distance: float, stop_on_docking: bool = True, period: float | None = None):
         super().__init__()
         self._parameters_index = self.DeclareNumericParameter(
             BasicVector(self.parameter_vector(mouth_x, escape_distance, stop_on_docking))
@@ -60,8 +63,12 @@ class DockingMonitor(LeafSystem):
                 self.numeric_parameter_ticket(NumericParameterIndex(self._parameters_index)),
             },
         )
-        self.DeclarePerStepDiscreteUpdateEvent(self._update_contact_seen)
-        self.DeclarePerStepPublishEvent(self._check_termination)
+        if period is None:
+            self.DeclarePerStepDiscreteUpdateEvent(self._update_contact_seen)
+            self.DeclarePerStepPublishEvent(self._check_termination)
+        else:
+            self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update_contact_seen)
+            self.DeclarePeriodicPublishEvent(period, 0.0, self._check_termination)
 
     @staticmethod
     def parameter_vector(mouth_x: float, escape_distance: float, stop_on_docking: bool):
@@ -83,28 +90,33 @@ class DockingMonitor(LeafSystem):
         return int(self._outcome_output.Eval(context)[0])
 
     def _calc_outcome(self, context, output):
-        g = self._geometry_input.Eval(context)
+        output.SetAtIndex(0, self._outcome_now(context, self._geometry_input.Eval(context)))
+
+    def _outcome_now(self, context, g) -> int:
         seen = context.get_discrete_state(self._contact_seen_index).GetAtIndex(0) > 0.5
         escape_x = context.get_numeric_parameter(self._parameters_index).GetAtIndex(0)
         if g[_DOCKED] > 0.5:
-            code = DOCKED
-        elif (seen or g[_PENETRATION] > 0.0) and g[_X_D] > escape_x:
-            code = ESCAPED
-        else:
-            code = RUNNING
-        output.SetAtIndex(0, code)
+            return DOCKED
+        if (seen or g[_PENETRATION] > 0.0) and g[_X_D] > escape_x:
+            return ESCAPED
+        return RUNNING
 
     def _update_contact_seen(self, context, discrete_state):
         if self._geometry_input.Eval(context)[_PENETRATION] > 0.0:
             discrete_state.get_mutable_vector(self._contact_seen_index).SetAtIndex(0, 1.0)
 
     def _check_termination(self, context):
-        if not math.isfinite(self._geometry_input.Eval(context)[_PENETRATION]):
+        # Every step: the outcome computed here, not through the output port (one Python
+        # callback fewer per step).
+        g = self._geometry_input.Eval(context)
+        if not math.isfinite(g[_PENETRATION]):
             # A non-finite state never recovers; stop instead of letting error control
             # shrink the next step forever.  (Raised, not EventStatus.Failed, which
             # crashes pydrake 1.51 when the Simulator reports it.)
             raise RuntimeError("the state is no longer finite: the integration diverged")
-        code = self.outcome(context)
+        code = self._outcome_now(context, g)
+        if code == RUNNING:
+            return EventStatus.Succeeded()
         stop_on_docking = context.get_numeric_parameter(self._parameters_index).GetAtIndex(1) > 0.5
         if code == ESCAPED or (code == DOCKED and stop_on_docking):
             return EventStatus.ReachedTermination(self, OUTCOME_NAMES[code])
