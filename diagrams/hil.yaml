@@ -83,6 +83,18 @@ DefaultThesis:
       peak_force_rel: 0.05       # [-]
       tip_rms_m: 1.0e-3          # [m]
 
+# DefaultThesis with the better of the two loop-energy compensations (docs/hil_rig.md,
+# "Compensation"): `prediction`, the command led over the loop's pure delays
+# (0.44 ms here: latencies, the sensor's filter and hold) and by the inverse of the leg
+# servo (its 2.2 ms lag).  It docks with the reference's four impacts; `passivity`
+# only halves the first impact's excess restitution, and the force interlock still trips.
+CompensatedThesis:
+  initial: *thesis_initial
+  rig:
+    <<: *default_rig
+    name: CompensatedThesis
+    compensation: prediction
+
 # Head on: on the axis, aligned, 0.1 m/s (as numerical.yaml's HeadOn).
 IdealHeadOn:
   initial: &head_on_initial !Approach

@@ -28,6 +28,10 @@ from docksim_drake.scenario import (
 )
 
 
+# The exit code of a HIL run that an interlock stopped (README, "Running a scenario").
+EXIT_INTERLOCK = 3
+
+
 class UsageError(Exception):
     """A bad command-line argument; the message names it."""
 
@@ -209,16 +213,17 @@ def cmd_hil(args) -> int:
         raise ScenarioError("rig.hexapod.stroke", f"the reference path leaves the hexapod's workspace: {check.message}")
     sim = HilSim(scenario)
     sim.reset(scenario, args.scenario)
-    with SimProgress(scenario.duration, label="HIL", enabled=not args.no_progress) as progress:
-        hil = sim.run([progress])
+    status = (lambda: sim.lateness.status() if sim.lateness is not None else "") if args.realtime else None
+    with SimProgress(scenario.duration, label="HIL" + (" real time" if args.realtime else ""), enabled=not args.no_progress, status=status) as progress:
+        hil = sim.run([progress], realtime_rate=1.0 if args.realtime else 0.0)
         progress.close(hil.run.t_step[-1] if len(hil.run.t_step) else None)
     summary, comparison = write_hil_run(hil, reference, out)
     if not args.no_recording:
         meshcat = _start_meshcat(False)
         if meshcat is not None:
-            from docksim_drake.visualization import write_run_visualization
+            from docksim_drake.rig_visualization import write_hil_visualization
 
-            print(write_run_visualization(meshcat, hil.run, summary, out, preview=not args.no_preview), file=sys.stderr)
+            print(write_hil_visualization(meshcat, hil, summary, out, preview=not args.no_preview), file=sys.stderr)
     if not args.no_report:
         from docksim_drake.report import make_report, verdict_line
 
@@ -235,7 +240,7 @@ def cmd_hil(args) -> int:
     if hil.status == "interrupted":
         return 130
     if hil.status == "interlock":
-        return 3
+        return EXIT_INTERLOCK
     return 1 if hil.status == "diverged" else 0
 
 
@@ -258,6 +263,14 @@ def hil_table(summary: dict, comparison: dict) -> str:
         ("restitution HIL", restitution(h["restitution"]["hil"])),
         ("restitution reference", restitution(h["restitution"]["reference"])),
         ("loop energy final / max", f"{h['loop_energy_J']['final']:.4g} J / {h['loop_energy_J']['max']:.4g} J"),
+        ("compensation", h["compensation"]["mode"]),
+        ("contact point error median / p95", "—" if h["contact_point_error_m"] is None else
+         f"{h['contact_point_error_m']['median'] * 1e3:.4f} mm / {h['contact_point_error_m']['p95'] * 1e3:.4f} mm"),
+        ("faults", ", ".join(f"{f['kind']} (" + ("caught: " + f["caught"]["reason"] if f["caught"] else "not caught") + ")"
+                             for f in h["faults"]) or "—"),
+        ("lateness p50 / p99 / max, overruns", "—" if h["timing"] is None else
+         f"{h['timing']['p50_us']:.0f} / {h['timing']['p99_us']:.0f} / {h['timing']['max_us']:.0f} µs, "
+         f"{h['timing']['overruns']} of {h['timing']['steps']} steps"),
         ("vs reference: docking time", rel(d["docking_time_s"])),
         ("vs reference: chaser axial / shear", f"{rel(d['peak_force_N']['chaser']['axial'])} / {rel(d['peak_force_N']['chaser']['shear'])}"),
         ("vs reference: tip rms / max", f"{d['probe_tip_in_drogue_m']['rms'] * 1e3:.4f} mm / {d['probe_tip_in_drogue_m']['max'] * 1e3:.4f} mm"),
@@ -351,6 +364,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-report", action="store_true", help="skip the report (plots/, report.html, requirements.json)")
     p.add_argument("--no-recording", action="store_true", help="skip recording.html and preview.png")
     p.add_argument("--no-preview", action="store_true", help="skip preview.png")
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the loop at wall-clock time and report each step's lateness (summary.json hil.timing)",
+    )
     p.set_defaults(func=cmd_hil)
 
     p = sub.add_parser(

@@ -27,7 +27,17 @@ from pydrake.symbolic import Variable, if_then_else
 from pydrake.systems.primitives import LogVectorOutput, MatrixGain, SymbolicVectorSystem
 
 from docksim_drake.docking_contact import AddDockingContact, DockingContact, DockingContactParameters
-from docksim_drake.hil_scenario import HilScenario, LabFrames, interlock_parameters, stewart_geometry, stewart_parameters
+from docksim_drake.hil_scenario import (
+    HilScenario,
+    LabFrames,
+    interlock_parameters,
+    latency_spike_samples,
+    measurement_delay_samples,
+    sensor_faults,
+    sensor_period,
+    stewart_geometry,
+    stewart_parameters,
+)
 from docksim_drake.latency import AddLatency
 from docksim_drake.numerical_diagram import add_spacecraft_pair, contact_coefficients, contact_laws
 from docksim_drake.scenario import X_CP, X_TD, drogue_profile
@@ -35,8 +45,11 @@ from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.systems.fixed_frame import FixedFrame
 from docksim_drake.systems.force_torque_table import MakeForceTorqueTable
 from docksim_drake.systems.measured_wrench_applier import MeasuredWrenchApplier
+from docksim_drake.systems.contact_point_estimator import ContactPointEstimator, estimator_parameters
+from docksim_drake.systems.passivity_controller import PassivityController
 from docksim_drake.systems.platform_command import PlatformCommand
 from docksim_drake.systems.rig_interlock import RigInterlock
+from docksim_drake.systems.sensor_link import SensorLink
 from docksim_drake.systems.stewart_platform import LEG_STATE, StewartPlatform
 from docksim_drake.vectors import WRENCH_SIZE, pose_vector
 
@@ -89,8 +102,11 @@ class HilLoggers(NamedTuple):
     platform_kinematics: object  # The hexapod's achieved X_LPl and V_LPl.
     leg_state: object  # The hexapod's LEG_STATE (None for an ideal hexapod).
     true_wrench_S: object  # The wrench on the drogue at S, S axes.
-    measured_wrench_S: object  # What the simulation receives (after the measurement latency).
+    sensor_reading_S: object  # What the sensor reads (the table's output, before the measurement latency).
+    measured_wrench_S: object  # What the simulation receives (after the measurement latency, the link and the gate).
     sensor_saturated: object
+    sample_age: object  # The SensorLink's sample age (None without a link).
+    passivity_energy: object  # The PassivityController's state (None without one).
 
 
 class HilDiagram(NamedTuple):
@@ -106,6 +122,9 @@ class HilDiagram(NamedTuple):
     interlock: RigInterlock
     loggers: HilLoggers
     period: float
+    estimator: ContactPointEstimator  # Reads the sensor's reading; its output is exported, not logged.
+    link: object  # The SensorLink, or None (no sensor faults).
+    passivity: object  # The PassivityController, or None.
 
 
 def hil_structure(scenario: HilScenario) -> tuple:
@@ -129,7 +148,27 @@ def hil_structure(scenario: HilScenario) -> tuple:
         r.latency.command_samples,
         r.latency.measurement_samples,
         r.contact_gate_N,
+        link_structure(scenario),
+        r.compensation,
+        measurement_delay_samples(scenario) if r.compensation == "passivity" else 0,
     )
+
+
+def link_structure(scenario: HilScenario) -> tuple:
+    """The SensorLink's structure: (number of sensor faults, history length); (0, 0)
+    when there is none (no link in the diagram)."""
+    faults = sensor_faults(scenario)
+    return (len(faults), latency_spike_samples(scenario)) if faults else (0, 0)
+
+
+def passivity_parameters(scenario: HilScenario) -> np.ndarray:
+    """PassivityController's parameter vector: X_LS, the damping limit."""
+    return np.concatenate((pose_vector(LabFrames(scenario).X_LS), [scenario.rig.compensation_tuning.passivity_damping_limit]))
+
+
+def contact_point_parameters(scenario: HilScenario) -> np.ndarray:
+    """ContactPointEstimator's parameter vector: the profile, X_SD, the threshold."""
+    return estimator_parameters(drogue_profile(scenario), LabFrames(scenario).X_SD, scenario.rig.contact_point_threshold_N)
 
 
 def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
@@ -153,7 +192,14 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
 
     command = builder.AddNamedSystem(
         "platform_command",
-        PlatformCommand(platform_command_parameters(scenario), layout["chaser"], layout["target"], plant.num_multibody_states()),
+        PlatformCommand(
+            platform_command_parameters(scenario),
+            layout["chaser"],
+            layout["target"],
+            plant.num_multibody_states(),
+            predict=rig.compensation == "prediction",
+            period=period,
+        ),
     )
     builder.Connect(plant.get_state_output_port(), command.get_plant_state_input_port())
     # Python systems connect to each other directly: Drake's memoryless C++ primitives
@@ -180,16 +226,44 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
     builder.Connect(contact.GetOutputPort("drogue_wrench"), in_S.get_input_port())
     table = builder.AddSystem(MakeForceTorqueTable(rig.sensor, period))
     builder.Connect(in_S.get_output_port(), table.GetInputPort("true_wrench_S"))
+    estimator = builder.AddNamedSystem("contact_point_estimator", ContactPointEstimator(contact_point_parameters(scenario)))
+    builder.Connect(table.GetOutputPort("measured_wrench_S"), estimator.get_measured_wrench_input_port())
     measured = AddLatency(builder, table.GetOutputPort("measured_wrench_S"), rig.latency.measurement_samples, period, "measurement_latency")
+    faults, history = link_structure(scenario)
+    link = None
+    if faults:
+        link = builder.AddNamedSystem(
+            "sensor_link",
+            SensorLink(
+                period,
+                sensor_period=sensor_period(scenario),
+                latency_samples=rig.latency.measurement_samples,
+                num_faults=faults,
+                history=history,
+            ),
+        )
+        builder.Connect(measured, link.get_reading_input_port())
+        measured = link.get_measured_wrench_output_port()
     if rig.contact_gate_N > 0.0:
         gate = builder.AddNamedSystem("contact_gate", MakeContactGate(rig.contact_gate_N))
         builder.Connect(measured, gate.get_input_port())
         measured = gate.get_output_port()
+    to_simulation = measured
+    passivity = None
+    if rig.compensation == "passivity":
+        passivity = builder.AddNamedSystem("passivity_controller", PassivityController(passivity_parameters(scenario), period))
+        builder.Connect(measured, passivity.get_measured_wrench_input_port())
+        builder.Connect(command.get_platform_command_output_port(), passivity.get_platform_command_input_port())
+        hardware = AddLatency(
+            builder, stewart.get_platform_kinematics_output_port(), measurement_delay_samples(scenario), period, "hardware_latency"
+        )
+        builder.Connect(hardware, passivity.get_hardware_kinematics_input_port())
+        to_simulation = passivity.get_wrench_output_port()
     applier = builder.AddNamedSystem(
         "measured_wrench_applier",
         MeasuredWrenchApplier(pose_vector(frames.X_TS), layout["chaser"], layout["target"], nq, plant.num_velocities()),
     )
-    builder.Connect(measured, applier.get_measured_wrench_input_port())
+    builder.Connect(to_simulation, applier.get_measured_wrench_input_port())
     builder.Connect(plant.get_state_output_port(), applier.get_plant_state_input_port())
     builder.Connect(applier.get_generalized_force_output_port(), plant.get_applied_generalized_force_input_port())
 
@@ -211,6 +285,7 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
             flags_slice=LEG_STATE["limit_flags"],
             state_size=plant.num_multibody_states(),
             with_legs=with_legs,
+            with_link=link is not None,
         ),
     )
     builder.Connect(contact.GetOutputPort("contact_force"), interlock.GetInputPort("contact_force"))
@@ -219,6 +294,8 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
     builder.Connect(table.GetOutputPort("saturated"), interlock.GetInputPort("sensor_saturated"))
     builder.Connect(plant.get_state_output_port(), interlock.GetInputPort("plant_state"))
     builder.Connect(measured, interlock.GetInputPort("measured_wrench_S"))
+    if link is not None:
+        builder.Connect(link.get_sample_age_output_port(), interlock.GetInputPort("sensor_sample_age"))
 
     def log(port, name):
         logger = LogVectorOutput(port, builder, publish_triggers={TriggerType.kPerStep, TriggerType.kForced})
@@ -235,15 +312,21 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
         # run (hil_run.ideal_leg_state) instead of by Python at every loop step.
         leg_state=None if rig.hexapod.ideal else log(stewart.get_leg_state_output_port(), "leg_state"),
         true_wrench_S=log(in_S.get_output_port(), "true_wrench_S"),
+        sensor_reading_S=log(table.GetOutputPort("measured_wrench_S"), "sensor_reading_S"),
         measured_wrench_S=log(measured, "measured_wrench_S"),
         sensor_saturated=log(table.GetOutputPort("saturated"), "sensor_saturated"),
+        sample_age=None if link is None else log(link.get_sample_age_output_port(), "sample_age"),
+        passivity_energy=None if passivity is None else log(passivity.get_energy_output_port(), "passivity_energy"),
     )
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(contact.GetOutputPort("contact_geometry"), "contact_geometry")
     builder.ExportOutput(contact.GetOutputPort("contact_force"), "contact_force")
     builder.ExportOutput(stewart.get_platform_kinematics_output_port(), "platform_kinematics")
     builder.ExportOutput(measured, "measured_wrench_S")
+    builder.ExportOutput(estimator.get_estimated_contact_output_port(), "estimated_contact")
     diagram = builder.Build()
     diagram.set_name("hil_rig")
     delay = diagram.GetSubsystemByName("command_latency") if diagram.HasSubsystemNamed("command_latency") else None
-    return HilDiagram(diagram, plant, command, delay, stewart, contact, table, applier, monitor, interlock, loggers, period)
+    return HilDiagram(
+        diagram, plant, command, delay, stewart, contact, table, applier, monitor, interlock, loggers, period, estimator, link, passivity
+    )

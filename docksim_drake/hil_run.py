@@ -30,11 +30,30 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from docksim_drake.events import contact_intervals
 from docksim_drake.hil_diagram import (
     MakeHilDiagram,
+    contact_point_parameters,
     hil_structure,
+    passivity_parameters,
     platform_command_parameters,
     rig_contact_parameters,
 )
-from docksim_drake.hil_scenario import HilScenario, LabFrames, interlock_parameters, numerical_part, stewart_parameters
+from docksim_drake.hil_scenario import (
+    FAULT_KINDS,
+    BiasStep,
+    HilScenario,
+    LabFrames,
+    LatencySpike,
+    NanSample,
+    SensorDropout,
+    fault_window,
+    interlock_parameters,
+    leg_stuck_fault,
+    loop_delay,
+    numerical_part,
+    prediction_horizon,
+    prediction_leads_of,
+    sensor_faults,
+    stewart_parameters,
+)
 from docksim_drake.numerical_diagram import BODIES, body_layout, body_properties_in, set_spacecraft
 from docksim_drake.numerical_run import (
     NumericalRun,
@@ -50,8 +69,13 @@ from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.stewart import inverse_kinematics, jacobian
 from docksim_drake.runner import StepHook, StructureError, advance
 from docksim_drake.scenario import X_CP, X_TD, drogue_profile, dump_scenario
+from docksim_drake.contact_point import ESTIMATED_CONTACT
+from docksim_drake.pacing import LatenessMonitor
+from docksim_drake.systems.contact_point_estimator import estimate_rows
 from docksim_drake.systems.force_torque_table import LatchForceTorqueTable, set_bias
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
+from docksim_drake.systems.passivity_controller import PASSIVITY_STATE
+from docksim_drake.systems.sensor_link import BIAS_STEP, DROPOUT, LATENCY_SPIKE, NAN_SAMPLE, fault_vector
 from docksim_drake.systems.stewart_platform import LEG_STATE, StewartParameters, StewartPlatform
 from docksim_drake.vectors import pose_vector, rigid_transform
 
@@ -70,6 +94,8 @@ class HilSim:
         self.body_layout = body_layout(self.plant)
         self.scenario: Optional[HilScenario] = None
         self.scenario_name = ""
+        self._tripped = False
+        self.lateness: Optional[LatenessMonitor] = None  # The running paced run's lateness, for a progress display.
 
     @staticmethod
     def structure(scenario: HilScenario):
@@ -100,10 +126,16 @@ class HilSim:
         )
         command_context = b.platform_command.GetMyMutableContextFromRoot(context)
         b.platform_command.SetParameters(command_context, platform_command_parameters(scenario))
+        if scenario.rig.compensation == "prediction":
+            b.platform_command.SetLeads(command_context, prediction_leads_of(scenario))
+            b.platform_command.SetInitialTwist(command_context)
         b.applier.SetX_TS(b.applier.GetMyMutableContextFromRoot(context), pose_vector(frames.X_TS))
         stewart_context = b.stewart.GetMyMutableContextFromRoot(context)
         b.stewart.SetPlatformParameters(stewart_context, stewart_parameters(scenario))
+        stuck = leg_stuck_fault(scenario)
+        b.stewart.SetStuckLeg(stewart_context, *((stuck.leg, *fault_window(stuck, b.period)) if stuck is not None else (-1, 0, 0)))
         b.interlock.SetParameters(b.interlock.GetMyMutableContextFromRoot(context), interlock_parameters(scenario))
+        b.estimator.SetParameters(b.estimator.GetMyMutableContextFromRoot(context), contact_point_parameters(scenario))
         # The rig starts where the simulation starts, moving as it moves: the hexapod on
         # the initial command, the command delay full of it (no start-up transient).
         kinematics = np.array(b.platform_command.get_platform_command_output_port().Eval(command_context))
@@ -117,6 +149,18 @@ class HilSim:
         if not scenario.rig.sensor.ideal:
             set_bias(table, table_context, scenario.rig.sensor.bias)
         LatchForceTorqueTable(table, table_context)
+        if b.link is not None:
+            link_context = b.link.GetMyMutableContextFromRoot(context)
+            b.link.SetFaults(link_context, link_faults(scenario, b.period))
+            b.link.SetInitialState(link_context, b.link.get_reading_input_port().Eval(link_context))
+        if b.passivity is not None:
+            b.passivity.SetParameters(b.passivity.GetMyMutableContextFromRoot(context), passivity_parameters(scenario))
+            if self.diagram.HasSubsystemNamed("hardware_latency"):  # The hexapod's past motion: at rest on its start.
+                delay = self.diagram.GetSubsystemByName("hardware_latency")
+                delay_context = delay.GetMyMutableContextFromRoot(context)
+                size = delay_context.get_discrete_state_vector().size()
+                start = np.array(b.stewart.get_platform_kinematics_output_port().Eval(stewart_context))
+                delay_context.SetDiscreteState(np.tile(start, size // len(start)))
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)
         self.simulator.ResetStatistics()
         for logger in b.loggers:
@@ -124,18 +168,36 @@ class HilSim:
                 logger.FindMutableLog(context).Clear()
         self.scenario = scenario
         self.scenario_name = name
+        self._tripped = False
 
-    def run(self, hooks: Sequence[StepHook] = ()) -> "HilRun":
-        """Simulates the scenario of the last `reset` until docked, escaped or its
-        duration; Ctrl-C or a failure keep everything simulated (see runner.advance)."""
+    def run(self, hooks: Sequence[StepHook] = (), realtime_rate: float = 0.0) -> "HilRun":
+        """Simulates the scenario of the last `reset` until docked, escaped, its
+        duration or an interlock trip; Ctrl-C or a failure keep everything simulated (see
+        runner.advance).  `realtime_rate` > 0 paces the loop at that multiple of the wall
+        clock (Drake's `set_target_realtime_rate`) and measures each step's lateness
+        (`HilRun.timing`, docksim_drake/pacing.py).  After an interlock trip the rig stays
+        stopped: a new run needs a `reset`."""
         if self.scenario is None:
             raise RuntimeError("HilSim.run: call reset(scenario) first")
+        if self._tripped:
+            raise RuntimeError("HilSim.run: the interlock tripped in the last run; reset(scenario) first")
         scenario, b = self.scenario, self.built
-        status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks)
+        lateness = self.lateness = None
+        if realtime_rate > 0.0:
+            lateness = self.lateness = LatenessMonitor(self.simulator, realtime_rate)
+            hooks = [lateness, *hooks]
+            self.simulator.set_target_realtime_rate(realtime_rate)
+        try:
+            status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks)
+        finally:
+            self.simulator.set_target_realtime_rate(scenario.simulator_config.target_realtime_rate)
         reason, value, limit = b.interlock.status(b.interlock.GetMyContextFromRoot(self.context))
         interlock = None
         if reason != "none" and status in ("timeout", "docked", "escaped", "diverged"):
-            status, message = "interlock", f"{reason}: {value:.6g} (limit {limit:.6g})"
+            self._tripped = True
+            value = value if math.isfinite(value) else None
+            shown = "—" if value is None else f"{value:.6g}"
+            status, message = "interlock", f"{reason}: {shown} (limit {limit:.6g})"
             interlock = {"reason": reason, "time_s": self.context.get_time(), "value": value, "limit": limit}
         logs = {name: logger.FindLog(self.context) for name, logger in zip(b.loggers._fields, b.loggers) if logger is not None}
         n = min(log.num_samples() for log in logs.values())
@@ -168,8 +230,45 @@ class HilSim:
         if "leg_state" not in data:
             data["leg_state"] = ideal_leg_state(b.stewart, data["platform_kinematics"], stewart_parameters(scenario))
         data["leg_length_commands"] = leg_lengths_of(b.stewart, data["hexapod_command"])
+        # The contact-point estimator is memoryless: its output at every step is its
+        # function of the sensor's reading then, computed here from the logged readings
+        # rather than by Python at every loop step.
+        data["estimated_contact"] = estimate_rows(b.estimator.parameters(b.estimator.GetMyContextFromRoot(self.context)), data["sensor_reading_S"])
         run = finish_run(run, loads=rig_loads(data["contact_force"], data["platform_kinematics"][:, :7], scenario, frames))
-        return HilRun(scenario_name=self.scenario_name, scenario=scenario, run=run, rig=data, period=b.period, interlock=interlock)
+        return HilRun(
+            scenario_name=self.scenario_name,
+            scenario=scenario,
+            run=run,
+            rig=data,
+            period=b.period,
+            interlock=interlock,
+            timing=None if lateness is None else lateness.summary(),
+            lateness=None if lateness is None else lateness.lateness,
+        )
+
+
+_LINK_KINDS = {SensorDropout: DROPOUT, NanSample: NAN_SAMPLE, BiasStep: BIAS_STEP, LatencySpike: LATENCY_SPIKE}
+FAULT_BITS = {name: 1 << i for i, name in enumerate(FAULT_KINDS.values())}  # The `fault_active` bitmask of timeseries.npz.
+
+
+def link_faults(scenario: HilScenario, period: float) -> np.ndarray:
+    """The SensorLink's parameter vector for the scenario's sensor faults."""
+    rows = []
+    for f in sensor_faults(scenario):
+        k0, k1 = fault_window(f, period)
+        values = f.bias if isinstance(f, BiasStep) else [float(f.samples)] if isinstance(f, LatencySpike) else []
+        rows.append((_LINK_KINDS[type(f)], k0, k1, values))
+    return fault_vector(rows)
+
+
+def fault_activity(scenario: HilScenario, t: np.ndarray, period: float) -> np.ndarray:
+    """The `fault_active` bitmask (FAULT_BITS) at the times t [s]."""
+    k = np.floor(np.asarray(t) / period + 1e-6)
+    out = np.zeros(len(k), dtype=np.int64)
+    for f in scenario.rig.faults:
+        k0, k1 = fault_window(f, period)
+        out[(k >= k0) & (k < k1)] |= FAULT_BITS[FAULT_KINDS[type(f)]]
+    return out
 
 
 def _delayed(rows: np.ndarray, samples: int) -> np.ndarray:
@@ -213,6 +312,8 @@ class HilRun:
     rig: dict  # Per-step logs of the rig (HilLoggers names): contact in L, commands, legs, wrenches.
     period: float  # Loop period [s].
     interlock: Optional[dict] = None  # {reason, time_s, value, limit} of a trip, else None.
+    timing: Optional[dict] = None  # pacing.timing_summary of a paced run, else None.
+    lateness: Optional[np.ndarray] = None  # Every step's lateness of a paced run [s].
 
     @property
     def status(self) -> str:
@@ -373,6 +474,9 @@ def summarize_hil(hil: HilRun, reference: Optional[Reference] = None) -> dict:
     ref_restitution = reference.restitution if reference is not None else []
     measured = rig["measured_wrench_S"]
     flags = rig["leg_state"][:, LEG_STATE["limit_flags"]]
+    with np.errstate(invalid="ignore"):  # A NaN sample (fault injection) is in the log, and left out of the peaks.
+        axial = np.abs(measured[:, 3])
+        lateral = np.hypot(measured[:, 4], measured[:, 5])
     summary["hil"] = {
         "rig": hil.scenario.rig.name or hil.scenario_name,
         "rate_hz": hil.scenario.rig.rate_hz,
@@ -381,16 +485,98 @@ def summarize_hil(hil: HilRun, reference: Optional[Reference] = None) -> dict:
         "restitution": {"hil": hil_restitution, "reference": ref_restitution},
         "loop_energy_J": {"final": float(energy[-1]), "max": float(energy.max())},
         "measured_peak_force_N": {
-            "axial_S": float(np.abs(measured[:, 3]).max()),
-            "lateral_S": float(np.hypot(measured[:, 4], measured[:, 5]).max()),
+            "axial_S": _finite_max(axial),
+            "lateral_S": _finite_max(lateral),
         },
         "limits_hit": {
             name: bool(flags[:, i].max() > 0.5) for i, name in enumerate(("stroke", "velocity", "acceleration", "fk_not_converged"))
         },
+        "following_error_max_m": float(rig["leg_state"][:, LEG_STATE["following_error"]].max()),
         "sensor_saturated": bool(rig["sensor_saturated"][:, 0].max() > 0.5),
+        "contact_point_error_m": contact_point_error(hil),
+        "compensation": compensation_summary(hil, energy),
+        "faults": fault_summary(hil),
+        "timing": hil.timing,
         "interlock": hil.interlock,
     }
     return summary
+
+
+def _finite_max(values: np.ndarray) -> float:
+    finite = values[np.isfinite(values)]
+    return float(finite.max()) if len(finite) else 0.0
+
+
+def _on_grid(t: np.ndarray, period: float) -> np.ndarray:
+    """The rows of a loop log at the loop's own samples (not the sensor's extra steps)."""
+    k = t / period
+    return np.abs(k - np.round(k)) < 1e-6
+
+
+def contact_points(hil: HilRun) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(estimated p_DC (K, 3), true p_DC (K, 3), rows compared (K,)) at every loop step:
+    the estimate from the sensor's reading (NaN where not valid), the hardware contact's
+    point (NaN while apart), and the on-grid rows where both exist."""
+    e = hil.rig["estimated_contact"]
+    g = hil.rig["contact_geometry"]
+    estimated = e[:, ESTIMATED_CONTACT["p_DC_D"]].copy()
+    valid = e[:, ESTIMATED_CONTACT["valid"]] > 0.5
+    estimated[~valid] = np.nan
+    true = g[:, G["p_DC_D"]].copy()
+    touching = g[:, G["penetration"]] > 0.0
+    true[~touching] = np.nan
+    return estimated, true, valid & touching & _on_grid(hil.run.t_step, hil.period)
+
+
+def contact_point_error(hil: HilRun) -> Optional[dict]:
+    """hil.contact_point_error_m: |estimated − true| over the loop steps where the
+    estimate is valid and the hardware is in contact: median, p95, max and the number of
+    samples; None without such a step."""
+    estimated, true, rows = contact_points(hil)
+    if not rows.any():
+        return None
+    error = np.linalg.norm(estimated[rows] - true[rows], axis=1)
+    return {
+        "median": float(np.median(error)),
+        "p95": float(np.percentile(error, 95)),
+        "max": float(error.max()),
+        "samples": int(rows.sum()),
+    }
+
+
+def compensation_summary(hil: HilRun, energy: np.ndarray) -> dict:
+    """hil.compensation: the mode and its numbers; for `passivity` the observer's final
+    energy and what the controller dissipated, so that the ledger without compensation
+    is (about) the ledger plus the dissipated energy."""
+    scenario = hil.scenario
+    mode = scenario.rig.compensation
+    out = {"mode": mode, "loop_delay_s": loop_delay(scenario)}
+    if mode == "prediction":
+        out["horizon_s"] = prediction_horizon(scenario)
+        out["leads"] = dict(zip(("velocity_s", "acceleration_s2", "jerk_s3"), prediction_leads_of(scenario)))
+    if mode == "passivity":
+        p = hil.rig["passivity_energy"]
+        dissipated = p[:, PASSIVITY_STATE["dissipated_energy"]]
+        out["observed_energy_J"] = float(p[-1, PASSIVITY_STATE["observed_energy"]])
+        out["dissipated_J"] = float(dissipated[-1])
+        without = energy + dissipated
+        out["loop_energy_without_J"] = {"final": float(without[-1]), "max": float(without.max())}
+    return out
+
+
+def fault_summary(hil: HilRun) -> list[dict]:
+    """hil.faults: every injected fault, its window, its numbers, and whether (and by what)
+    the interlock caught it: a trip at or after its start."""
+    out = []
+    trip = hil.interlock
+    for f in hil.scenario.rig.faults:
+        entry = {"kind": FAULT_KINDS[type(f)], **dataclasses.asdict(f)}
+        start = f.time_s if isinstance(f, NanSample) else f.start_s
+        k0, _ = fault_window(f, hil.period)
+        caught = trip is not None and trip["time_s"] >= k0 * hil.period - 1e-12
+        entry["caught"] = {"reason": trip["reason"], "time_s": trip["time_s"], "after_s": trip["time_s"] - start} if caught else None
+        out.append(entry)
+    return out
 
 
 def _tip_difference(hil: HilRun, reference: Reference) -> np.ndarray:
@@ -513,7 +699,22 @@ def hil_timeseries(hil: HilRun, reference: Optional[Reference] = None) -> dict:
     out["leg_velocity"] = rig["leg_state"][rows][:, LEG_STATE["leg_velocities"]]
     out["true_wrench_S"] = _force_then_torque(rig["true_wrench_S"])[rows]
     out["measured_wrench_S"] = _force_then_torque(rig["measured_wrench_S"])[rows]
-    out["loop_energy"] = loop_energy(hil)[rows]
+    energy = loop_energy(hil)
+    out["loop_energy"] = energy[rows]
+    estimated, true, _ = contact_points(hil)
+    out["estimated_contact_point_D"] = estimated[rows]
+    out["true_contact_point_D"] = true[rows]
+    out["estimated_contact_zone"] = rig["estimated_contact"][rows][:, ESTIMATED_CONTACT["zone"]].astype(np.int64)
+    out["following_error"] = rig["leg_state"][rows][:, LEG_STATE["following_error"]]
+    if hil.scenario.rig.faults:
+        out["fault_active"] = fault_activity(hil.scenario, hil.run.t_step[rows], hil.period)
+    if "sample_age" in rig:
+        out["sensor_sample_age"] = rig["sample_age"][rows][:, 0]
+    if "passivity_energy" in rig:
+        p = rig["passivity_energy"][rows]
+        out["passivity_observed_energy"] = p[:, PASSIVITY_STATE["observed_energy"]]
+        out["passivity_dissipated_energy"] = p[:, PASSIVITY_STATE["dissipated_energy"]]
+        out["loop_energy_without_compensation"] = out["loop_energy"] + out["passivity_dissipated_energy"]
     if reference is not None:
         out["reference_probe_tip_in_drogue"] = reference.probe_tip_at(out["t"])
     return out

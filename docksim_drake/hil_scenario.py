@@ -14,6 +14,7 @@ simulation S is a frame fixed to the target with X_TS = X_TD · X_SD⁻¹.
 import copy
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -87,13 +88,91 @@ class Latency:
 
 @dataclass
 class Interlocks:
-    """The rig's safety interlocks: a trip stops the run (status `interlock`)."""
+    """The rig's safety interlocks (docs/hil_rig.md, "Interlocks"): a trip stops the run
+    (status `interlock`)."""
 
-    contact_force_limit: float = 4500.0  # Largest contact force |F| (thesis Table 5.1); .inf: not checked [N].
+    contact_force_limit: float = 4500.0  # Largest contact force |F| (thesis Table 5.1) [N].
     leg_stroke: bool = True  # Trip when a leg reaches its stroke [-].
     leg_velocity: bool = True  # Trip when a leg reaches its velocity limit [-].
     sensor_saturation: bool = True  # Trip when the sensor reads full scale on any channel [-].
     fk_not_converged: bool = True  # Trip when the forward kinematics does not converge [-].
+    stale_sensor: bool = True  # Watchdog: trip when the newest sensor sample the simulation holds is too old [-].
+    stale_sensor_samples: int = 10  # The oldest that sample may be, measurement latency included [loop samples].
+    following_error: bool = True  # Trip when a leg's measured length departs from its command by more than the limit [-].
+    following_error_limit: float = 2.0e-3  # Largest |commanded − encoder| leg length (assumption: ≈ 5× the DefaultThesis impacts' largest) [m].
+    unexpected_force: bool = True  # Trip when the sensor reads a load while the probe is clear of the drogue [-].
+    unexpected_force_N: float = 50.0  # Force above which a reading counts as a load (assumption: > 5× the contact gate) [N].
+    unexpected_torque_Nm: float = 20.0  # Torque about S above which a reading counts as a load (assumption) [N m].
+    clearance: float = 5.0e-3  # "Clear": the achieved tip centre at least R_p + this from the drogue surface [m].
+
+
+# ---------------------------------------------------------------------------
+# Faults (docs/hil_rig.md, "Fault injection"): each entry of `rig.faults` is one of the
+# tagged types below, active over its time window.  The sensor's faults are injected
+# where the simulation receives the sensor's data (after the measurement latency), so
+# their times are when the simulation sees them.
+
+
+@dataclass
+class SensorDropout:
+    """The sensor delivers no new samples: the simulation keeps the last one it had
+    (a real rig catches it with the stale-sensor watchdog)."""
+
+    start_s: float = 0.0  # First loop sample without a new sensor sample [s].
+    end_s: typing.Optional[float] = None  # When samples resume; None: never [s].
+
+
+@dataclass
+class NanSample:
+    """One sample reads NaN on every channel (caught by the non-finite interlock)."""
+
+    time_s: float = 0.0  # The loop sample at (or first after) this time [s].
+
+
+@dataclass
+class BiasStep:
+    """The sensor's offset jumps by `bias` (a gauge shifting, a thermal step): caught by the
+    unexpected-force interlock while the probe is clear of the drogue."""
+
+    start_s: float = 0.0  # [s].
+    end_s: typing.Optional[float] = None  # None: until the end of the run [s].
+    bias: list[float] = field(default_factory=lambda: [0.0] * 6)  # Added offset, WrenchVector order [N m ×3, N ×3].
+
+
+@dataclass
+class LegStuck:
+    """One leg stops moving (a seized actuator or a tripped drive): caught by the
+    following-error interlock.  Needs a non-ideal hexapod."""
+
+    leg: int = 0  # Leg index 0–5 (docksim_drake/stewart.py's joint order) [-].
+    start_s: float = 0.0  # [s].
+    end_s: typing.Optional[float] = None  # None: until the end of the run [s].
+
+
+@dataclass
+class LatencySpike:
+    """The sensor's data reach the simulation `samples` loop periods later than usual
+    (a network or scheduling hiccup): caught by the stale-sensor watchdog when the
+    samples arrive too old."""
+
+    start_s: float = 0.0  # [s].
+    end_s: typing.Optional[float] = None  # None: until the end of the run [s].
+    samples: int = 20  # Added delay [loop samples].
+
+
+Fault = typing.Union[SensorDropout, NanSample, BiasStep, LegStuck, LatencySpike]
+FAULT_KINDS = {SensorDropout: "sensor_dropout", NanSample: "nan_sample", BiasStep: "bias_step", LegStuck: "leg_stuck", LatencySpike: "latency_spike"}
+SENSOR_FAULTS = (SensorDropout, NanSample, BiasStep, LatencySpike)  # Injected by the sensor link.
+
+COMPENSATIONS = ("none", "passivity", "prediction")
+
+
+@dataclass
+class CompensationTuning:
+    """The numbers of the loop-energy compensations (docs/hil_rig.md, "Compensation")."""
+
+    prediction_horizon_s: typing.Optional[float] = None  # `prediction`: how far ahead the command is carried (beyond the servo's lag, which it inverts); None: the loop's pure delays (hil_scenario.loop_delay) [s].
+    passivity_damping_limit: float = 1.0e6  # `passivity`: largest damping the controller may add along the measured force [N s/m].
 
 
 @dataclass
@@ -116,6 +195,10 @@ class Rig:
     contact_gate_N: float = 0.0  # The simulation takes the measured wrench only while its force exceeds this (a contact gate, so that sensor bias and noise do not push the spacecraft in free flight); 0: always [N].
     latency: Latency = field(default_factory=Latency)
     interlocks: Interlocks = field(default_factory=Interlocks)
+    faults: list[Fault] = field(default_factory=list)  # Injected faults, each a tagged entry (!SensorDropout, !NanSample, !BiasStep, !LegStuck, !LatencySpike) [-].
+    compensation: str = "none"  # Loop-energy compensation: none | passivity | prediction [-].
+    compensation_tuning: CompensationTuning = field(default_factory=CompensationTuning)
+    contact_point_threshold_N: float = 10.0  # The contact-point estimate is valid while the measured force exceeds this [N].
     tolerances: Tolerances = field(default_factory=Tolerances)
 
     @property
@@ -183,9 +266,110 @@ class LabFrames:
 
 
 def interlock_parameters(scenario: HilScenario) -> list[float]:
-    """RigInterlock's parameter vector."""
-    i = scenario.rig.interlocks
-    return [i.contact_force_limit, float(i.leg_stroke), float(i.leg_velocity), float(i.sensor_saturation), float(i.fk_not_converged)]
+    """RigInterlock's parameter vector (rig_interlock.INTERLOCK_PARAMETERS)."""
+    r = scenario.rig
+    i = r.interlocks
+    return [
+        i.contact_force_limit,
+        float(i.leg_stroke),
+        float(i.leg_velocity),
+        float(i.sensor_saturation),
+        float(i.fk_not_converged),
+        i.stale_sensor_samples * r.period if i.stale_sensor else math.inf,
+        i.following_error_limit if i.following_error else math.inf,
+        i.unexpected_force_N if i.unexpected_force else math.inf,
+        i.unexpected_torque_Nm if i.unexpected_force else math.inf,
+        i.clearance,
+    ]
+
+
+def fault_window(fault, period: float) -> tuple[int, int]:
+    """The loop samples [k0, k1) over which `fault` is active: from the first sample at
+    or after its start to the first at or after its end (k1 = 2**62 for no end)."""
+    if isinstance(fault, NanSample):
+        k0 = math.ceil(fault.time_s / period - 1e-6)
+        return k0, k0 + 1
+    k0 = math.ceil(fault.start_s / period - 1e-6)
+    k1 = 2**62 if fault.end_s is None else math.ceil(fault.end_s / period - 1e-6)
+    return k0, k1
+
+
+def sensor_faults(scenario: HilScenario) -> list:
+    """The faults the sensor link injects, in the scenario's order."""
+    return [f for f in scenario.rig.faults if isinstance(f, SENSOR_FAULTS)]
+
+
+def leg_stuck_fault(scenario: HilScenario):
+    """The scenario's LegStuck fault, or None."""
+    return next((f for f in scenario.rig.faults if isinstance(f, LegStuck)), None)
+
+
+def latency_spike_samples(scenario: HilScenario) -> int:
+    """The longest added delay of the scenario's latency spikes (0 without one)."""
+    return max((f.samples for f in scenario.rig.faults if isinstance(f, LatencySpike)), default=0)
+
+
+def sensor_period(scenario: HilScenario) -> typing.Optional[float]:
+    """The sensor's own sample period, None when it delivers a new reading every loop
+    step (an ideal sensor, or one without a sample rate of its own) [s]."""
+    s = scenario.rig.sensor
+    return None if s.ideal or s.sample_rate_hz is None else 1.0 / s.sample_rate_hz
+
+
+def loop_delay(scenario: HilScenario) -> dict:
+    """The rig's delays between the simulated pose and the wrench it causes reaching the
+    simulation, each as an equivalent pure delay against a rig whose parts all act
+    within the loop step [s] (docs/physics.md §6.2–6.3, docs/hil_rig.md "Prediction"),
+    and their sum `total`: the command latency; the hexapod's own sample (its outputs are
+    those of its last update) and its servo's lag 2ζ/ω_n; the sensor's filter (its
+    low-frequency group delay, 1/(1 − a) loop samples: force_torque_table.lowpass_pole),
+    its sample-and-hold (on average half its period, less the half loop sample the loop's
+    own sampling has anyway) and the measurement latency."""
+    from docksim_drake.systems.force_torque_table import lowpass_pole
+
+    r = scenario.rig
+    T = r.period
+    h = r.hexapod
+    s = r.sensor
+    out = {"command_latency": r.latency.command_samples * T}
+    out["hexapod_sample"] = 0.0 if h.ideal else T
+    out["servo_lag"] = 0.0 if h.ideal else 2.0 * h.servo.damping_ratio / (2.0 * math.pi * h.servo.natural_frequency_hz)
+    out["sensor_filter"] = 0.0 if s.ideal or s.cutoff_hz is None else T / (1.0 - lowpass_pole(s.cutoff_hz, T))
+    Ts = sensor_period(scenario)
+    out["sensor_hold"] = 0.0 if Ts is None else 0.5 * max(Ts - T, 0.0)
+    out["measurement_latency"] = r.latency.measurement_samples * T
+    out["total"] = sum(out.values())
+    return out
+
+
+def prediction_horizon(scenario: HilScenario) -> float:
+    """How far ahead `prediction` carries the command [s], unless the scenario sets it:
+    the loop's pure delays (`loop_delay`) but the hexapod's, which the inverse of its
+    servo covers (the servo's discretisation is its exact response over the loop step)."""
+    t = scenario.rig.compensation_tuning.prediction_horizon_s
+    if t is not None:
+        return t
+    d = loop_delay(scenario)
+    return d["total"] - d["servo_lag"] - d["hexapod_sample"]
+
+
+def prediction_leads_of(scenario: HilScenario) -> tuple[float, float, float]:
+    """The `prediction` command's leads (c₁ [s], c₂ [s²], c₃ [s³]), compensation.prediction_leads:
+    the horizon and, for a non-ideal hexapod, the inverse of its leg servo."""
+    from docksim_drake.compensation import prediction_leads
+
+    h = scenario.rig.hexapod
+    if h.ideal:
+        return prediction_leads(prediction_horizon(scenario))
+    return prediction_leads(prediction_horizon(scenario), 2.0 * math.pi * h.servo.natural_frequency_hz, h.servo.damping_ratio)
+
+
+def measurement_delay_samples(scenario: HilScenario) -> int:
+    """The measurement path's delay in whole loop samples (the sensor's filter and hold
+    and the measurement latency, `loop_delay`): how late the passivity observer pairs the
+    hexapod's motion with the measured wrench it caused."""
+    d = loop_delay(scenario)
+    return int(round((d["sensor_filter"] + d["sensor_hold"] + d["measurement_latency"]) / scenario.rig.period))
 
 
 def initial_probe_in_drogue(scenario: NumericalScenario) -> RigidTransform:
@@ -237,8 +421,17 @@ def validate_rig(s: HilScenario) -> None:
         raise ScenarioError(path, message) from None
     if not (math.isfinite(r.contact_gate_N) and r.contact_gate_N >= 0):
         raise ScenarioError("rig.contact_gate_N", f"must be a non-negative force, got {r.contact_gate_N} N")
-    if not r.interlocks.contact_force_limit > 0:
-        raise ScenarioError("rig.interlocks.contact_force_limit", f"must be positive, got {r.interlocks.contact_force_limit} N")
+    validate_interlocks(s)
+    validate_faults(s)
+    if r.compensation not in COMPENSATIONS:
+        raise ScenarioError("rig.compensation", f"unknown compensation {r.compensation!r}; one of {', '.join(COMPENSATIONS)}")
+    tuning = r.compensation_tuning
+    if tuning.prediction_horizon_s is not None and not tuning.prediction_horizon_s >= 0:
+        raise ScenarioError("rig.compensation_tuning.prediction_horizon_s", f"must be non-negative, got {tuning.prediction_horizon_s} s")
+    if not tuning.passivity_damping_limit > 0:
+        raise ScenarioError("rig.compensation_tuning.passivity_damping_limit", f"must be positive, got {tuning.passivity_damping_limit} N s/m")
+    if not r.contact_point_threshold_N > 0:
+        raise ScenarioError("rig.contact_point_threshold_N", f"must be positive, got {r.contact_point_threshold_N} N")
     for name in ("docking_time_rel", "peak_force_rel", "tip_rms_m"):
         v = getattr(r.tolerances, name)
         if not v > 0:
@@ -254,3 +447,50 @@ def validate_rig(s: HilScenario) -> None:
             f"the commanded start is outside the hexapod's workspace: {start.message} "
             "(move the reaction table, rig.lab.X_LS, or the tool offset, rig.lab.X_PlP)",
         )
+
+
+def validate_interlocks(s: HilScenario) -> None:
+    r = s.rig
+    i = r.interlocks
+    for name, unit in (("contact_force_limit", "N"), ("following_error_limit", "m"), ("unexpected_force_N", "N"), ("unexpected_torque_Nm", "N m")):
+        v = getattr(i, name)
+        if not v > 0:
+            raise ScenarioError(f"rig.interlocks.{name}", f"must be positive, got {v} {unit}")
+    if not i.clearance >= 0:
+        raise ScenarioError("rig.interlocks.clearance", f"must be non-negative, got {i.clearance} m")
+    # The nominal age of the newest sample at the simulation: the measurement latency,
+    # the sensor's own period (a reading is held until the next sample), one loop step.
+    Ts = sensor_period(s) or 0.0
+    nominal = r.latency.measurement_samples + Ts / r.period + 1.0
+    if i.stale_sensor and not i.stale_sensor_samples > nominal:
+        raise ScenarioError(
+            "rig.interlocks.stale_sensor_samples",
+            f"must exceed the nominal age of a sample, {nominal:.3g} loop samples (measurement latency, the sensor's "
+            f"own period, one loop step); got {i.stale_sensor_samples}: the watchdog would trip on every sample",
+        )
+
+
+def validate_faults(s: HilScenario) -> None:
+    r = s.rig
+    stuck = 0
+    for n, f in enumerate(r.faults):
+        path = f"rig.faults[{n}]"
+        start = f.time_s if isinstance(f, NanSample) else f.start_s
+        key = "time_s" if isinstance(f, NanSample) else "start_s"
+        if not start >= 0:
+            raise ScenarioError(f"{path}.{key}", f"must be non-negative, got {start} s")
+        end = getattr(f, "end_s", None)
+        if end is not None and not end > start:
+            raise ScenarioError(f"{path}.end_s", f"must be after start_s ({start} s), got {end} s")
+        if isinstance(f, BiasStep) and len(f.bias) != 6:
+            raise ScenarioError(f"{path}.bias", f"needs 6 values [tx, ty, tz, fx, fy, fz], got {len(f.bias)}")
+        if isinstance(f, LatencySpike) and not 1 <= f.samples <= 10000:
+            raise ScenarioError(f"{path}.samples", f"must be a whole number of samples in 1..10000, got {f.samples}")
+        if isinstance(f, LegStuck):
+            stuck += 1
+            if not 0 <= f.leg <= 5:
+                raise ScenarioError(f"{path}.leg", f"must be a leg index 0..5, got {f.leg}")
+            if r.hexapod.ideal:
+                raise ScenarioError(f"{path}", "a stuck leg needs a non-ideal hexapod (rig.hexapod.ideal: false): ideal legs follow the command exactly")
+            if stuck > 1:
+                raise ScenarioError(f"{path}", "at most one LegStuck fault per scenario")

@@ -7,12 +7,15 @@ import sys
 
 class SimProgress:
     """A tqdm bar on stderr over `total` simulated seconds, updated from a runner's
-    step hook at most every 1 % of the total; use as a context manager."""
+    step hook at most every 1 % of the total; use as a context manager.  `status`, if
+    given, is called at each update for a short text shown after the bar (e.g. a paced
+    run's lateness)."""
 
-    def __init__(self, total: float, label: str = "", enabled: bool = True):
+    def __init__(self, total: float, label: str = "", enabled: bool = True, status=None):
         self.total = float(total)
         self._bar = None
         self._shown = 0.0
+        self._status = status
         if enabled:
             from tqdm import tqdm
 
@@ -20,7 +23,7 @@ class SimProgress:
                 total=self.total,
                 desc=label or None,
                 unit="s sim",
-                bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s simulated [{elapsed}<{remaining}]",
+                bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s simulated [{elapsed}<{remaining}{postfix}]",
                 file=sys.stderr,
                 mininterval=0.2,
             )
@@ -30,6 +33,8 @@ class SimProgress:
             return
         t = root_context.get_time()
         if t - self._shown >= 0.01 * self.total:
+            if self._status is not None:
+                self._bar.set_postfix_str(self._status(), refresh=False)
             self._bar.update(t - self._shown)
             self._shown = t
 

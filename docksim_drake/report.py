@@ -109,6 +109,7 @@ class RunFolder:
     scenario_name: str
     scenario_text: str
     finite_until: typing.Optional[float] = None  # Time of the first non-finite sample, if any [s].
+    hil_scenario: typing.Any = None  # A HIL run folder's HilScenario (summary.json has `hil`); `scenario` is its numerical part.
 
 
 @dataclasses.dataclass
@@ -171,14 +172,28 @@ def load_run_folder(run_dir: typing.Union[str, Path]) -> RunFolder:
         finite_until = float(series["t"][first])
         series = {k: (v[:first] if k not in NOT_PER_SAMPLE and len(v) == n else v) for k, v in series.items()}
     scenario_file = run_dir / "scenario.yaml"
+    hil = isinstance(summary.get("hil"), dict)  # A HIL run folder (docksim hil).
     try:
         names = scenario_names(scenario_file)
         if len(names) != 1:
             raise ScenarioError("", f"must hold exactly one scenario, holds {len(names)}")
-        scenario = load_scenario(scenario_file, names[0])
+        if hil:
+            from docksim_drake.hil_scenario import HilScenario, numerical_part
+
+            hil_scenario = load_scenario(scenario_file, names[0], schema=HilScenario)
+            scenario = numerical_part(hil_scenario)
+        else:
+            hil_scenario = None
+            scenario = load_scenario(scenario_file, names[0])
     except ScenarioError as e:
         raise ScenarioError(str(scenario_file), str(e)) from None
-    return RunFolder(run_dir, summary, series, scenario, names[0], scenario_file.read_text(), finite_until)
+    if hil:
+        from docksim_drake.hil_report import missing_arrays
+
+        missing = missing_arrays(series)
+        if missing:
+            raise ReportError(str(npz), f"no array {missing[0]!r} (a HIL run folder not written by hil_run.write_hil_run?)")
+    return RunFolder(run_dir, summary, series, scenario, names[0], scenario_file.read_text(), finite_until, hil_scenario)
 
 
 # ---------------------------------------------------------------------------
@@ -700,9 +715,12 @@ def _contact_line(row: dict) -> str:
     )
 
 
-def render_html(run: RunFolder, requirements: dict, pngs: dict[str, bytes], captions: dict[str, str], obs: list[str]) -> str:
+def render_html(
+    run: RunFolder, requirements: dict, pngs: dict[str, bytes], captions: dict[str, str], obs: list[str], extra: typing.Sequence[str] = ()
+) -> str:
     """Self-contained report.html: summary and observations, the rig's requirements,
-    the contacts, every figure of FIGURES (embedded PNG) with its caption, the scenario."""
+    the contacts, every figure of FIGURES (embedded PNG) with its caption, `extra`
+    markup (a HIL run's section), the scenario."""
     verdict = requirements["pass"]
     rig = requirements["rig"]
     opts = requirements["options"]
@@ -746,6 +764,8 @@ def render_html(run: RunFolder, requirements: dict, pngs: dict[str, bytes], capt
             f'<figure id="{name}">{img(pngs[name], name)}'
             f"<figcaption><b>Figure {i} — <code>{name}</code>.</b> {esc(captions[name])}</figcaption></figure>"
         )
+    if extra:
+        body += list(extra)
     body.append("<h2>5. Scenario</h2><details><summary>The resolved scenario of the run (scenario.yaml)</summary>")
     body.append(f"<pre>{esc(run.scenario_text)}</pre></details>")
     return page(f"docksim report — {run.scenario_name}", body, _CSS)
@@ -803,9 +823,18 @@ def make_report(
     motion = probe_motion(run.series, run.scenario)
     contacts = find_contacts(run.series["t"], run.series["penetration"])
 
+    extra: list[str] = []
     with plot_style():
         pngs = make_figures(run, motion, contacts, table)
-    html_text = render_html(run, requirements, pngs, _captions(run, motion, contacts), observations(run, contacts, table))
+        if run.hil_scenario is not None:  # A HIL run: the rig's figures and section after the numerical ones.
+            from docksim_drake import hil_report
+
+            hil_pngs = hil_report.make_figures(run, motion)
+            extra = hil_report.html_section(
+                run, hil_pngs, hil_report.captions(run), hil_report.read_comparison(run_dir), first_figure=len(FIGURES) + 1
+            )
+            pngs = {**pngs, **hil_pngs}
+    html_text = render_html(run, requirements, pngs, _captions(run, motion, contacts), observations(run, contacts, table), extra)
 
     # Write: the plots, then requirements.json, then report.html (which embeds them).
     out = Path(run_dir)

@@ -294,11 +294,13 @@ def frame_times(t_end: float, period: float) -> np.ndarray:
     return t if abs(t[-1] - t_end) < 1e-9 else np.append(t, t_end)
 
 
-def record_run(meshcat: Meshcat, run, cameras: Optional[dict[str, CameraPose]] = None) -> DockingScene:
+def record_run(meshcat: Meshcat, run, cameras: Optional[dict[str, CameraPose]] = None, also=()) -> DockingScene:
     """Replays a finished run (a NumericalRun) into `meshcat` as a recording, frame by
     frame from its logged steps: the physics ran without any visualizer, so the
-    recording cannot have changed it.  Leaves the recording published (a live browser
-    tab can play it) for `write_recording`."""
+    recording cannot have changed it.  Each of `also` (callables of the frame time [s],
+    e.g. the HIL rig's scene, rig_visualization.RigReplay) draws into the same frames.
+    Leaves the recording published (a live browser tab can play it) for
+    `write_recording`."""
     scene = MakeDockingScene(run.scenario, meshcat, cameras)
     replay = SceneReplay(scene)
     t_step = run.t_step
@@ -317,6 +319,8 @@ def record_run(meshcat: Meshcat, run, cameras: Optional[dict[str, CameraPose]] =
         geometry = np.array([np.interp(t, t_step, col) for col in run.geometry_step.T])
         k = max(int(np.searchsorted(t_step, t, side="right")) - 1, 0)
         replay.show(t, q, geometry, held[k])
+        for draw in also:
+            draw(t)
     meshcat.StopRecording()
     meshcat.PublishRecording()
     return scene
@@ -429,9 +433,10 @@ _BAR_SCRIPT = r"""
 _INJECT_MARK = "<!-- docksim: view bar -->"
 
 
-def _bar_html(title: str, cameras: dict[str, CameraPose], legend: str) -> str:
+def _bar_html(title: str, cameras: dict[str, CameraPose], legend: str, views_shown: Optional[dict] = None) -> str:
     views = "".join(
-        f'<button data-view="{key}" title="{html.escape(v["title"])}">{html.escape(v["label"])}</button>' for key, v in VIEWS.items()
+        f'<button data-view="{key}" title="{html.escape(v["title"])}">{html.escape(v["label"])}</button>'
+        for key, v in (views_shown or VIEWS).items()
     )
     cams = "".join(
         f'<button data-camera="{key}">{html.escape(CAMERA_LABELS.get(key, key))}</button>' for key in cameras
@@ -457,24 +462,28 @@ def recording_html(
     cameras: dict[str, CameraPose],
     default_view: str = WORLD_VIEW,
     default_camera: str = "closeup",
+    views: Optional[dict] = None,
+    legend: str = LEGEND,
 ) -> str:
     """The recording as one standalone page (Meshcat's StaticHtml: needs no network),
     with a bar to switch views and cameras.  URL options: ``?view=world|relative``,
     ``?camera=closeup|wide``, ``?t=SECONDS`` (pause there), ``?ui=0`` (no controls).
     The page exposes ``window.docksim`` (``ready``, ``showView``, ``setCamera``,
-    ``seek``) and Meshcat's ``window.viewer``."""
+    ``seek``) and Meshcat's ``window.viewer``.  `views` replaces VIEWS (each view the
+    Meshcat sub-tree /drake/<key>), e.g. with the HIL rig's view added."""
+    views = views or VIEWS
     page = meshcat.StaticHtml()
     commands = page.count("viewer.handle_command_bytearray(new Uint8Array(buffer))")
     config = {
         "commands": commands,
-        "views": {key: {"path": ["drake", key], **v} for key, v in VIEWS.items()},
+        "views": {key: {"path": ["drake", key], **v} for key, v in views.items()},
         "cameras": {key: c.threejs() for key, c in cameras.items()},
         "default_view": default_view,
         "default_camera": default_camera,
     }
     script = _BAR_SCRIPT.replace("__CONFIG__", json.dumps(config).replace("</", "<\\/"))
     insert = (
-        f"{_INJECT_MARK}\n<style>{_BAR_STYLE}</style>\n{_bar_html(title, cameras, LEGEND)}\n"
+        f"{_INJECT_MARK}\n<style>{_BAR_STYLE}</style>\n{_bar_html(title, cameras, legend, views)}\n"
         f"<script>{script}</script>\n"
     )
     at = page.rfind("</body>")
@@ -524,15 +533,16 @@ def write_preview(
     footer: str = "",
     panel_size: tuple[int, int] = (792, 660),
     timeout: float = 60.0,
+    panels: Optional[list[dict]] = None,
 ) -> Path:
     """Screenshots `recording` with headless Chromium into `png` (atomically), paused
     at `time_s` [s]: on the left the world view with both spacecraft, on the right
-    the relative view close on the drogue, each `panel_size` pixels, labelled, over
-    a `footer` line.  Raises BrowserError."""
+    the relative view close on the drogue (or `panels`: {view, camera, label} each), each
+    `panel_size` pixels, labelled, over a `footer` line.  Raises BrowserError."""
     from docksim_drake.browser import HeadlessChromium
 
     w, h = panel_size
-    panels = [
+    panels = [dict(p) for p in panels] if panels else [
         {"view": WORLD_VIEW, "camera": "wide", "label": f"{VIEWS[WORLD_VIEW]['title']} · t = {time_s:.3f} s"},
         {"view": RELATIVE_VIEW, "camera": "closeup", "label": f"{VIEWS[RELATIVE_VIEW]['title']} · close-up on the drogue"},
     ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from operator import sub
 from dataclasses import astuple, dataclass, fields
 from typing import NamedTuple
 
@@ -115,8 +116,13 @@ LEG_STATE = VectorLayout(
         ("leg_lengths", 6),  # What the encoders read [m].
         ("fk_iterations", 1),  # Newton steps of the last forward kinematics.
         ("limit_flags", 4),  # StewartLimitFlags of the last update (1.0 = active).
+        ("following_error", 1),  # max |l_cmd − l| over the legs after the last update [m] (0 in the ideal mode).
     ],
 )
+
+# A stuck leg (fault injection, docs/hil_rig.md), a numeric parameter: the leg index
+# (−1: none) and the loop samples [k0, k1) over which it does not move.
+NO_STUCK_LEG = (-1.0, 0.0, 0.0)
 
 
 class StewartStateGroups(NamedTuple):
@@ -217,13 +223,15 @@ class StewartPlatform(LeafSystem):
 
         self._command_input = self.DeclareVectorInputPort("platform_command", FRAME_KINEMATICS.size)
         self._parameter_index = self.DeclareNumericParameter(BasicVector(parameters.to_vector()))
+        self._stuck_index = self.DeclareNumericParameter(BasicVector(np.array(NO_STUCK_LEG)))
         parameter_ticket = self.numeric_parameter_ticket(NumericParameterIndex(self._parameter_index))
+        stuck_ticket = self.numeric_parameter_ticket(NumericParameterIndex(self._stuck_index))
         command_ticket = self._command_input.ticket()
         self._servo_cache = self.DeclareCacheEntry(
             "servo constants (a00, a01, a10, a11, b0, b1, v_max, dv_max, l_min, l_max, resolution,"
-            " fk_tolerance, fk_max_iterations)",
-            ValueProducer(allocate=lambda: AbstractValue.Make((0.0,) * 13), calc=self._calc_servo),
-            prerequisites_of_calc={parameter_ticket},
+            " fk_tolerance, fk_max_iterations, stuck leg, k0, k1)",
+            ValueProducer(allocate=lambda: AbstractValue.Make((0.0,) * 16), calc=self._calc_servo),
+            prerequisites_of_calc={parameter_ticket, stuck_ticket},
         )
         self._command_cache = self.DeclareCacheEntry(
             "command kinematics (pose_HPl, leg lengths, Jacobian or None)",
@@ -337,6 +345,14 @@ class StewartPlatform(LeafSystem):
         """The numeric parameters in ``context``."""
         return StewartParameters.from_vector(context.get_numeric_parameter(self._parameter_index).get_value())
 
+    def SetStuckLeg(self, context, leg: int = -1, k0: int = 0, k1: int = 0) -> None:
+        """Fault injection: leg `leg` (0–5; −1: none) does not move over the loop samples
+        [k0, k1) (its length held, its rate zero); the others carry on.  Non-ideal mode
+        only (the ideal legs follow the command exactly)."""
+        if leg >= 0 and self._ideal:
+            raise ValueError("StewartPlatform.SetStuckLeg: an ideal hexapod has no legs that could stick")
+        context.get_mutable_numeric_parameter(self._stuck_index).SetFromVector(np.array([float(leg), float(k0), float(k1)]))
+
     def SetInitialState(self, context, X_LPl0: RigidTransform, V_LPl0=None) -> None:
         """Puts the hexapod at ``X_LPl0`` moving with ``V_LPl0`` (a SpatialVelocity or a
         6-vector [w; v] in L at the Pl origin; default at rest): legs at the inverse
@@ -364,7 +380,7 @@ class StewartPlatform(LeafSystem):
             0.0,
             0.0,
         ]
-        legs = np.concatenate((lengths, rates, encoder_reading(lengths, p.encoder_resolution), [0.0], flags))
+        legs = np.concatenate((lengths, rates, encoder_reading(lengths, p.encoder_resolution), [0.0], flags, [0.0]))
         context.SetDiscreteState(self._groups.kinematics, np.array(pose_L + V_L))
         context.SetDiscreteState(self._groups.legs, legs)
 
@@ -438,6 +454,7 @@ class StewartPlatform(LeafSystem):
                 p.fk_tolerance,
                 int(p.fk_max_iterations),
             )
+            + tuple(context.get_numeric_parameter(self._stuck_index).get_value().tolist())
         )
 
     def _calc_command(self, context, value):
@@ -453,7 +470,7 @@ class StewartPlatform(LeafSystem):
     def _servo_update(self, context, discrete_state):
         # Hot path (10 000 per simulated second): plain floats; discrete_state comes
         # pre-initialised with the current state.
-        a00, a01, a10, a11, b0, b1, v_max, dv_max, lo, hi, resolution, tolerance, max_iterations = (
+        a00, a01, a10, a11, b0, b1, v_max, dv_max, lo, hi, resolution, tolerance, max_iterations, stuck, k0, k1 = (
             self._servo_cache.Eval(context)
         )
         g = self._groups
@@ -485,6 +502,10 @@ class StewartPlatform(LeafSystem):
                 l_next, v_next, stroke_hit = lo, 0.0, True
             lengths.append(l_next)
             rates.append(v_next)
+        if stuck >= 0.0 and k0 <= context.get_time() / self._period + 1e-6 < k1:  # A stuck leg (fault injection).
+            leg = int(stuck)
+            lengths[leg], rates[leg] = lengths_now[leg], 0.0
+        following = max(map(abs, map(sub, commands, lengths)))
         read = encoder_reading(lengths, resolution)
         # Warm start: the last achieved pose.
         solution = forward_kinematics_pose(
@@ -498,7 +519,7 @@ class StewartPlatform(LeafSystem):
             np.array(
                 lengths + rates + read
                 + [float(solution.iterations), float(stroke_hit), float(velocity_hit), float(acceleration_hit),
-                   float(not solution.converged)]
+                   float(not solution.converged), following]
             ),
         )  # fmt: skip
 
@@ -516,4 +537,4 @@ class StewartPlatform(LeafSystem):
         rates = jacobian_times(J, V_H)
         v_max, _, lo, hi = self._servo_cache.Eval(context)[6:10]
         flags = [float(any(not lo <= x <= hi for x in lengths)), float(any(abs(x) > v_max for x in rates)), 0.0, 0.0]
-        output.SetFromVector(np.array(list(lengths) + list(rates) + list(lengths) + [0.0] + flags))
+        output.SetFromVector(np.array(list(lengths) + list(rates) + list(lengths) + [0.0] + flags + [0.0]))

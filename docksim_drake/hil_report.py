@@ -1,0 +1,407 @@
+"""The HIL part of the results report (README, "Results report"; docs/hil_rig.md): the
+figures and the section that `docksim report` adds for a HIL run folder, beside the
+numerical figures it draws from the run's spacecraft (report.py).
+
+Figures: the legs' lengths and rates against their limits, the commanded vs achieved
+tip path, the true vs measured wrench, the HIL vs numerical tip path in the drogue's
+meridian plane, the estimated vs true contact points there, the loop-energy ledger
+(with and without the passivity compensation), and the lateness of a paced run's steps.
+The section: the rig's summary, the comparison with the reference, the faults and the
+interlock event.  Everything comes from the run folder (summary.json, comparison.json,
+timeseries.npz, scenario.yaml).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from docksim_drake.geometry import signed_distance_meridian
+from docksim_drake.html_report import AXIS_COLORS, SERIES_COLORS, esc, img, new_figure, num, png, table
+
+# Arrays of a HIL run's timeseries.npz the HIL figures read.
+HIL_ARRAYS = (
+    "probe_tip_in_drogue_cmd",
+    "leg_length_cmd",
+    "leg_length",
+    "leg_velocity",
+    "true_wrench_S",
+    "measured_wrench_S",
+    "loop_energy",
+    "estimated_contact_point_D",
+    "true_contact_point_D",
+)
+
+HIL_FIGURES = (
+    "hil_legs",
+    "hil_tip_tracking",
+    "hil_wrench",
+    "hil_meridian_path",
+    "hil_contact_points",
+    "hil_loop_energy",
+    "hil_lateness",
+)
+
+MARGINS = (0.9, 0.15, 0.5, 0.32)
+
+
+def missing_arrays(series: dict) -> list[str]:
+    return [k for k in HIL_ARRAYS if k not in series]
+
+
+def read_comparison(run_dir: Path) -> Optional[dict]:
+    path = Path(run_dir) / "comparison.json"
+    try:
+        return json.loads(path.read_text()) if path.is_file() else None
+    except (ValueError, UnicodeDecodeError):
+        return None
+
+
+def _trip(ax, interlock: Optional[dict]) -> None:
+    if interlock:
+        ax.axvline(interlock["time_s"], color="tab:red", lw=1.2, ls="--", zorder=0)
+
+
+def _footer(ax, interlock) -> None:
+    ax.set_xlabel("time t [s]" + ("   (red dashed line: interlock trip)" if interlock else ""))
+
+
+def fig_legs(series: dict, hil_scenario, interlock) -> bytes:
+    from docksim_drake.hil_scenario import stewart_geometry
+
+    t = series["t"]
+    h = hil_scenario.rig.hexapod
+    l0 = stewart_geometry(hil_scenario).neutral_leg_length
+    fig, (a1, a2) = new_figure(8.6, 6.0, rows=2, margins=MARGINS, sharex=True)
+    for i in range(6):
+        color = SERIES_COLORS[i]
+        a1.plot(t, (series["leg_length"][:, i] - l0) * 1e3, color=color, lw=1.1, label=f"leg {i}")
+        a1.plot(t, (series["leg_length_cmd"][:, i] - l0) * 1e3, color=color, lw=0.8, ls=":")
+        a2.plot(t, series["leg_velocity"][:, i], color=color, lw=1.1)
+    for sign in (1.0, -1.0):
+        a1.axhline(sign * h.stroke * 1e3, color="k", ls="--", lw=1.0)
+        if not h.ideal:
+            a2.axhline(sign * h.velocity_limit, color="k", ls="--", lw=1.0)
+    a1.set_ylabel("l − l₀ [mm]")
+    a1.set_title(f"Leg lengths (solid: encoders; dotted: commanded) against the ±{h.stroke * 1e3:g} mm stroke (dashed)")
+    a1.legend(loc="best", ncols=6, fontsize=7.5)
+    a2.set_ylabel("leg rate [m/s]")
+    a2.set_title("Leg rates" + ("" if h.ideal else f" against the ±{h.velocity_limit:g} m/s limit (dashed)"))
+    for a in (a1, a2):
+        _trip(a, interlock)
+        a.set_xlim(t[0], t[-1])
+    _footer(a2, interlock)
+    return png(fig)
+
+
+def fig_tip_tracking(series: dict, interlock) -> bytes:
+    t = series["t"]
+    cmd = series["probe_tip_in_drogue_cmd"]
+    got = series["probe_tip_in_drogue"]
+    fig, (a1, a2) = new_figure(8.6, 6.0, rows=2, margins=MARGINS, sharex=True)
+    for i, axis in enumerate("xyz"):
+        a1.plot(t, got[:, i] * 1e3, color=AXIS_COLORS[i], lw=1.2, label=f"{axis}_D achieved")
+        a1.plot(t, cmd[:, i] * 1e3, color=AXIS_COLORS[i], lw=0.9, ls="--", label=f"{axis}_D commanded")
+    a1.set_ylabel("p_DP [mm]")
+    a1.set_title("Probe-tip centre in D: commanded by the simulation (dashed) and achieved by the hexapod (solid)")
+    a1.legend(loc="best", ncols=3, fontsize=7.5)
+    error = np.linalg.norm(got - cmd, axis=1)
+    a2.plot(t, error * 1e3, color="tab:purple", lw=1.1)
+    a2.set_ylabel("|achieved − commanded| [mm]")
+    a2.set_title("Tracking error of the rig")
+    for a in (a1, a2):
+        _trip(a, interlock)
+        a.set_xlim(t[0], t[-1])
+    _footer(a2, interlock)
+    return png(fig)
+
+
+def fig_wrench(series: dict, interlock) -> bytes:
+    t = series["t"]
+    true, measured = series["true_wrench_S"], series["measured_wrench_S"]  # Force, then torque.
+    fig, (a1, a2) = new_figure(8.6, 6.0, rows=2, margins=MARGINS, sharex=True)
+    for i, axis in enumerate("xyz"):
+        a1.plot(t, measured[:, i], color=AXIS_COLORS[i], lw=1.1, label=f"F_{axis} measured")
+        a1.plot(t, true[:, i], color=AXIS_COLORS[i], lw=0.8, ls="--", label=f"F_{axis} true")
+        a2.plot(t, measured[:, 3 + i], color=AXIS_COLORS[i], lw=1.1, label=f"τ_{axis} measured")
+        a2.plot(t, true[:, 3 + i], color=AXIS_COLORS[i], lw=0.8, ls="--", label=f"τ_{axis} true")
+    a1.set_ylabel("force on the drogue [N]")
+    a1.set_title("Wrench on the drogue at S, S axes: true (dashed) and as the simulation receives it (solid)")
+    a2.set_ylabel("torque about S [N m]")
+    for a in (a1, a2):
+        a.legend(loc="best", ncols=3, fontsize=7.5)
+        _trip(a, interlock)
+        a.set_xlim(t[0], t[-1])
+    _footer(a2, interlock)
+    return png(fig)
+
+
+def _profile_axes(ax, profile, R_p, r_lim, x_lo, x_hi):
+    from matplotlib.patches import Polygon
+
+    mm = 1e3
+    V = profile.vertices()
+    for sign in (1.0, -1.0):
+        prof = [(vx, sign * min(vr, r_lim)) for vx, vr in V]
+        poly = prof + [(profile.depth, sign * r_lim), (x_lo, sign * r_lim), (x_lo, 0.0)]
+        ax.add_patch(Polygon(np.array(poly) * mm, closed=True, fc="0.88", ec="none", zorder=0))
+        ax.plot(*(np.array(prof) * mm).T, color="0.15", lw=1.6, zorder=2)
+    gx = np.linspace(x_lo, x_hi, 400)
+    gr = np.linspace(0.0, r_lim, 200)
+    GX, GR = np.meshgrid(gx, gr)
+    D = signed_distance_meridian(profile, GX, GR)
+    for sign in (1.0, -1.0):
+        ax.contour(GX * mm, sign * GR * mm, D, levels=[R_p], colors="tab:orange", linewidths=0.8, linestyles="--")
+    ax.set_xlim(x_lo * mm, x_hi * mm)
+    ax.set_ylim(-r_lim * mm, r_lim * mm)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x_D, along the drogue axis from its base [mm]")
+    ax.grid(True, alpha=0.25)
+
+
+def _signed_lateral(p: np.ndarray, u: np.ndarray) -> np.ndarray:
+    yz = p[:, 1:3]
+    return np.where(yz @ u < 0.0, -1.0, 1.0) * np.hypot(yz[:, 0], yz[:, 1])
+
+
+def fig_meridian_path(series: dict, scenario, u, lateral_label: str) -> bytes:
+    from matplotlib.lines import Line2D
+
+    from docksim_drake.scenario import drogue_profile
+
+    profile = drogue_profile(scenario)
+    R_p = scenario.probe.tip_radius
+    hil = series["probe_tip_in_drogue"]
+    ref = series.get("reference_probe_tip_in_drogue")
+    paths = [hil] + ([ref] if ref is not None else [])
+    r_lim = max(profile.mouth_radius + 0.012, max(float(np.nanmax(np.abs(_signed_lateral(p, u)))) for p in paths) + R_p + 0.005)
+    x_hi = max(max(float(np.nanmax(p[:, 0])) for p in paths) + R_p + 0.005, profile.depth + 0.02)
+    x_lo = -0.02
+    ax_h = 5.4
+    ax_w = ax_h * (x_hi - x_lo) / (2.0 * r_lim)
+    fig, (ax,) = new_figure(0.85 + ax_w + 2.6, ax_h + 0.85, margins=(0.85, 2.6, 0.52, 0.33))
+    _profile_axes(ax, profile, R_p, r_lim, x_lo, x_hi)
+    mm = 1e3
+    if ref is not None:
+        ax.plot(ref[:, 0] * mm, _signed_lateral(ref, u) * mm, color="0.35", lw=1.2, ls="--", zorder=3)
+    ax.plot(hil[:, 0] * mm, _signed_lateral(hil, u) * mm, color="tab:blue", lw=1.4, zorder=4)
+    handles = [
+        Line2D([], [], color="0.15", lw=1.6, label="drogue wall"),
+        Line2D([], [], color="tab:orange", lw=0.8, ls="--", label="tip centre touches the wall"),
+        Line2D([], [], color="tab:blue", lw=1.4, label="HIL: achieved tip centre"),
+    ]
+    if ref is not None:
+        handles.append(Line2D([], [], color="0.35", lw=1.2, ls="--", label="numerical reference"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0.0)
+    ax.set_ylabel(lateral_label)
+    ax.set_title("Probe-tip centre in the drogue's meridian plane: HIL against the numerical model")
+    return png(fig)
+
+
+def fig_contact_points(series: dict, scenario, u, lateral_label: str, error: Optional[dict]) -> bytes:
+    from matplotlib.lines import Line2D
+
+    from docksim_drake.scenario import drogue_profile
+
+    profile = drogue_profile(scenario)
+    est, true = series["estimated_contact_point_D"], series["true_contact_point_D"]
+    mm = 1e3
+    r_lim = profile.mouth_radius + 0.012
+    x_lo, x_hi = -0.02, profile.depth + 0.02
+    ax_h = 5.4
+    ax_w = ax_h * (x_hi - x_lo) / (2.0 * r_lim)
+    fig, (ax,) = new_figure(0.85 + ax_w + 2.6, ax_h + 0.85, margins=(0.85, 2.6, 0.52, 0.33))
+    _profile_axes(ax, profile, scenario.probe.tip_radius, r_lim, x_lo, x_hi)
+    ok_t = np.all(np.isfinite(true), axis=1)
+    ok_e = np.all(np.isfinite(est), axis=1)
+    ax.plot(true[ok_t, 0] * mm, _signed_lateral(true[ok_t], u) * mm, "o", ms=5, mfc="none", mec="k", zorder=4)
+    ax.plot(est[ok_e, 0] * mm, _signed_lateral(est[ok_e], u) * mm, "x", ms=5, color="tab:red", zorder=5)
+    both = ok_t & ok_e
+    for k in np.flatnonzero(both):
+        ax.plot([true[k, 0] * mm, est[k, 0] * mm], [_signed_lateral(true[k : k + 1], u)[0] * mm, _signed_lateral(est[k : k + 1], u)[0] * mm],
+                color="tab:red", lw=0.5, alpha=0.6, zorder=4)
+    handles = [
+        Line2D([], [], marker="o", color="k", lw=0, mfc="none", ms=6, label=f"true contact point ({ok_t.sum()} samples)"),
+        Line2D([], [], marker="x", color="tab:red", lw=0, ms=6, label=f"estimated from the wrench ({ok_e.sum()})"),
+    ]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0.0)
+    if error:
+        ax.text(1.02, 0.75, f"error median {error['median'] * 1e3:.3g} mm\np95 {error['p95'] * 1e3:.3g} mm\nmax {error['max'] * 1e3:.3g} mm",
+                transform=ax.transAxes, fontsize=8, va="top")
+    ax.set_ylabel(lateral_label)
+    ax.set_title("Contact points on the drogue's meridian plane: estimated from the sensor's wrench and true")
+    return png(fig)
+
+
+def fig_loop_energy(series: dict, hil_summary: dict, interlock) -> bytes:
+    t = series["t"]
+    fig, (ax,) = new_figure(8.6, 3.8, margins=MARGINS)
+    ax.plot(t, series["loop_energy"], color="tab:blue", lw=1.3, label="E(t) − E(0): the loop's energy ledger")
+    if "loop_energy_without_compensation" in series:
+        ax.plot(t, series["loop_energy_without_compensation"], color="tab:red", lw=1.0, ls="--",
+                label="without compensation: the ledger plus what the passivity controller dissipated")
+        ax.plot(t, series["passivity_observed_energy"], color="tab:green", lw=1.0, ls=":", label="passivity observer's energy")
+    ax.axhline(0.0, color="0.2", lw=0.6)
+    mode = (hil_summary.get("compensation") or {}).get("mode", "none")
+    ax.set_ylabel("energy [J]")
+    ax.set_title(f"Energy the loop injected (> 0) or removed; compensation: {mode}")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_xlim(t[0], t[-1])
+    _trip(ax, interlock)
+    _footer(ax, interlock)
+    return png(fig)
+
+
+def fig_lateness(timing: Optional[dict]) -> bytes:
+    fig, (ax,) = new_figure(8.6, 3.4, margins=MARGINS)
+    if not timing or not timing.get("histogram"):
+        ax.text(0.5, 0.5, "not a real-time run (docksim hil --realtime measures each step's lateness)", transform=ax.transAxes, ha="center")
+        ax.set_axis_off()
+        return png(fig)
+    edges = np.asarray(timing["histogram"]["edges_us"])
+    counts = np.asarray(timing["histogram"]["counts"])
+    ax.bar(edges[:-1], counts, width=np.diff(edges), align="edge", color="tab:blue", ec="white", lw=0.3)
+    ax.axvline(0.0, color="tab:red", lw=1.2, label="deadline (lateness 0)")
+    for key, style in (("p50_us", ":"), ("p99_us", "--")):
+        ax.axvline(timing[key], color="0.25", lw=1.0, ls=style, label=f"{key[:3]} {timing[key]:.0f} µs")
+    ax.set_yscale("log")
+    ax.set_xlabel("lateness of a step: wall time at its end minus its deadline [µs]")
+    ax.set_ylabel("steps")
+    ax.set_title(f"Real-time pacing at {timing['rate']:g}× wall clock: {timing['overruns']} of {timing['steps']} steps overran")
+    ax.legend(loc="best", fontsize=8)
+    return png(fig)
+
+
+def make_figures(run, motion) -> dict[str, bytes]:
+    """Every HIL_FIGURES figure of a HIL RunFolder (report.RunFolder with `hil_scenario`)."""
+    from docksim_drake.report import _lateral_label, lateral_coordinate
+
+    series, h = run.series, run.summary["hil"]
+    interlock = h.get("interlock")
+    _, u, planar = lateral_coordinate(motion.p_DP_D)
+    label = _lateral_label(u, planar)
+    return {
+        "hil_legs": fig_legs(series, run.hil_scenario, interlock),
+        "hil_tip_tracking": fig_tip_tracking(series, interlock),
+        "hil_wrench": fig_wrench(series, interlock),
+        "hil_meridian_path": fig_meridian_path(series, run.scenario, u, label),
+        "hil_contact_points": fig_contact_points(series, run.scenario, u, label, h.get("contact_point_error_m")),
+        "hil_loop_energy": fig_loop_energy(series, h, interlock),
+        "hil_lateness": fig_lateness(h.get("timing")),
+    }
+
+
+def captions(run) -> dict[str, str]:
+    h = run.summary["hil"]
+    rig = run.hil_scenario.rig
+    e = h.get("contact_point_error_m")
+    comp = h.get("compensation") or {}
+    return {
+        "hil_legs": (
+            "The six legs' lengths from their neutral length, as the encoders read them (solid) and as commanded (dotted, "
+            "the inverse kinematics of the command the hexapod received), against the stroke; below, their rates against "
+            "the velocity limit. A leg that reaches its stroke or its velocity limit trips the rig's interlock."
+        ),
+        "hil_tip_tracking": (
+            "The probe-tip centre in the drogue frame D as the simulation commands it (dashed: the simulated spacecraft's "
+            "relative pose) and as the hexapod achieves it (solid: its forward kinematics), and their distance: how far "
+            "the rig departs from the simulation it closes the loop through."
+        ),
+        "hil_wrench": (
+            "The wrench on the drogue at the sensor frame S: the contact's true wrench (dashed) and what the simulation "
+            f"receives (solid: after the sensor's stages, {rig.latency.measurement_samples} sample(s) of measurement latency, "
+            "the fault link and the contact gate). Their difference in time is the measurement path's lag."
+        ),
+        "hil_meridian_path": (
+            "The achieved probe-tip path of the HIL run against the numerical model's on the same scenario, in the "
+            "drogue's meridian plane (x_D along the axis, the signed radius across): where the rig's distortion shows."
+        ),
+        "hil_contact_points": (
+            "Where on the drogue the probe touched: the true contact points of the hardware contact (circles) and the "
+            "points estimated from the sensor's wrench alone (crosses; its line of action intersected with the drogue "
+            "surface where the force pushes the drogue outward, valid above "
+            f"{rig.contact_point_threshold_N:g} N), joined sample by sample. "
+            + ("" if not e else f"Error over {e['samples']} samples: median {e['median'] * 1e3:.3g} mm, p95 {e['p95'] * 1e3:.3g} mm, max {e['max'] * 1e3:.3g} mm.")
+        ),
+        "hil_loop_energy": (
+            "The loop-energy ledger: the simulated spacecraft's kinetic energy change minus the work the contact did on "
+            "the rig's hardware, zero for a perfect loop; its rise at each impact is the energy the loop's delays injected "
+            f"(docs/physics.md §6.4). Compensation: {comp.get('mode', 'none')}"
+            + (". With the passivity controller, the dashed line adds back what it dissipated: the ledger without compensation."
+               if "loop_energy_without_compensation" in run.series else ".")
+        ),
+        "hil_lateness": (
+            "How late each step of a real-time paced run finished against its wall-clock deadline (negative: early); an "
+            "overrun is a step that finished after its deadline. Only runs made with docksim hil --realtime have it."
+        ),
+    }
+
+
+def _row(k, v) -> str:
+    return f"<tr><th>{esc(k)}</th><td>{v}</td></tr>"
+
+
+def html_section(run, pngs: dict[str, bytes], caps: dict[str, str], comparison: Optional[dict], first_figure: int) -> list[str]:
+    """The report's HIL section: summary, comparison, faults and interlock, figures."""
+    h = run.summary["hil"]
+    body = ["<h2>HIL rig</h2>", "<table>"]
+    body.append(_row("rig", f"{esc(h.get('rig'))} at {num(h.get('rate_hz'))} Hz"))
+    trip = h.get("interlock")
+    body.append(_row("interlock", "—" if not trip else
+                     f"<span class='fail'>{esc(trip['reason'])}</span> at {num(trip['time_s'])} s "
+                     f"(value {esc('—' if trip['value'] is None else num(trip['value']))}, limit {num(trip['limit'])}); "
+                     "the time series end at the trip"))
+    t = h.get("tracking_error_m") or {}
+    body.append(_row("tracking error rms / max", f"{num((t.get('rms') or 0) * 1e3)} mm / {num((t.get('max') or 0) * 1e3)} mm"))
+    r = h.get("restitution") or {}
+    body.append(_row("restitution per impact, HIL / reference",
+                     f"{esc(', '.join('—' if v is None else f'{v:.3f}' for v in r.get('hil', [])) or '—')} / "
+                     f"{esc(', '.join('—' if v is None else f'{v:.3f}' for v in r.get('reference', [])) or '—')}"))
+    le = h.get("loop_energy_J") or {}
+    body.append(_row("loop energy final / max", f"{num(le.get('final'))} J / {num(le.get('max'))} J"))
+    comp = h.get("compensation") or {}
+    extra = ""
+    if "loop_energy_without_J" in comp:
+        extra = f"; dissipated {num(comp['dissipated_J'])} J, ledger without it {num(comp['loop_energy_without_J']['final'])} J"
+    if "horizon_s" in comp:
+        extra = f"; horizon {num(comp['horizon_s'] * 1e3)} ms beyond the inverted servo"
+    body.append(_row("compensation", esc(comp.get("mode", "none")) + esc(extra)))
+    e = h.get("contact_point_error_m")
+    body.append(_row("contact point error median / p95 / max", "—" if not e else
+                     f"{num(e['median'] * 1e3)} / {num(e['p95'] * 1e3)} / {num(e['max'] * 1e3)} mm ({e['samples']} samples)"))
+    timing = h.get("timing")
+    if timing:
+        body.append(_row("lateness p50 / p99 / max", f"{num(timing['p50_us'])} / {num(timing['p99_us'])} / {num(timing['max_us'])} µs; "
+                         f"{timing['overruns']} overruns in {timing['steps']} steps"))
+    if comparison is not None:
+        verdict = "pass" if comparison.get("passed") else "fail"
+        failing = [k for k, v in (comparison.get("checks") or {}).items() if not v]
+        body.append(_row("comparison with the numerical reference",
+                         f"<span class='verdict {verdict}'>{'PASSED' if verdict == 'pass' else 'FAILED'}</span> "
+                         + esc(", ".join(failing))))
+    body.append("</table>")
+    faults = h.get("faults") or []
+    if faults:
+        rows = []
+        for f in faults:
+            start = f.get("time_s", f.get("start_s"))
+            end = f.get("end_s")
+            caught = f.get("caught")
+            by = "<span class='fail'>not caught</span>" if not caught else f"{esc(caught['reason'])} at {num(caught['time_s'])} s"
+            values = ", ".join(f"{k}={v}" for k, v in f.items() if k not in ("kind", "start_s", "end_s", "time_s", "caught"))
+            rows.append(
+                f"<tr><td>{esc(f['kind'])}</td><td class='num'>{num(start)}</td><td class='num'>{'—' if end is None else num(end)}</td>"
+                f"<td>{esc(values)}</td><td>{by}</td></tr>"
+            )
+        body.append("<h3>Injected faults</h3>")
+        body += table(("fault", "from [s]", "to [s]", "values", "caught by"), rows, numeric=(1, 2))
+    for i, name in enumerate(HIL_FIGURES, start=first_figure):
+        body.append(
+            f'<figure id="{name}">{img(pngs[name], name)}'
+            f"<figcaption><b>Figure {i} — <code>{name}</code>.</b> {esc(caps[name])}</figcaption></figure>"
+        )
+    return body
