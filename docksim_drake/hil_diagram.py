@@ -81,7 +81,8 @@ def MakeContactGate(threshold: float) -> SymbolicVectorSystem:
     zero: the simulation's contact gate (C++: a SymbolicVectorSystem)."""
     u = np.array([Variable(f"u{i}") for i in range(WRENCH_SIZE)])
     on = if_then_else(u[3] * u[3] + u[4] * u[4] + u[5] * u[5] > threshold * threshold, 1.0, 0.0)
-    return SymbolicVectorSystem(input=u, output=u * on)
+    with np.errstate(invalid="ignore"):  # Symbolic: numpy only reports a stale floating-point flag here.
+        return SymbolicVectorSystem(input=u, output=u * on)
 
 
 def lab_to_sensor_axes(scenario: HilScenario) -> np.ndarray:

@@ -654,7 +654,10 @@ def reference_from_folder(run_dir: Path) -> Reference:
     try:
         summary = json.loads((run_dir / "summary.json").read_text())
         with np.load(run_dir / "timeseries.npz", allow_pickle=False) as data:
-            samples = {k: data[k] for k in ("t", "penetration", "penetration_rate", "probe_tip_in_drogue")}
+            samples = {
+                k: data[k]
+                for k in ("t", "penetration", "penetration_rate", "probe_tip_in_drogue", "chaser_quaternion_W", "target_quaternion_W")
+            }
     except (OSError, ValueError, KeyError) as e:
         raise ValueError(f"{run_dir}: not a numerical run folder ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
     if "hil" in summary:
