@@ -13,6 +13,14 @@ fed with the hexapod's achieved platform pose and twist in the lab L and with th
 sensor frame S, where the drogue is mounted at X_SD; the wrench on the drogue about S
 goes through the sensor's stages to the simulation, on the target at S and its negative
 on the chaser.  No system has a contact model of its own.
+
+Safety and insight (docs/hil_rig.md): the RigInterlock checks the loop after every step;
+a SensorLink between the measurement latency and the contact gate injects the sensor
+faults (built only for a scenario with some); the ContactPointEstimator reads the
+sensor's reading (its output exported, not logged: hil_run computes the same function
+from the logged readings); `prediction` is built into PlatformCommand and `passivity`
+adds a PassivityController before the simulation.  Which of these exist is structure
+(`hil_structure`); their numbers are parameters in the Context.
 """
 
 from __future__ import annotations

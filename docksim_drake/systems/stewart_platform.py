@@ -190,6 +190,11 @@ class StewartPlatform(LeafSystem):
     computed from the command (an ideal rig has no acceleration flag: it has no rate
     memory); nothing is computed per step unless an output is evaluated.
 
+    ``leg_state`` ends with the following error, max |l_cmd − l| over the legs after the
+    update (0 in the ideal mode), which the rig's interlock limits.  A stuck leg (fault
+    injection, docs/hil_rig.md) is a second numeric parameter, `SetStuckLeg`: the leg
+    keeps its length with zero rate over the given loop samples.
+
     Numeric parameters (`StewartParameters`, `StewartParametersVector` layout) are read
     from the Context: `SetPlatformParameters` writes them.  `SetInitialState` puts the
     legs on a given pose and twist, so that a run starts with no servo transient.
