@@ -18,7 +18,6 @@ each centre of mass.  What the simulation receives instead is the measured wrenc
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 from typing import Optional, Sequence
 
@@ -61,7 +60,6 @@ from docksim_drake.numerical_run import (
     finish_run,
     rotation_matrices,
     summarize,
-    timeseries,
     total_kinetic_energy,
 )
 from docksim_drake.outputs import write_csv, write_json, write_npz, write_text
@@ -318,6 +316,11 @@ class HilRun:
     @property
     def status(self) -> str:
         return self.run.status
+
+    @property
+    def message(self) -> str:
+        """Why the run ended early (an interlock's reason, a divergence), else ""."""
+        return self.run.message
 
 
 # ---------------------------------------------------------------------------

@@ -91,7 +91,7 @@ class Interlocks:
     """The rig's safety interlocks (docs/hil_rig.md, "Interlocks"): a trip stops the run
     (status `interlock`)."""
 
-    contact_force_limit: float = 4500.0  # Largest contact force |F| (thesis Table 5.1) [N].
+    contact_force_limit: typing.Optional[float] = 4500.0  # Largest contact force |F| (thesis Table 5.1); null: not checked [N].
     leg_stroke: bool = True  # Trip when a leg reaches its stroke [-].
     leg_velocity: bool = True  # Trip when a leg reaches its velocity limit [-].
     sensor_saturation: bool = True  # Trip when the sensor reads full scale on any channel [-].
@@ -214,6 +214,13 @@ class HilScenario(NumericalScenario):
         validate_rig(self)
 
 
+def load_hil_scenario(filename=None, name: str = DEFAULT_HIL_SCENARIO, overrides=()) -> "HilScenario":
+    """`scenario.load_scenario` with the HIL schema (default file diagrams/hil.yaml)."""
+    from docksim_drake.scenario import load_scenario
+
+    return load_scenario(filename or DEFAULT_HIL_FILE, name, overrides, schema=HilScenario)
+
+
 # ---------------------------------------------------------------------------
 # Derived quantities.
 
@@ -270,7 +277,7 @@ def interlock_parameters(scenario: HilScenario) -> list[float]:
     r = scenario.rig
     i = r.interlocks
     return [
-        i.contact_force_limit,
+        math.inf if i.contact_force_limit is None else i.contact_force_limit,
         float(i.leg_stroke),
         float(i.leg_velocity),
         float(i.sensor_saturation),
@@ -452,7 +459,9 @@ def validate_rig(s: HilScenario) -> None:
 def validate_interlocks(s: HilScenario) -> None:
     r = s.rig
     i = r.interlocks
-    for name, unit in (("contact_force_limit", "N"), ("following_error_limit", "m"), ("unexpected_force_N", "N"), ("unexpected_torque_Nm", "N m")):
+    if i.contact_force_limit is not None and not i.contact_force_limit > 0:
+        raise ScenarioError("rig.interlocks.contact_force_limit", f"must be positive, got {i.contact_force_limit} N")
+    for name, unit in (("following_error_limit", "m"), ("unexpected_force_N", "N"), ("unexpected_torque_Nm", "N m")):
         v = getattr(i, name)
         if not v > 0:
             raise ScenarioError(f"rig.interlocks.{name}", f"must be positive, got {v} {unit}")
