@@ -14,7 +14,6 @@ timeseries.npz, scenario.yaml).
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Optional
 

@@ -18,6 +18,7 @@ each centre of mass.  What the simulation receives instead is the measured wrenc
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 from typing import Optional, Sequence
 
