@@ -1,49 +1,71 @@
-"""The `docksim` command line (README, "Running a scenario" and "Outputs").
+"""The `docksim` command line (README, "Running a scenario" and "When things go wrong").
 
-Every bad input ends in one line on stderr naming the field, exit code 2, and no
-run folder.  A run interrupted with Ctrl-C keeps what it simulated (status
-`interrupted`, exit code 130); a diverged run keeps it too (exit code 1).
+Every bad input or unusable output location ends in one line on stderr naming the
+field or option, exit code 2, and nothing written.  A run that diverges keeps what it
+simulated (exit code 1); so does a HIL run stopped by an interlock (exit code 4).  SIGINT and SIGTERM are handled alike at every phase
+(docksim_drake.signals): the first one stops the simulation, the outputs are written
+with further signals deferred, and the exit code is 130 (143 for SIGTERM).  Anything
+unexpected is one line too, exit code 3, with `--debug` for the traceback.
+
+This module imports nothing heavy at load time, so that the signal handlers are in
+place before pydrake is imported.  A command is a `cmd_*` function built from the
+shared helpers below (`load_from_args`, `claim_run_folder`, `write_outputs`,
+`run_exit_code`, `add_subcommand`), which a new command reuses as they are.
 """
 
 import argparse
-import json
-import statistics
+import os
 import sys
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
-from docksim_drake.requirements import (
-    DEFAULT_ACCURACY_FRACTION,
-    DEFAULT_RIG_FILE,
-    DEFAULT_SAFETY_FACTOR,
-    DEFAULT_SAMPLES_PER_CONTACT,
-)
-from docksim_drake.scenario import (
-    DEFAULT_SCENARIO_FILE,
-    DEFAULT_SCENARIO_NAME,
-    ScenarioError,
-    load_scenario,
-    parse_set,
-)
+from docksim_drake import signals
+from docksim_drake.errors import UserError
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERLOCK = 0, 1, 2, 3, 4
+NUMERICAL_PRODUCTS = ("summary.json", "scenario.yaml", "timeseries.npz", "timeseries.csv", "recording.html", "preview.png",
+                      "report.html", "requirements.json", "plots")
+HIL_PRODUCTS = ("summary.json", "comparison.json", "scenario.yaml", "timeseries.npz", "timeseries.csv", "recording.html",
+                "preview.png", "report.html", "requirements.json", "plots")
+VERIFY_PRODUCTS = ("verification.json", "verification.html", "plots")
 
 
-# The exit code of a HIL run that an interlock stopped (README, "Running a scenario").
-EXIT_INTERLOCK = 4
-
-
-class UsageError(Exception):
+class UsageError(UserError):
     """A bad command-line argument; the message names it."""
 
 
-def _add_scenario_arguments(p: argparse.ArgumentParser, file=DEFAULT_SCENARIO_FILE, name=DEFAULT_SCENARIO_NAME) -> None:
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors as one line (a UsageError) instead of usage + exit."""
+
+    def error(self, message):
+        raise UsageError(f"{message} (see {self.prog} --help)")
+
+
+def path_argument(text: str) -> Path:
+    """An argparse type: a path that is not empty (Path("") would be the current
+    folder) and holds no NUL."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("is empty; give a folder or file name")
+    if "\x00" in text:
+        raise argparse.ArgumentTypeError("contains a NUL character")
+    return Path(text)
+
+
+def add_subcommand(sub, name: str, **kwargs) -> argparse.ArgumentParser:
+    """A subcommand's parser, with the options every command takes (--debug)."""
+    p = sub.add_parser(name, **kwargs)
+    p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an unexpected error")
+    return p
+
+
+def _add_scenario_arguments(p: argparse.ArgumentParser, default_file: Path = None, default_name: str = "ThesisWorstCase") -> None:
     p.add_argument(
         "--scenario-file",
-        type=Path,
-        default=file,
-        help=f"YAML file of named scenarios (default: diagrams/{Path(file).name})",
+        type=path_argument,
+        default=default_file,
+        help=f"YAML file of named scenarios (default: {default_file.name if default_file else 'diagrams/numerical.yaml'})",
     )
-    p.add_argument("--scenario", default=name, help=f"scenario name (default: {name})")
+    p.add_argument("--scenario", default=default_name, help=f"scenario name (default: {default_name})")
     p.add_argument(
         "--set",
         dest="overrides",
@@ -55,24 +77,81 @@ def _add_scenario_arguments(p: argparse.ArgumentParser, file=DEFAULT_SCENARIO_FI
     )
 
 
-def _default_out(scenario_name: str) -> Path:
-    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    return Path("runs") / f"{scenario_name}-{stamp}"
+def _add_out_arguments(p: argparse.ArgumentParser, help_text: str) -> None:
+    p.add_argument("--out", type=path_argument, help=help_text)
+    p.add_argument("--force", action="store_true", help="replace the run already in --out (its files are removed first)")
 
 
-def _check_out_dir(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} exists and is not a folder")
+# ---------------------------------------------------------------------------
+# Shared helpers of the commands.
 
 
-def _load(args, schema=None):
-    """The scenario the arguments name, with its `--set` overrides."""
-    return load_scenario(args.scenario_file, args.scenario, [parse_set(item) for item in args.overrides], schema=schema)
+def _stderr(*parts) -> None:
+    print(*parts, file=sys.stderr, flush=True)
+
+
+def _stdout(*parts) -> None:
+    """print() to stdout that survives a closed pipe (`docksim ... | head`)."""
+    try:
+        print(*parts, flush=True)
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+
+
+def load_from_args(args, schema=None):
+    """The scenario the arguments name (--scenario-file, --scenario), with its --set
+    overrides, loaded with `schema` (default NumericalScenario).  Raises ScenarioError."""
+    from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, load_scenario, parse_set
+
+    overrides = [parse_set(item) for item in args.overrides]
+    return load_scenario(args.scenario_file or DEFAULT_SCENARIO_FILE, args.scenario, overrides, schema=schema)
+
+
+def out_folder(args, name: str) -> Path:
+    """--out, or runs/<name>-<UTC stamp> with the name sanitised; checked at once
+    (an unusable location is an OutputError before any work)."""
+    from docksim_drake.run_folder import check_folder, default_run_folder
+
+    out = args.out if args.out is not None else default_run_folder(name)
+    return check_folder(out, "--out")
+
+
+def claim_run_folder(out: Path, scenario, products, force: bool):
+    """The RunFolder for a run of `scenario` into `out`: free space and the file-size
+    limit checked against what the run may write, locked, an earlier run refused
+    unless `force`.  Use it as a context manager."""
+    from docksim_drake.run_folder import RunFolder
+    from docksim_drake.scenario import estimated_output_bytes
+
+    needed, largest = estimated_output_bytes(scenario)
+    return RunFolder(out, option="--out", products=products, force=force, needed_bytes=needed, largest_file_bytes=largest)
+
+
+def write_outputs(out: Path, write, *args):
+    """Calls `write(*args)` with signals deferred; an OSError (disk full, file too
+    large, permissions changed) becomes an OutputError saying what was kept."""
+    from docksim_drake.run_folder import LOCK_NAME, OutputError
+
+    with signals.deferred():
+        try:
+            return write(*args)
+        except OSError as e:
+            kept = sorted(p.name for p in Path(out).iterdir() if p.name != LOCK_NAME and not p.name.startswith("."))
+            raise OutputError(
+                "--out", f"cannot write in {out}: {e.strerror or e}" + (f" (kept: {', '.join(kept)})" if kept else " (nothing kept)")
+            ) from None
+
+
+def run_exit_code(status: str) -> int:
+    """The exit code of a run that ended with `status` (a signal overrides it)."""
+    code = {"interrupted": 130, "diverged": EXIT_FAILED, "interlock": EXIT_INTERLOCK}.get(status, EXIT_OK)
+    return signals.exit_code(code)
 
 
 def _wait_for_browser(meshcat) -> None:
     """--meshcat: print the URL and wait until a browser connects (Ctrl-C cancels)."""
-    print(f"Meshcat: {meshcat.web_url()} (localhost only); the run starts when a browser connects (Ctrl-C cancels)", file=sys.stderr, flush=True)
+    _stderr(f"Meshcat: {meshcat.web_url()} (localhost only); the run starts when a browser connects (Ctrl-C cancels)")
     while meshcat.GetNumActiveConnections() < 1:
         time.sleep(0.1)
 
@@ -84,19 +163,52 @@ def _start_meshcat(live: bool):
     try:
         return StartLocalMeshcat(quiet=not live)
     except RuntimeError as e:
-        print(f"docksim: no recording.html: cannot start Meshcat: {str(e).splitlines()[0]}", file=sys.stderr)
+        _stderr(f"docksim: no recording.html: cannot start Meshcat: {str(e).splitlines()[0]}")
         return None
 
 
+# ---------------------------------------------------------------------------
+# The commands.
+
+
 def cmd_numerical(args) -> int:
-    from docksim_drake.numerical_run import result_table, write_run
+    out = out_folder(args, args.scenario)
+    scenario = load_from_args(args)
+    with claim_run_folder(out, scenario, NUMERICAL_PRODUCTS, args.force):
+        try:
+            run, meshcat = _simulate(args, scenario)
+        except KeyboardInterrupt:
+            _stderr(f"docksim numerical: interrupted ({signals.received_name() or 'KeyboardInterrupt'}) before the run; nothing written")
+            return signals.exit_code(130)
+        from docksim_drake.numerical_run import result_table, write_run
+
+        summary = write_outputs(out, write_run, run, out)
+        try:
+            if signals.received() is None:
+                _run_extras(args, meshcat, run, summary, out)
+        except KeyboardInterrupt:
+            _stderr("docksim numerical: interrupted: recording.html, preview.png and the report skipped")
+    with signals.deferred():
+        present = set(os.listdir(out))
+        written = [name + ("/" if name == "plots" else "") for name in NUMERICAL_PRODUCTS if name in present]
+        if signals.received() is not None:
+            _stderr(
+                f"docksim numerical: {signals.received_name()}: stopped; the run is saved in {out}/ ({', '.join(written)})"
+                + ("" if "report.html" in present else f"; docksim report {out} makes the report")
+            )
+        _stdout(f"{args.scenario}: {run.status}" + (f" ({run.message})" if run.message else ""))
+        _stdout(result_table(summary))
+        _stdout(f"results in {out}/ ({', '.join(written)})")
+    return run_exit_code(run.status)
+
+
+def _simulate(args, scenario):
+    """Builds the diagram and runs the scenario (a signal during the run ends it
+    `interrupted`; one before it raises KeyboardInterrupt).  Returns (run, meshcat)."""
     from docksim_drake.progress import SimProgress
     from docksim_drake.runner import DockingSim
 
-    scenario = _load(args)
-    out = args.out or _default_out(args.scenario)
-    _check_out_dir(out)
-    print(f"docksim numerical: {args.scenario} from {args.scenario_file}", file=sys.stderr)
+    _stderr(f"docksim numerical: {args.scenario} from {args.scenario_file or 'diagrams/numerical.yaml'}")
     meshcat = _start_meshcat(args.meshcat)
     sim = DockingSim(scenario)
     sim.reset(scenario, args.scenario)
@@ -111,54 +223,70 @@ def cmd_numerical(args) -> int:
     with SimProgress(scenario.duration, enabled=not args.no_progress) as progress:
         hooks.append(progress)
         run = sim.run(hooks)
-        progress.close(run.t_step[-1] if len(run.t_step) else None)
-    summary = write_run(run, out)
+        with signals.deferred():
+            progress.close(run.t_step[-1] if len(run.t_step) else None)
+    return run, meshcat
+
+
+def _run_extras(args, meshcat, run, summary, out: Path) -> None:
+    """recording.html, preview.png and the report; a signal stops them (each file is
+    written whole or not at all, the report's files all together)."""
     if meshcat is not None:
-        from docksim_drake.visualization import write_run_visualization
+        try:
+            from docksim_drake.visualization import write_run_visualization
 
-        print(write_run_visualization(meshcat, run, summary, out, preview=not args.no_preview), file=sys.stderr)
-        if args.meshcat:
-            print(f"Meshcat: the recording is loaded at {meshcat.web_url()}; it stays playable in that tab after exit", file=sys.stderr)
-    if not args.no_report:
-        from docksim_drake.report import ReportError, make_report, verdict_line
+            _stderr(write_run_visualization(meshcat, run, summary, out, preview=not args.no_preview))
+            if args.meshcat:
+                _stderr(f"Meshcat: the recording is loaded at {meshcat.web_url()}; it stays playable in that tab after exit")
+        except KeyboardInterrupt:
+            _stderr("docksim numerical: recording.html and preview.png skipped: interrupted")
+    if args.no_report:
+        return
+    if signals.received() is not None:
+        _stderr("docksim numerical: no report: interrupted")
+        return
+    try:  # The thesis Table 5.1 rig and the default options; the run's exit code stays the run's.
+        from docksim_drake.report import make_report, verdict_line
 
-        try:  # The thesis Table 5.1 rig and the default options; the run's exit code stays the run's.
-            report = make_report(out)
-            print(
-                f"report in {report.html} (plots/, requirements.json; {report.wall_time_s:.1f} s); "
-                + verdict_line(report.requirements),
-                file=sys.stderr,
-            )
-        except (ReportError, ScenarioError) as e:
-            print(f"docksim numerical: no report: {e}", file=sys.stderr)
-    print(f"{args.scenario}: {run.status}" + (f" ({run.message})" if run.message else ""))
-    print(result_table(summary))
-    print(f"results in {out}/ (summary.json, timeseries.npz, timeseries.csv, scenario.yaml, recording.html, preview.png"
-          + (")" if args.no_report else ", report.html, requirements.json, plots/)"))
-    if run.status == "interrupted":
-        return 130
-    return 1 if run.status == "diverged" else 0
+        report = make_report(out)
+        _stderr(f"report in {report.html} (plots/, requirements.json; {report.wall_time_s:.1f} s); " + verdict_line(report.requirements))
+    except KeyboardInterrupt:
+        _stderr("docksim numerical: no report: interrupted")
+    except UserError as e:
+        _stderr(f"docksim numerical: no report: {e}")
 
 
 def cmd_bench(args) -> int:
+    import json
+    import statistics
+
     from docksim_drake.numerical_run import summarize
+    from docksim_drake.outputs import write_json
+    from docksim_drake.run_folder import check_file
     from docksim_drake.runner import DockingSim
 
-    scenario = _load(args)
     if args.repeat < 1:
         raise UsageError("--repeat: must be at least 1")
+    if args.out is not None:
+        check_file(args.out, "--out")
+    scenario = load_from_args(args)
     walls, summary = [], None
     sim = DockingSim(scenario)  # Built once; every repeat resets it.
     for i in range(args.repeat):
+        if signals.received() is not None:
+            _stderr(f"docksim bench: interrupted ({signals.received_name()}) after {i} runs; no result")
+            return signals.exit_code(130)
         sim.reset(scenario, args.scenario)
         run = sim.run()
         summary = summarize(run)
         walls.append(run.wall_time_s)
-        print(
+        _stderr(
             f"  run {i + 1}/{args.repeat}: {summary['status']}, {summary['sim_time_s']:.3f} s simulated in "
-            f"{run.wall_time_s:.3f} s ({summary['realtime_factor']:.1f}× real time, {summary['steps']} steps)",
-            file=sys.stderr,
+            f"{run.wall_time_s:.3f} s ({summary['realtime_factor']:.1f}× real time, {summary['steps']} steps)"
         )
+        if run.status in ("interrupted", "diverged"):
+            _stderr(f"docksim bench: run {i + 1} {run.status} ({run.message}); no result")
+            return run_exit_code(run.status)
     result = {
         "scenario": args.scenario,
         "repeat": args.repeat,
@@ -169,13 +297,15 @@ def cmd_bench(args) -> int:
         "wall_time_s": {"min": min(walls), "median": statistics.median(walls), "max": max(walls)},
         "realtime_factor": {"best": summary["sim_time_s"] / min(walls), "median": summary["sim_time_s"] / statistics.median(walls)},
     }
-    print(json.dumps(result, indent=2))
-    if args.out:
-        from docksim_drake.outputs import write_json
+    _stdout(json.dumps(result, indent=2))
+    if args.out is not None:
 
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        write_json(args.out, result)
-    return 0
+        def write():
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            write_json(args.out, result)
+
+        write_outputs(args.out.parent, write)
+    return signals.exit_code(EXIT_OK)
 
 
 def cmd_hil(args) -> int:
@@ -190,58 +320,71 @@ def cmd_hil(args) -> int:
     from docksim_drake.numerical_run import result_table
     from docksim_drake.progress import SimProgress
     from docksim_drake.runner import simulate
+    from docksim_drake.scenario import ScenarioError
     from docksim_drake.stewart import check_path
 
-    scenario = _load(args, schema=HilScenario)
-    out = args.out or _default_out(args.scenario)
-    _check_out_dir(out)
-    print(f"docksim hil: {args.scenario} from {args.scenario_file}", file=sys.stderr)
+    out = out_folder(args, args.scenario)
+    scenario = load_from_args(args, schema=HilScenario)
     if args.reference is not None:
         try:
             reference = reference_from_folder(args.reference)
         except ValueError as e:
             raise UsageError(f"--reference: {e}") from None
-        print(f"docksim hil: the numerical reference from {args.reference}", file=sys.stderr)
-    else:
-        reference_run = simulate(numerical_part(scenario), args.scenario)
-        reference = reference_from_run(reference_run)
-        print(f"docksim hil: numerical reference {reference.summary['status']} in {reference_run.wall_time_s:.2f} s", file=sys.stderr)
-    # The path the rig will be commanded along, checked against the hexapod's workspace first.
-    path, times = reference_platform_path(scenario, reference.samples)
-    check = check_path(stewart_geometry(scenario), path, scenario.rig.hexapod.stroke, times=times)
-    if not check.ok:
-        raise ScenarioError("rig.hexapod.stroke", f"the reference path leaves the hexapod's workspace: {check.message}")
-    sim = HilSim(scenario)
-    sim.reset(scenario, args.scenario)
-    status = (lambda: sim.lateness.status() if sim.lateness is not None else "") if args.realtime else None
-    with SimProgress(scenario.duration, label="HIL" + (" real time" if args.realtime else ""), enabled=not args.no_progress, status=status) as progress:
-        hil = sim.run([progress], realtime_rate=1.0 if args.realtime else 0.0)
-        progress.close(hil.run.t_step[-1] if len(hil.run.t_step) else None)
-    summary, comparison = write_hil_run(hil, reference, out)
-    if not args.no_recording:
-        meshcat = _start_meshcat(False)
-        if meshcat is not None:
-            from docksim_drake.rig_visualization import write_hil_visualization
-
-            print(write_hil_visualization(meshcat, hil, summary, out, preview=not args.no_preview), file=sys.stderr)
-    if not args.no_report:
-        from docksim_drake.report import make_report, verdict_line
-
+    with claim_run_folder(out, scenario, HIL_PRODUCTS, args.force):
         try:
-            report = make_report(out)
-            print(f"report in {report.html} ({report.wall_time_s:.1f} s); " + verdict_line(report.requirements), file=sys.stderr)
-        except (ScenarioError, ValueError) as e:
-            print(f"docksim hil: no report: {e}", file=sys.stderr)
-    print(f"{args.scenario}: {hil.status}" + (f" ({hil.run.message})" if hil.run.message else ""))
-    print(result_table(summary))
-    print(hil_table(summary, comparison))
-    print(f"results in {out}/ (summary.json, comparison.json, timeseries.npz, timeseries.csv, scenario.yaml"
-          + ("" if args.no_recording else ", recording.html") + ("" if args.no_report else ", report.html, plots/") + ")")
-    if hil.status == "interrupted":
-        return 130
-    if hil.status == "interlock":
-        return EXIT_INTERLOCK
-    return 1 if hil.status == "diverged" else 0
+            _stderr(f"docksim hil: {args.scenario} from {args.scenario_file}")
+            if args.reference is not None:
+                _stderr(f"docksim hil: the numerical reference from {args.reference}")
+            else:
+                reference_run = simulate(numerical_part(scenario), args.scenario)
+                if reference_run.status == "interrupted":
+                    raise KeyboardInterrupt
+                reference = reference_from_run(reference_run)
+                _stderr(f"docksim hil: numerical reference {reference.summary['status']} in {reference_run.wall_time_s:.2f} s")
+            # The path the rig will be commanded along, checked against the hexapod's workspace first.
+            path, times = reference_platform_path(scenario, reference.samples)
+            check = check_path(stewart_geometry(scenario), path, scenario.rig.hexapod.stroke, times=times)
+            if not check.ok:
+                raise ScenarioError("rig.hexapod.stroke", f"the reference path leaves the hexapod's workspace: {check.message}")
+            sim = HilSim(scenario)
+            sim.reset(scenario, args.scenario)
+            status = (lambda: sim.lateness.status() if sim.lateness is not None else "") if args.realtime else None
+            label = "HIL" + (" real time" if args.realtime else "")
+            with SimProgress(scenario.duration, label=label, enabled=not args.no_progress, status=status) as progress:
+                with signals.deferred():  # Only the loop itself is interruptible (runner.advance).
+                    hil = sim.run([progress], realtime_rate=1.0 if args.realtime else 0.0)
+                    progress.close(hil.run.t_step[-1] if len(hil.run.t_step) else None)
+        except KeyboardInterrupt:
+            _stderr(f"docksim hil: interrupted ({signals.received_name() or 'KeyboardInterrupt'}) before the HIL run; nothing written")
+            return signals.exit_code(130)
+        summary, comparison = write_outputs(out, write_hil_run, hil, reference, out)
+        try:
+            if signals.received() is None and not args.no_recording:
+                meshcat = _start_meshcat(False)
+                if meshcat is not None:
+                    from docksim_drake.rig_visualization import write_hil_visualization
+
+                    _stderr(write_hil_visualization(meshcat, hil, summary, out, preview=not args.no_preview))
+            if signals.received() is None and not args.no_report:
+                from docksim_drake.report import make_report, verdict_line
+
+                try:
+                    report = make_report(out)
+                    _stderr(f"report in {report.html} ({report.wall_time_s:.1f} s); " + verdict_line(report.requirements))
+                except (UserError, ValueError) as e:
+                    _stderr(f"docksim hil: no report: {e}")
+        except KeyboardInterrupt:
+            _stderr("docksim hil: interrupted: recording.html, preview.png and the report skipped")
+    with signals.deferred():
+        present = set(os.listdir(out))
+        written = [name + ("/" if name == "plots" else "") for name in HIL_PRODUCTS if name in present]
+        if signals.received() is not None:
+            _stderr(f"docksim hil: {signals.received_name()}: stopped; the run is saved in {out}/ ({', '.join(written)})")
+        _stdout(f"{args.scenario}: {hil.status}" + (f" ({hil.run.message})" if hil.run.message else ""))
+        _stdout(result_table(summary))
+        _stdout(hil_table(summary, comparison))
+        _stdout(f"results in {out}/ ({', '.join(written)})")
+    return run_exit_code(hil.status)
 
 
 def hil_table(summary: dict, comparison: dict) -> str:
@@ -257,7 +400,8 @@ def hil_table(summary: dict, comparison: dict) -> str:
     rows = [
         ("rig", f"{h['rig']} at {h['rate_hz']:g} Hz"),
         ("interlock", "—" if h["interlock"] is None else f"{h['interlock']['reason']} at {h['interlock']['time_s']:.4f} s "
-                                                           f"({h['interlock']['value']:.6g}, limit {h['interlock']['limit']:.6g})"),
+                                                           f"({'—' if h['interlock']['value'] is None else format(h['interlock']['value'], '.6g')}, "
+                                                           f"limit {h['interlock']['limit']:.6g})"),
         ("tracking error rms / max", f"{h['tracking_error_m']['rms'] * 1e3:.4f} mm / {h['tracking_error_m']['max'] * 1e3:.4f} mm"),
         ("FK iterations max / mean", f"{h['fk_iterations']['max']} / {h['fk_iterations']['mean']:.2f}"),
         ("restitution HIL", restitution(h["restitution"]["hil"])),
@@ -281,83 +425,96 @@ def hil_table(summary: dict, comparison: dict) -> str:
 
 
 def cmd_verify(args) -> int:
+    from docksim_drake.run_folder import RunFolder
     from docksim_drake.verification import run_verification, summary_table
 
-    out = args.out or _default_out("verification")
-    _check_out_dir(out)
+    out = out_folder(args, "verification")
     mode = "quick suite" if args.quick else "full suite"
-    print(f"docksim verify: {mode}, results into {out}/", file=sys.stderr)
-    try:
-        report = run_verification(out, quick=args.quick, log=lambda line: print(line, file=sys.stderr))
-    except KeyboardInterrupt:
-        print("docksim verify: interrupted; nothing written", file=sys.stderr)
-        return 130
-    print(f"verification {'PASSED' if report['passed'] else 'FAILED'} ({report['wall_time_s']:.1f} s)")
-    print(summary_table(report))
-    print(f"results in {out}/ (verification.json, verification.html, plots/)")
-    return 0 if report["passed"] else 1
+    with RunFolder(out, option="--out", products=VERIFY_PRODUCTS, force=args.force):
+        _stderr(f"docksim verify: {mode}, results into {out}/")
+        try:
+            report = run_verification(out, quick=args.quick, log=_stderr)
+        except KeyboardInterrupt:
+            _stderr(f"docksim verify: interrupted ({signals.received_name() or 'KeyboardInterrupt'}); nothing written")
+            return signals.exit_code(130)
+    _stdout(f"verification {'PASSED' if report['passed'] else 'FAILED'} ({report['wall_time_s']:.1f} s)")
+    _stdout(summary_table(report))
+    _stdout(f"results in {out}/ (verification.json, verification.html, plots/)")
+    return signals.exit_code(EXIT_OK if report["passed"] else EXIT_FAILED)
 
 
 def cmd_sweep(args) -> int:
+    from docksim_drake.run_folder import RunFolder, check_file, default_run_folder
     from docksim_drake.sweep import SweepError, load_sweep_spec, run_sweep
     from docksim_drake.sweep_report import make_sweep_report, report_table
 
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers: must be at least 1, got {args.workers}")
     spec, _, base_text = load_sweep_spec(args.spec, model=args.model)
-    out = args.out or (args.db.parent if args.db else _default_out(spec.name))
-    _check_out_dir(out)
+    out = args.out or (args.db.parent if args.db else default_run_folder(spec.name))
     db = args.db or out / "sweep.sqlite"
-    if db.exists() and not db.is_file():
-        raise UsageError(f"--db: {db} exists and is not a file")
-    print(f"docksim sweep: {spec.name} ({spec.model} model, base {spec.base_name}), database {db}", file=sys.stderr)
-    try:
-        result = run_sweep(spec, db, base_text=base_text, workers=args.workers, scheduler=args.dask_scheduler,
-                           progress=not args.no_progress, log=lambda line: print(line, file=sys.stderr))
-    except SweepError as e:
-        raise UsageError(str(e)) from None
-    print(f"{spec.name}: {result.status}: {result.cases_run} cases run now ({result.failures} failed or invalid) in "
-          f"{result.wall_time_s:.1f} s, {result.cases_per_min:.1f} cases/min on {result.executor}; {result.cases_total} in the database")
-    if result.status == "interrupted":
-        print(f"docksim sweep: interrupted; the finished cases are in {db}; run again with --db {db} to finish", file=sys.stderr)
-        return 130
-    if result.status == "failed":
-        print(f"docksim sweep: {result.message}", file=sys.stderr)
-        return 1
-    report = make_sweep_report(db, out)
-    print(report_table(report.summary))
-    print(f"results in {out}/ ({db.name}, report.html, sweep_summary.json, plots/"
-          + (", worst_docked_case.yaml)" if report.worst_case_file else ")"))
-    return 0
+    if args.db is not None:
+        check_file(db, "--db")
+    # A sweep folder is resumed, not replaced: claimed (locked) as it is.
+    with RunFolder(out, option="--out", reuse=out.is_dir()):
+        _stderr(f"docksim sweep: {spec.name} ({spec.model} model, base {spec.base_name}), database {db}")
+        try:
+            result = run_sweep(spec, db, base_text=base_text, workers=args.workers, scheduler=args.dask_scheduler,
+                               progress=not args.no_progress, log=_stderr)
+        except SweepError as e:
+            raise UsageError(str(e)) from None
+        _stdout(f"{spec.name}: {result.status}: {result.cases_run} cases run now ({result.failures} failed or invalid) in "
+                f"{result.wall_time_s:.1f} s, {result.cases_per_min:.1f} cases/min on {result.executor}; {result.cases_total} in the database")
+        if result.status == "interrupted" or signals.received() is not None:
+            _stderr(f"docksim sweep: interrupted; the finished cases are in {db}; run again with --db {db} to finish")
+            return signals.exit_code(130)
+        if result.status == "failed":
+            _stderr(f"docksim sweep: {result.message}")
+            return EXIT_FAILED
+        with signals.deferred():
+            report = make_sweep_report(db, out)
+    with signals.deferred():
+        _stdout(report_table(report.summary))
+        _stdout(f"results in {out}/ ({db.name}, report.html, sweep_summary.json, plots/"
+                + (", worst_docked_case.yaml)" if report.worst_case_file else ")"))
+    return signals.exit_code(EXIT_OK)
 
 
 def cmd_report(args) -> int:
+    from docksim_drake.report import ReportError, make_report, requirements_table, verdict_line
+    from docksim_drake.requirements import DEFAULT_ACCURACY_FRACTION, DEFAULT_RIG_FILE, DEFAULT_SAFETY_FACTOR, DEFAULT_SAMPLES_PER_CONTACT
+    from docksim_drake.run_folder import RunFolder
+
     if args.run_dir.is_file():  # A sweep database (docksim sweep), not a run folder.
         from docksim_drake.sweep_report import make_sweep_report, report_table
 
-        report = make_sweep_report(args.run_dir)
-        print(report_table(report.summary))
-        print(f"report in {report.html} (plots/, sweep_summary.json; {report.wall_time_s:.1f} s)")
-        return 0
-    from docksim_drake.report import ReportError, make_report, requirements_table, verdict_line
-
-    try:
-        result = make_report(
-            args.run_dir,
-            rig_file=args.rig,
-            safety_factor=args.safety_factor,
-            samples_per_contact=args.samples_per_contact,
-            accuracy_fraction=args.accuracy_fraction,
-        )
-    except ReportError as e:
-        raise UsageError(f"RUN_DIR: {e} (docksim numerical --out DIR writes a run folder)") from None
-    print(requirements_table(result.requirements))
-    print(verdict_line(result.requirements))
-    print(
-        f"report in {result.html} (plots/ with {len(result.plots)} figures, requirements.json; "
-        f"{result.wall_time_s:.1f} s)"
-    )
-    return 0
+        with open(args.run_dir, "rb") as f:  # SQLite would make any other file a database.
+            if f.read(16) != b"SQLite format 3\x00":
+                raise UsageError(f"RUN_DIR|DB: {args.run_dir} is neither a run folder nor a sweep database")
+        with RunFolder(args.run_dir.parent, option="RUN_DIR", reuse=True), signals.deferred():
+            report = make_sweep_report(args.run_dir)
+        _stdout(report_table(report.summary))
+        _stdout(f"report in {report.html} (plots/, sweep_summary.json; {report.wall_time_s:.1f} s)")
+        return signals.exit_code(EXIT_OK)
+    with RunFolder(args.run_dir, option="RUN_DIR", reuse=True):
+        try:
+            result = make_report(
+                args.run_dir,
+                rig_file=DEFAULT_RIG_FILE if args.rig is None else args.rig,
+                safety_factor=DEFAULT_SAFETY_FACTOR if args.safety_factor is None else args.safety_factor,
+                samples_per_contact=DEFAULT_SAMPLES_PER_CONTACT if args.samples_per_contact is None else args.samples_per_contact,
+                accuracy_fraction=DEFAULT_ACCURACY_FRACTION if args.accuracy_fraction is None else args.accuracy_fraction,
+            )
+        except ReportError as e:
+            raise UsageError(f"RUN_DIR: {e} (docksim numerical --out DIR writes a run folder)") from None
+        except KeyboardInterrupt:
+            _stderr(f"docksim report: interrupted ({signals.received_name() or 'KeyboardInterrupt'}); nothing written")
+            return signals.exit_code(130)
+    with signals.deferred():
+        _stdout(requirements_table(result.requirements))
+        _stdout(verdict_line(result.requirements))
+        _stdout(f"report in {result.html} (plots/ with {len(result.plots)} figures, requirements.json; {result.wall_time_s:.1f} s)")
+    return signals.exit_code(EXIT_OK)
 
 
 def cmd_view(args) -> int:
@@ -368,20 +525,25 @@ def cmd_view(args) -> int:
     if not 0 <= args.port <= 65535:
         raise UsageError(f"--port: must be in 0..65535, got {args.port}")
     try:
-        return serve_run_forever(args.run_dir, args.port)
+        code = serve_run_forever(args.run_dir, args.port)
     except OSError as e:
         raise UsageError(f"--port: cannot serve on localhost:{args.port}: {e.strerror or e}") from None
+    return signals.exit_code(code)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    from docksim_drake.requirements import DEFAULT_ACCURACY_FRACTION, DEFAULT_SAFETY_FACTOR, DEFAULT_SAMPLES_PER_CONTACT
+    from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME
+
+    parser = _Parser(
         prog="docksim", description="Probe-and-drogue docking of two free-floating spacecraft, simulated with Drake."
     )
+    parser.add_argument("--debug", action="store_true", default=False, help="show the traceback of an unexpected error")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("numerical", help="run a scenario through the numerical docking diagram")
-    _add_scenario_arguments(p)
-    p.add_argument("--out", type=Path, help="run folder (default: runs/<scenario>-<UTC timestamp>/)")
+    p = add_subcommand(sub, "numerical", help="run a scenario through the numerical docking diagram")
+    _add_scenario_arguments(p, DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME)
+    _add_out_arguments(p, "run folder (default: runs/<scenario>-<UTC timestamp>/)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true", help="skip the report (plots/, report.html, requirements.json)")
     p.add_argument("--meshcat", action="store_true", help="show the run live in Meshcat (prints its localhost URL; waits for a browser)")
@@ -390,7 +552,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, DEFAULT_HIL_SCENARIO
 
-    p = sub.add_parser(
+    p = add_subcommand(
+        sub,
         "hil",
         help="run a scenario through the HIL rig twin and compare it with the numerical model",
         description="Simulate the hardware-in-the-loop rig (a Stewart platform carrying the probe, a force/torque "
@@ -398,8 +561,8 @@ def build_parser() -> argparse.ArgumentParser:
         "it with the numerical model on the same scenario.",
     )
     _add_scenario_arguments(p, DEFAULT_HIL_FILE, DEFAULT_HIL_SCENARIO)
-    p.add_argument("--out", type=Path, help="run folder (default: runs/<scenario>-<UTC timestamp>/)")
-    p.add_argument("--reference", type=Path, metavar="RUN_DIR", help="numerical run folder to compare with (default: run the numerical model now)")
+    _add_out_arguments(p, "run folder (default: runs/<scenario>-<UTC timestamp>/)")
+    p.add_argument("--reference", type=path_argument, metavar="RUN_DIR", help="numerical run folder to compare with (default: run the numerical model now)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true", help="skip the report (plots/, report.html, requirements.json)")
     p.add_argument("--no-recording", action="store_true", help="skip recording.html and preview.png")
@@ -411,98 +574,175 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_hil)
 
-    p = sub.add_parser(
+    p = add_subcommand(
+        sub,
         "verify",
         help="verify the contact physics against analytic results and conservation laws",
-        description="Run the verification cases of docs/physics.md §7 (Hertz impact, restitution laws, conservation, "
+        description="Run the verification cases of docs/physics.md (Hertz impact, restitution laws, conservation, "
         "passivity, convergence, geometry, friction) through the product's own systems and write "
         "verification.json and a self-contained verification.html.  Exit code 0 when every gated row "
         "passes, 1 otherwise.",
     )
-    p.add_argument("--out", type=Path, help="output folder (default: runs/verification-<UTC timestamp>/)")
+    _add_out_arguments(p, "output folder (default: runs/verification-<UTC timestamp>/)")
     p.add_argument(
         "--quick", action="store_true", help="fewer speeds and grid points, coarser brute-force sampling (well under a minute)"
     )
     p.set_defaults(func=cmd_verify)
 
-    p = sub.add_parser(
+    p = add_subcommand(
+        sub,
         "report",
         help="figures, report.html and the rig's hardware requirements of a run folder",
         description="Write plots/*.png, requirements.json and a self-contained report.html into RUN_DIR "
         "(a folder written by docksim numerical), and check the hardware requirements the run puts on "
         "the HIL rig against a rig specification.",
     )
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR|DB",
+    p.add_argument("run_dir", type=path_argument, metavar="RUN_DIR|DB",
                    help="run folder (summary.json, timeseries.npz, scenario.yaml), or a sweep database (docksim sweep)")
     p.add_argument(
         "--rig",
-        type=Path,
-        default=DEFAULT_RIG_FILE,
+        type=path_argument,
+        default=None,
         metavar="FILE",
         help="rig specification YAML (default: models/rig_thesis_table_5_1.yaml, the thesis's Table 5.1)",
     )
     p.add_argument(
         "--safety-factor",
         type=float,
-        default=DEFAULT_SAFETY_FACTOR,
+        default=None,
         metavar="F",
         help=f"factor (≥ 1) on the peak contact force (default: {DEFAULT_SAFETY_FACTOR:g})",
     )
     p.add_argument(
         "--samples-per-contact",
         type=int,
-        default=DEFAULT_SAMPLES_PER_CONTACT,
+        default=None,
         metavar="N",
         help=f"loop samples needed within the shortest contact; sets the loop rate (default: {DEFAULT_SAMPLES_PER_CONTACT})",
     )
     p.add_argument(
         "--accuracy-fraction",
         type=float,
-        default=DEFAULT_ACCURACY_FRACTION,
+        default=None,
         metavar="F",
         help=f"positioning accuracy needed, as a fraction in (0, 1] of the peak penetration (default: {DEFAULT_ACCURACY_FRACTION:g})",
     )
     p.set_defaults(func=cmd_report)
 
-    p = sub.add_parser(
+    p = add_subcommand(
+        sub,
         "sweep",
         help="run a grid or Monte Carlo sweep of a scenario into an SQLite file (resumable)",
         description="Run the cases of a sweep spec (diagrams/sweeps/*.yaml) in local worker processes or on a "
         "dask.distributed cluster; every finished case is a row of the SQLite database, a rerun with the same "
         "--db runs only the missing cases; then write report.html into --out.",
     )
-    p.add_argument("spec", type=Path, metavar="SPEC.yaml", help="sweep spec, e.g. diagrams/sweeps/capture_envelope.yaml")
+    p.add_argument("spec", type=path_argument, metavar="SPEC.yaml", help="sweep spec, e.g. diagrams/sweeps/capture_envelope.yaml")
     p.add_argument("--workers", type=int, help="local worker processes (default: the core count; 1 runs in this process)")
     p.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on this dask.distributed scheduler, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--db", type=Path, metavar="FILE", help="SQLite database (default: OUT/sweep.sqlite); an existing one is resumed")
-    p.add_argument("--out", type=Path, help="results folder (default: the database's folder, else runs/<spec>-<UTC timestamp>/)")
+    p.add_argument("--db", type=path_argument, metavar="FILE", help="SQLite database (default: OUT/sweep.sqlite); an existing one is resumed")
+    p.add_argument("--out", type=path_argument, help="results folder (default: the database's folder, else runs/<spec>-<UTC timestamp>/)")
     p.add_argument("--model", help="model to run (default: the spec's model, else numerical)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
-    p = sub.add_parser("view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder written by docksim numerical")
+    p = add_subcommand(sub, "view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
+    p.add_argument("run_dir", type=path_argument, metavar="RUN_DIR", help="run folder written by docksim numerical")
     p.add_argument("--port", type=int, default=0, help="port on localhost (default: any free port)")
     p.set_defaults(func=cmd_view)
 
-    p = sub.add_parser("bench", help="time a scenario (default: the thesis worst case) over repeated runs")
-    _add_scenario_arguments(p)
+    p = add_subcommand(sub, "bench", help="time a scenario (default: the thesis worst case) over repeated runs")
+    _add_scenario_arguments(p, DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME)
     p.add_argument("--repeat", type=int, default=5, help="number of runs (default: 5)")
-    p.add_argument("--out", type=Path, help="also write the result as JSON to this file")
+    p.add_argument("--out", type=path_argument, help="also write the result as JSON to this file")
     p.set_defaults(func=cmd_bench)
     return parser
 
 
+# The modules each command uses, imported before it starts with signals deferred (a
+# command added here imports what it needs; unknown commands import the common set).
+PRELOAD = {
+    "numerical": ("docksim_drake.runner", "docksim_drake.numerical_run", "docksim_drake.progress",
+                  "docksim_drake.visualization", "docksim_drake.report"),
+    "hil": ("docksim_drake.hil_run", "docksim_drake.hil_scenario", "docksim_drake.runner", "docksim_drake.progress",
+            "docksim_drake.stewart", "docksim_drake.visualization", "docksim_drake.report"),
+    "sweep": ("docksim_drake.sweep", "docksim_drake.sweep_report"),
+    "bench": ("docksim_drake.runner", "docksim_drake.numerical_run"),
+    "verify": ("docksim_drake.verification",),
+    "report": ("docksim_drake.report", "docksim_drake.sweep_report"),
+    "view": ("docksim_drake.visualization",),
+}
+COMMON_PRELOAD = ("docksim_drake.runner", "docksim_drake.numerical_run", "docksim_drake.report")
+
+
+def _preload(command: str) -> None:
+    import importlib
+
+    for name in PRELOAD.get(command, COMMON_PRELOAD):
+        importlib.import_module(name)
+
+
+def _one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split())
+    return f"{type(e).__name__}: {text[:300]}" if text else type(e).__name__
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except (ScenarioError, UsageError) as e:
-        print(f"docksim: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:  # Outside a simulation (which keeps its results itself).
-        print("docksim: interrupted", file=sys.stderr)
-        return 130
+    """Runs one command; returns its exit code (README, "When things go wrong"):
+    0 done, 1 diverged / verification or sweep failed, 2 bad input or output location,
+    3 an unexpected error (a bug: --debug shows the traceback), 4 a HIL run stopped by
+    an interlock, 130/143 SIGINT/SIGTERM."""
+    exiting = argv is None  # The program's own main: the process ends right after.
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv[: argv.index("--")] if "--" in argv else "--debug" in argv
+    started = False
+    with signals.handling(exiting=exiting):
+        try:
+            try:
+                sys.stdout.reconfigure(errors="backslashreplace")
+            except (AttributeError, ValueError):
+                pass
+            # The heavy imports, with signals deferred: a signal inside an extension
+            # module's initialization would surface as an ImportError.
+            with signals.deferred():
+                parser = build_parser()
+                args = parser.parse_args(argv)
+                _preload(args.command)
+            with signals.interruptible():  # A signal during the imports stops here.
+                pass
+            started = True
+            return args.func(args)
+        except SystemExit as e:  # --help, or a command that exits by itself.
+            return e.code if isinstance(e.code, int) else EXIT_USAGE
+        except UserError as e:
+            _stderr(f"docksim: error: {' '.join(str(e).split())}")
+            return signals.exit_code(EXIT_USAGE) if signals.received() is not None else EXIT_USAGE
+        except KeyboardInterrupt:  # Outside a simulation (which keeps its results itself).
+            name = signals.received_name() or "KeyboardInterrupt"
+            _stderr(f"docksim: interrupted ({name})" + ("" if started else "; nothing written"))
+            return signals.exit_code(130)
+        except RecursionError as e:
+            if debug:
+                import traceback
+
+                traceback.print_exc()
+            _stderr(f"docksim: error: an input nested too deeply ({_one_line(e)[:120]})")
+            return EXIT_USAGE
+        except Exception as e:  # The last resort: a bug, in one line.
+            if signals.received() is not None and not debug:
+                # A library that a signal cut short may fail in its own way: still the
+                # signal's doing, not a bug.
+                _stderr(f"docksim: interrupted ({signals.received_name()}): {_one_line(e)[:200]}")
+                return signals.exit_code(130)
+            if debug:
+                import traceback
+
+                traceback.print_exc()
+            _stderr(
+                f"docksim: internal error: {_one_line(e)} — this is a bug; "
+                + ("the traceback is above" if debug else "run again with --debug for the traceback")
+            )
+            return signals.exit_code(EXIT_INTERNAL)
 
 
 if __name__ == "__main__":

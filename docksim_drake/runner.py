@@ -22,6 +22,9 @@ from typing import Callable, Optional, Sequence
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
+import numpy as np
+
+from docksim_drake import signals
 from docksim_drake.numerical_diagram import (
     MakeNumericalDiagram,
     body_layout,
@@ -29,10 +32,13 @@ from docksim_drake.numerical_diagram import (
     contact_laws,
     docking_contact_parameters,
     set_spacecraft,
+    watchdog_limits,
 )
 from docksim_drake.numerical_run import NumericalRun, finish_run
+from docksim_drake.relative_kinematics import DETECTOR_PARAMETERS
 from docksim_drake.scenario import NumericalScenario, drogue_profile
 from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED
+from docksim_drake.systems.physics_watchdog import PhysicsWatchdog
 
 # A hook called after every integrator step with the root context (progress bars,
 # the live view); it must not change the context.
@@ -54,6 +60,7 @@ class DockingSim:
         self.contact = built.contact
         self.monitor = built.monitor
         self.loggers = built.loggers
+        self.watchdog = built.watchdog
         self.laws = contact_laws(scenario)
         self.context = self.diagram.CreateDefaultContext()
         self.simulator = Simulator(self.diagram, self.context)
@@ -93,19 +100,50 @@ class DockingSim:
         self.scenario = scenario
         self.scenario_name = name
 
+    def arm_watchdog(self) -> None:
+        """Writes the physics watchdog's parameters from the truth in the Context: the
+        masses and inertias from the plant's, K_c, n and R_p from the contact unit's, the
+        limits from the scenario's `watchdog`."""
+        context = self.context
+        mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(context))
+        coefficients = self.contact.coefficients(context)
+        tip_radius = self.contact.detector_parameters(context)[DETECTOR_PARAMETERS["tip_radius"]]
+        self.watchdog.SetParameters(
+            self.watchdog.GetMyMutableContextFromRoot(context),
+            PhysicsWatchdog.parameter_vector(
+                mass["chaser"], inertia["chaser"], mass["target"], inertia["target"],
+                coefficients.stiffness, coefficients.exponent, tip_radius, watchdog_limits(self.scenario),
+            ),
+        )
+
     def run(self, hooks: Sequence[StepHook] = ()) -> NumericalRun:
         """Simulates the scenario of the last `reset` until docked, escaped or its
-        `duration`.  Ctrl-C (KeyboardInterrupt) and an integrator failure end the run
-        early with status `interrupted` or `diverged`; everything simulated until then
-        is kept.  `hooks` are called after every step."""
+        `duration`.  A signal (SIGINT/SIGTERM, see docksim_drake.signals; Ctrl-C's
+        KeyboardInterrupt without them), a breach of the physics watchdog and an
+        integrator failure end the run early with status `interrupted` or `diverged`;
+        everything simulated until then is kept.  `hooks` are called after every step."""
         if self.scenario is None:
             raise RuntimeError("DockingSim.run: call reset(scenario) first")
+        with signals.deferred():  # Only the simulation itself (in `advance`) is interruptible.
+            return self._run(hooks)
+
+    def _run(self, hooks: Sequence[StepHook]) -> NumericalRun:
         scenario = self.scenario
-        status, message, wall = advance(self.simulator, self.monitor, scenario.duration, scenario.log_period, hooks)
+        self.arm_watchdog()
+        status, message, wall = advance(
+            self.simulator, self.monitor, scenario.duration, scenario.log_period, hooks, watchdog=self.watchdog
+        )
         logs = [logger.FindLog(self.context) for logger in self.loggers]
         n = min(log.num_samples() for log in logs)
         t_step = logs[0].sample_times()[:n].copy()
         x_step, geometry_step, force_step = (log.data()[:, :n].T.copy() for log in logs)
+        if n == 0:  # Initialization itself failed: keep the initial state as the one sample.
+            context = self.context
+            t_step = np.array([context.get_time()])
+            x_step = self.plant.get_state_output_port().Eval(self.plant.GetMyContextFromRoot(context))[None, :].copy()
+            contact_context = self.contact.GetMyContextFromRoot(context)
+            geometry_step = self.contact.GetOutputPort("contact_geometry").Eval(contact_context)[None, :].copy()
+            force_step = self.contact.GetOutputPort("contact_force").Eval(contact_context)[None, :].copy()
         mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(self.context))  # The truth.
         run = NumericalRun(
             scenario_name=self.scenario_name,
@@ -129,13 +167,17 @@ class DockingSim:
         return finish_run(run)
 
 
-def advance(simulator, monitor, duration: float, log_period: float, hooks: Sequence[StepHook] = ()) -> tuple[str, str, float]:
+def advance(
+    simulator, monitor, duration: float, log_period: float, hooks: Sequence[StepHook] = (), watchdog=None
+) -> tuple[str, str, float]:
     """Runs `simulator` from its Context's state until `monitor` (a DockingMonitor in its
     diagram) ends the run or `duration` is reached, then on to the next multiple of
     `log_period`, so that the last log sample is a step.  Returns (status, message, wall
-    time [s]): "docked", "escaped" or "timeout"; "interrupted" on Ctrl-C
-    (KeyboardInterrupt), "diverged" with the reason on an integrator or system failure;
-    everything simulated until then stays in the Context's logs."""
+    time [s]): "docked", "escaped" or "timeout"; "interrupted" on a signal
+    (docksim_drake.signals: only `AdvanceTo` is interruptible; Ctrl-C's KeyboardInterrupt
+    without its handlers); "diverged" with the reason when `watchdog` (a PhysicsWatchdog
+    in the diagram) stopped the run, or on an integrator or system failure; everything
+    simulated until then stays in the Context's logs."""
     context = simulator.get_context()
     if hooks:
 
@@ -147,25 +189,42 @@ def advance(simulator, monitor, duration: float, log_period: float, hooks: Seque
         simulator.set_monitor(on_step)
     else:
         simulator.clear_monitor()
+    watchdog_context = watchdog.GetMyContextFromRoot(context) if watchdog is not None else None
+
+    def breach() -> str:
+        return watchdog.reason(watchdog_context) if watchdog is not None else ""
+
     status, message = "timeout", ""
     wall_start = time.perf_counter()
     try:
+        # Initialization (which logs the initial state) is never cut short; a signal that
+        # arrives during it stops the run right after.
         simulator.Initialize()
-        simulator.AdvanceTo(duration)
-        # Finish the last log period, so that the last sample is a step (each AdvanceTo
-        # takes at least one step before the monitor stops it again).
-        t_last = min(math.ceil(context.get_time() / log_period - 1e-9) * log_period, duration)
-        while context.get_time() < t_last - 1e-12:
-            simulator.AdvanceTo(t_last)
+        with signals.interruptible():
+            simulator.AdvanceTo(duration)
+            reason = breach()
+            # Finish the last log period, so that the last sample is a step (each AdvanceTo
+            # takes at least one step before the monitor stops it again), unless the
+            # watchdog stopped the run: a non-physical state is not stepped on.
+            t_last = min(math.ceil(context.get_time() / log_period - 1e-9) * log_period, duration)
+            while not reason and context.get_time() < t_last - 1e-12:
+                simulator.AdvanceTo(t_last)
+                reason = breach()
         outcome = monitor.outcome(monitor.GetMyContextFromRoot(context))
-        if outcome == ESCAPED:
+        if reason:
+            status, message = "diverged", reason
+        elif outcome == ESCAPED:
             status = "escaped"
         elif outcome == DOCKED:
             status = "docked"
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         status = "interrupted"
+        message = f"interrupted by {e.args[0]}" if isinstance(e, signals.Interrupted) else "interrupted (KeyboardInterrupt)"
     except (RuntimeError, ValueError, ArithmeticError) as e:
-        status, message = "diverged", str(e).splitlines()[0]
+        if signals.interrupted():  # A signal's KeyboardInterrupt, re-raised by Drake as its own error.
+            status, message = "interrupted", f"interrupted by {signals.received_name()}"
+        else:
+            status, message = "diverged", (str(e).splitlines() or [type(e).__name__])[0]
     wall = time.perf_counter() - wall_start
     simulator.clear_monitor()
     return status, message, wall

@@ -38,6 +38,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from docksim_drake import signals
 from docksim_drake.html_report import plot_style, sci, sig
 from docksim_drake.outputs import write_atomic, write_json, write_text
 from docksim_drake.verification import conservation, convergence, friction, geometry, hertz, passivity, restitution
@@ -90,7 +91,11 @@ def run_cases(quick: bool, log: Callable[[str], None] = lambda s: None, only: Op
         except KeyboardInterrupt:
             raise
         except Exception as e:  # A broken case must fail the report, not hide it.
+            if signals.interrupted():  # Unless a signal broke it: then stop (docksim_drake.signals).
+                raise KeyboardInterrupt from e
             result = failed_case(key, title, e)
+        if signals.received() is not None:  # A signal that a case did not stop at.
+            raise KeyboardInterrupt
         result.wall_time_s = time.perf_counter() - start
         gated = [r for r in result.rows if r["passed"] is not None]
         log(f"  {sum(r['passed'] for r in gated)}/{len(gated)} gated rows passed, "
@@ -133,12 +138,14 @@ def run_verification(out_dir: Path, quick: bool = False, log: Callable[[str], No
     results = run_cases(quick, log, only)
     report = build_report(results, quick, time.perf_counter() - start)
     out_dir = Path(out_dir)
-    (out_dir / "plots").mkdir(parents=True, exist_ok=True)
-    for c in results:
-        if c.figure_png:
-            write_atomic(out_dir / "plots" / f"{c.key}.png", c.figure_png)
-    write_json(out_dir / "verification.json", report)
-    write_text(out_dir / "verification.html", render_html(report, results))
+    html_text = render_html(report, results)
+    with signals.deferred():  # docksim_drake.signals: the outputs are written whole.
+        (out_dir / "plots").mkdir(parents=True, exist_ok=True)
+        for c in results:
+            if c.figure_png:
+                write_atomic(out_dir / "plots" / f"{c.key}.png", c.figure_png)
+        write_json(out_dir / "verification.json", report)
+        write_text(out_dir / "verification.html", html_text)
     return report
 
 
