@@ -124,17 +124,22 @@ def test_all_finite_and_the_interlock_order():
     for bad in (math.nan, math.inf, -math.inf):
         assert not all_finite(np.array([1.0, bad, 2.0]))
     assert all_finite(np.zeros(0))
-    params = [4500.0, 1.0, 1.0, 1.0, 1.0]
+    inf = math.inf
+    params = [4500.0, 1.0, 1.0, 1.0, 1.0, inf, inf, inf, inf, 0.005]
     force = np.zeros(25)
+    wrench = np.zeros(6)
     force[12:15] = (3000.0, 4000.0, 0.0)  # |F| = 5 kN, above the limit.
-    assert interlock_check(params, force, None, 1.0, True) == (REASON_CODE["contact_force"], 5000.0, 4500.0)
-    code, value, _ = interlock_check(params, force, None, 1.0, False)
-    assert code == REASON_CODE["non_finite"] and math.isnan(value)
+
+    def check(legs, saturated, finite=True, age=None):
+        return interlock_check(params, force, legs, saturated, wrench, age, finite)
+
+    assert check(None, 1.0) == (REASON_CODE["contact_force"], 5000.0, 4500.0)
+    assert check(None, 1.0, finite=False) == (REASON_CODE["non_finite"], 1.0, 1.0)  # A flag: NaN cannot go in JSON.
     force[12:15] = 0.0
-    assert interlock_check(params, force, [0.0, 1.0, 0.0, 1.0], 1.0, True)[0] == REASON_CODE["leg_velocity"]
-    assert interlock_check(params, force, [0.0, 0.0, 0.0, 1.0], 1.0, True)[0] == REASON_CODE["sensor_saturation"]
-    assert interlock_check(params, force, [0.0, 0.0, 0.0, 1.0], 0.0, True)[0] == REASON_CODE["fk_not_converged"]
-    assert interlock_check(params, force, None, 0.0, True) == (0, 0.0, 0.0)
+    assert check([0.0, 1.0, 0.0, 1.0, 0.0], 1.0)[0] == REASON_CODE["leg_velocity"]
+    assert check([0.0, 0.0, 0.0, 1.0, 0.0], 1.0)[0] == REASON_CODE["sensor_saturation"]
+    assert check([0.0, 0.0, 0.0, 1.0, 0.0], 0.0)[0] == REASON_CODE["fk_not_converged"]
+    assert check(None, 0.0) == (0, 0.0, 0.0)
 
 
 class Doubler(LeafSystem):

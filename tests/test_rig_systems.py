@@ -25,6 +25,7 @@ from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE
 from docksim_drake.systems.measured_wrench_applier import MeasuredWrenchApplier
 from docksim_drake.systems.platform_command import PlatformCommand
 from docksim_drake.systems.rig_interlock import REASONS, RigInterlock, interlock_check
+from docksim_drake.systems.stewart_platform import LEG_STATE
 from docksim_drake.vectors import pose_vector, rigid_transform
 
 RNG = np.random.default_rng(20140301)
@@ -192,7 +193,9 @@ def contact_force_vector(F_W):
     return out
 
 
-LIMITS = [4500.0, 1.0, 1.0, 1.0, 1.0]
+# INTERLOCK_PARAMETERS: the force limit and the four flag checks on; the stale-sensor,
+# following-error and unexpected-force checks off here (tests/test_hil_systems.py has them).
+LIMITS = [4500.0, 1.0, 1.0, 1.0, 1.0, math.inf, math.inf, math.inf, math.inf, 5e-3]
 
 
 @pytest.mark.parametrize(
@@ -209,17 +212,17 @@ LIMITS = [4500.0, 1.0, 1.0, 1.0, 1.0]
     ],
 )
 def test_interlock_check_names_the_first_limit_crossed(force, flags, saturated, finite, reason):
-    code, value, limit = interlock_check(LIMITS, contact_force_vector(force).tolist(), flags, saturated, finite)
+    code, value, limit = interlock_check(LIMITS, contact_force_vector(force).tolist(), flags + [0.0], saturated, [0.0] * 6, None, finite)
     assert REASONS[code] == reason
     if reason == "contact_force":
         assert value == pytest.approx(math.hypot(*force)) and limit == 4500.0
 
 
 def test_interlock_stops_the_simulator_and_honours_disabled_checks():
-    system = RigInterlock(LIMITS, leg_state_size=23, flags_slice=slice(19, 23), state_size=26)
+    system = RigInterlock(LIMITS, leg_state_size=LEG_STATE.size, flags_slice=LEG_STATE["limit_flags"], state_size=26)
     context = system.CreateDefaultContext()
     system.GetInputPort("contact_force").FixValue(context, contact_force_vector([100.0, 0, 0]))
-    system.GetInputPort("leg_state").FixValue(context, np.zeros(23))
+    system.GetInputPort("leg_state").FixValue(context, np.zeros(LEG_STATE.size))
     system.GetInputPort("sensor_saturated").FixValue(context, [0.0])
     system.GetInputPort("plant_state").FixValue(context, np.zeros(26))
     system.GetInputPort("measured_wrench_S").FixValue(context, np.zeros(6))
@@ -231,9 +234,9 @@ def test_interlock_stops_the_simulator_and_honours_disabled_checks():
     assert simulator.AdvanceTo(0.02).reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
     # The stroke check off (a parameter in the Context): a leg at its stroke does not trip.
     system.GetInputPort("plant_state").FixValue(context, np.zeros(26))
-    legs = np.zeros(23)
-    legs[19] = 1.0
+    legs = np.zeros(LEG_STATE.size)
+    legs[LEG_STATE["limit_flags"].start] = 1.0
     system.GetInputPort("leg_state").FixValue(context, legs)
     assert system.status(context)[0] == "leg_stroke"
-    system.SetParameters(context, [4500.0, 0.0, 1.0, 1.0, 1.0])
+    system.SetParameters(context, [4500.0, 0.0] + LIMITS[2:])
     assert system.status(context)[0] == "none"

@@ -120,12 +120,18 @@ LEG_STATE = VectorLayout(
         ("leg_lengths", 6),  # What the encoders read [m].
         ("fk_iterations", 1),  # Newton steps of the last forward kinematics.
         ("limit_flags", 4),  # StewartLimitFlags of the last update (1.0 = active).
+        ("following_error", 1),  # max |l_cmd − l| over the legs after the last update [m] (0 in the ideal mode).
     ],
 )
 
+# A stuck leg (fault injection, docs/hil_rig.md), a numeric parameter: the leg index
+# (−1: none) and the loop samples [k0, k1) over which it does not move.
+NO_STUCK_LEG = (-1.0, 0.0, 0.0)
+
 
 assert LEG_STATE.groups == (
-    ("true_leg_lengths", 6), ("leg_velocities", 6), ("leg_lengths", 6), ("fk_iterations", 1), ("limit_flags", 4)
+    ("true_leg_lengths", 6), ("leg_velocities", 6), ("leg_lengths", 6), ("fk_iterations", 1), ("limit_flags", 4),
+    ("following_error", 1),
 )  # `stewart_update_into` writes them by index, in this order.
 
 
@@ -173,12 +179,13 @@ def pose_in_L(lab, bw, bx, by, bz, px, py, pz) -> tuple:
 
 
 @njit
-def stewart_update_into(kinematics, legs, command, parameters, joints, lab, period, l0) -> None:
+def stewart_update_into(kinematics, legs, command, parameters, joints, lab, period, l0, stuck, sample) -> None:
     """One period of the non-ideal hexapod (StewartPlatform's docstring), in place: the
     state groups `kinematics` (13) and `legs` (LEG_STATE) hold the state before the
     update and receive the state after it; `command` is the platform command (13, in L),
     `parameters` the StewartParametersVector, `joints` StewartGeometry.joint_array, `l0`
-    the neutral leg length."""
+    the neutral leg length; `stuck` the stuck-leg fault (leg, k0, k1: the leg does not
+    move at the loop samples k0 ≤ `sample` < k1; leg −1: none)."""
     f_n, zeta, v_max, a_max, stroke, resolution, tolerance, max_iterations = (
         parameters[0], parameters[1], parameters[2], parameters[3],
         parameters[4], parameters[5], parameters[6], parameters[7],
@@ -214,6 +221,8 @@ def stewart_update_into(kinematics, legs, command, parameters, joints, lab, peri
             l_next, v_next, stroke_hit = hi, 0.0, True
         elif l_next < lo:
             l_next, v_next, stroke_hit = lo, 0.0, True
+        if stuck[0] == i and stuck[1] <= sample + 1e-6 < stuck[2]:  # A stuck leg (fault injection).
+            l_next, v_next = l, 0.0
         lengths[i] = l_next
         rates[i] = v_next
         read[i] = encoder_value(l_next, resolution)
@@ -241,6 +250,10 @@ def stewart_update_into(kinematics, legs, command, parameters, joints, lab, peri
     legs[20] = 1.0 if velocity_hit else 0.0
     legs[21] = 1.0 if acceleration_hit else 0.0
     legs[22] = 0.0 if converged else 1.0
+    following = 0.0
+    for i in range(6):
+        following = max(following, abs(commands[i] - lengths[i]))
+    legs[23] = following
 
 
 @njit
@@ -270,12 +283,12 @@ def ideal_leg_state_into(legs, command, joints, lab, v_max, lo, hi) -> None:
     legs[18] = 0.0
     legs[19] = 1.0 if stroke_hit else 0.0
     legs[20] = 1.0 if velocity_hit else 0.0
-    legs[21] = legs[22] = 0.0
+    legs[21] = legs[22] = legs[23] = 0.0
 
 
 @njit
 def ideal_leg_states_into(legs, commands, joints, lab, v_max, lo, hi) -> None:
-    """`ideal_leg_state_into` for every row of `commands` (K, 13) into `legs` (K, 23)."""
+    """`ideal_leg_state_into` for every row of `commands` (K, 13) into `legs` (K, LEG_STATE.size)."""
     for k in range(commands.shape[0]):
         ideal_leg_state_into(legs[k], commands[k], joints, lab, v_max, lo, hi)
 
@@ -354,6 +367,11 @@ class StewartPlatform(LeafSystem):
     computed from the command (an ideal rig has no acceleration flag: it has no rate
     memory); nothing is computed per step unless an output is evaluated.
 
+    ``leg_state`` ends with the following error, max |l_cmd − l| over the legs after the
+    update (0 in the ideal mode), which the rig's interlock limits.  A stuck leg (fault
+    injection, docs/hil_rig.md) is a second numeric parameter, `SetStuckLeg`: the leg
+    keeps its length with zero rate over the given loop samples.
+
     Numeric parameters (`StewartParameters`, `StewartParametersVector` layout) are read
     from the Context: `SetPlatformParameters` writes them.  `SetInitialState` puts the
     legs on a given pose and twist, so that a run starts with no servo transient.
@@ -387,6 +405,7 @@ class StewartPlatform(LeafSystem):
 
         self._command_input = self.DeclareVectorInputPort("platform_command", FRAME_KINEMATICS.size)
         self._parameter_index = self.DeclareNumericParameter(BasicVector(parameters.to_vector()))
+        self._stuck_index = self.DeclareNumericParameter(BasicVector(np.array(NO_STUCK_LEG)))
         parameter_ticket = self.numeric_parameter_ticket(NumericParameterIndex(self._parameter_index))
         command_ticket = self._command_input.ticket()
         self._servo_cache = self.DeclareCacheEntry(
@@ -507,6 +526,14 @@ class StewartPlatform(LeafSystem):
         """The numeric parameters in ``context``."""
         return StewartParameters.from_vector(context.get_numeric_parameter(self._parameter_index).get_value())
 
+    def SetStuckLeg(self, context, leg: int = -1, k0: int = 0, k1: int = 0) -> None:
+        """Fault injection: leg `leg` (0–5; −1: none) does not move over the loop samples
+        [k0, k1) (its length held, its rate zero); the others carry on.  Non-ideal mode
+        only (the ideal legs follow the command exactly)."""
+        if leg >= 0 and self._ideal:
+            raise ValueError("StewartPlatform.SetStuckLeg: an ideal hexapod has no legs that could stick")
+        context.get_mutable_numeric_parameter(self._stuck_index).SetFromVector(np.array([float(leg), float(k0), float(k1)]))
+
     def SetInitialState(self, context, X_LPl0: RigidTransform, V_LPl0=None) -> None:
         """Puts the hexapod at ``X_LPl0`` moving with ``V_LPl0`` (a SpatialVelocity or a
         6-vector [w; v] in L at the Pl origin; default at rest): legs at the inverse
@@ -534,7 +561,7 @@ class StewartPlatform(LeafSystem):
             0.0,
             0.0,
         ]
-        legs = np.concatenate((lengths, rates, encoder_reading(lengths, p.encoder_resolution), [0.0], flags))
+        legs = np.concatenate((lengths, rates, encoder_reading(lengths, p.encoder_resolution), [0.0], flags, [0.0]))
         context.SetDiscreteState(self._groups.kinematics, np.array(pose_L + V_L))
         context.SetDiscreteState(self._groups.legs, legs)
 
@@ -597,6 +624,8 @@ class StewartPlatform(LeafSystem):
             self._lab,
             self._period,
             self._l0,
+            context.get_numeric_parameter(self._stuck_index).get_value(),
+            context.get_time() / self._period,
         )
 
     # -- Outputs: the command's legs, and the ideal mode's direct feedthrough -------------
@@ -616,7 +645,7 @@ class StewartPlatform(LeafSystem):
     # -- Whole runs, after the fact -------------------------------------------------------
 
     def ideal_leg_states(self, kinematics, parameters: StewartParameters) -> np.ndarray:
-        """LEG_STATE rows (K, 23) of the ideal hexapod that followed the platform
+        """LEG_STATE rows (K, LEG_STATE.size) of the ideal hexapod that followed the platform
         kinematics `kinematics` (K, 13: FRAME_KINEMATICS rows in L) with `parameters`:
         what the ideal mode's ``leg_state`` output gives, for a whole logged run."""
         kinematics = np.ascontiguousarray(kinematics, dtype=float).reshape(-1, FRAME_KINEMATICS.size)
