@@ -95,8 +95,8 @@ _SETTINGS = settings(
 
 @_SETTINGS
 @given(sets=overrides, name=st.sampled_from(scenario_names()))
-def test_random_set_overrides_never_crash(capsys, sets, name):
-    code = main(["bench", "--repeat", "1", "--scenario", name, "--set", *sets, *SHORT])
+def test_random_set_overrides_never_crash(tmp_path, capsys, sets, name):
+    code = main(["bench", "--repeat", "1", "--out", str(tmp_path / "bench.json"), "--scenario", name, "--set", *sets, *SHORT])
     check_outcome(code, capsys.readouterr().err)
 
 
@@ -144,13 +144,16 @@ def mutated_file(draw) -> str:
 def test_random_mutations_of_a_valid_file_never_crash(tmp_path, capsys, text, name):
     f = tmp_path / "mutated.yaml"
     f.write_text(text)
-    code = main(["bench", "--repeat", "1", "--scenario-file", str(f), "--scenario", name, "--set", *SHORT])
+    code = main(["bench", "--repeat", "1", "--out", str(tmp_path / "bench.json"), "--scenario-file", str(f), "--scenario", name,
+                 "--set", *SHORT])  # fmt: skip
     check_outcome(code, capsys.readouterr().err)
 
 
-def test_the_unmutated_file_runs(capsys):
+def test_the_unmutated_file_runs(tmp_path, capsys):
     """The property's baseline: the valid file with the short overrides runs (exit 0)."""
-    assert main(["bench", "--repeat", "1", "--scenario", "ThesisWorstCase", "--set", *SHORT]) == 0
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--repeat", "1", "--out", str(out), "--scenario", "ThesisWorstCase", "--set", *SHORT]) == 0
+    assert out.is_file()
     capsys.readouterr()
 
 
