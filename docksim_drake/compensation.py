@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from docksim_drake.vectors import rotation_rows
+from docksim_drake.vectors import rotation_rows, unit_quaternion_product
 
 
 def extrapolate(kinematics, acceleration, jerk, leads) -> tuple:
@@ -39,15 +39,9 @@ def extrapolate(kinematics, acceleration, jerk, leads) -> tuple:
     else:
         dw, dx, dy, dz = 1.0, 0.5 * ax, 0.5 * ay, 0.5 * az
     # q' = dq ⊗ q: the turn about the lab's axes.
-    w = dw * qw - dx * qx - dy * qy - dz * qz
-    i = dw * qx + dx * qw + dy * qz - dz * qy
-    j = dw * qy - dx * qz + dy * qw + dz * qx
-    k = dw * qz + dx * qy - dy * qx + dz * qw
-    n = math.sqrt(w * w + i * i + j * j + k * k)
-    if w < 0.0:
-        n = -n
+    w, i, j, k = unit_quaternion_product(dw, dx, dy, dz, qw, qx, qy, qz)
     return (
-        w / n, i / n, j / n, k / n,
+        w, i, j, k,
         x + vx * c1 + acceleration[3] * c2 + jerk[3] * c3,
         y + vy * c1 + acceleration[4] * c2 + jerk[4] * c3,
         z + vz * c1 + acceleration[5] * c2 + jerk[5] * c3,

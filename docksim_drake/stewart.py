@@ -66,7 +66,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from docksim_drake.jit import njit
-from docksim_drake.vectors import pose_vector, rigid_transform, rotation_rows
+from docksim_drake.vectors import pose_vector, rigid_transform, rotation_rows, unit_quaternion_product
 
 DEFAULT_STROKE = 0.15  # [m] ± about the neutral leg length (default geometry's legs).
 
@@ -301,14 +301,8 @@ def apply_twist_tuple(pose, tx, ty, tz, dpx, dpy, dpz) -> tuple:
     dw, dx, dy, dz = c, s * tx, s * ty, s * tz
     qw, qx, qy, qz = pose[0], pose[1], pose[2], pose[3]
     # q ← q_Δ ⊗ q (the increment is expressed in H, so it multiplies from the left).
-    w = dw * qw - dx * qx - dy * qy - dz * qz
-    x = dw * qx + dx * qw + dy * qz - dz * qy
-    y = dw * qy - dx * qz + dy * qw + dz * qx
-    z = dw * qz + dx * qy - dy * qx + dz * qw
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    if w < 0.0:
-        n = -n
-    return (w / n, x / n, y / n, z / n, pose[4] + dpx, pose[5] + dpy, pose[6] + dpz)
+    w, x, y, z = unit_quaternion_product(dw, dx, dy, dz, qw, qx, qy, qz)
+    return (w, x, y, z, pose[4] + dpx, pose[5] + dpy, pose[6] + dpz)
 
 
 class PoseSolution(NamedTuple):

@@ -67,6 +67,27 @@ def rotation_rows(qw: float, qx: float, qy: float, qz: float) -> tuple:
     )  # fmt: skip
 
 
+@njit
+def quaternion_product(aw, ax, ay, az, bw, bx, by, bz) -> tuple[float, float, float, float]:
+    """The Hamilton product a ⊗ b of two quaternions (w, x, y, z): the rotation b, then a."""
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
+@njit
+def unit_quaternion_product(aw, ax, ay, az, bw, bx, by, bz) -> tuple[float, float, float, float]:
+    """a ⊗ b normalised, with w ≥ 0 (the sign the poses of docksim_drake keep)."""
+    w, x, y, z = quaternion_product(aw, ax, ay, az, bw, bx, by, bz)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0.0:
+        n = -n
+    return w / n, x / n, y / n, z / n
+
+
 def quaternion_from_rows(r: tuple) -> tuple[float, float, float, float]:
     """The unit quaternion (w, x, y, z), w ≥ 0, of a row-major rotation matrix
     (Shepperd's method: no division by a small number)."""

@@ -35,7 +35,7 @@ from docksim_drake.stewart import (
     servo_discretization,
     solve6_into,
 )
-from docksim_drake.vectors import FRAME_KINEMATICS, POSE_SIZE, VELOCITY_SIZE, VectorLayout, pose_vector, rotation_rows
+from docksim_drake.vectors import FRAME_KINEMATICS, POSE_SIZE, VELOCITY_SIZE, VectorLayout, pose_vector, quaternion_product, rotation_rows, unit_quaternion_product
 
 # The numeric parameters, in the order of the Context's parameter vector.
 StewartParametersVector = namedview(
@@ -143,17 +143,11 @@ assert LEG_STATE.groups == (
 def pose_in_H(lab, bw, bx, by, bz, px, py, pz) -> tuple:
     """X_HPl = X_HL · X_LPl for the pose of X_LPl (quaternion normalised, qw ≥ 0)."""
     aw, ax, ay, az = lab[0], -lab[1], -lab[2], -lab[3]  # q_HL.
-    w = aw * bw - ax * bx - ay * by - az * bz
-    x = aw * bx + ax * bw + ay * bz - az * by
-    y = aw * by - ax * bz + ay * bw + az * bx
-    z = aw * bz + ax * by - ay * bx + az * bw
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    if w < 0.0:
-        n = -n
+    w, x, y, z = unit_quaternion_product(aw, ax, ay, az, bw, bx, by, bz)
     dx, dy, dz = px - lab[4], py - lab[5], pz - lab[6]
     # R_HL = R_LHᵀ.
     return (
-        w / n, x / n, y / n, z / n,
+        w, x, y, z,
         lab[7] * dx + lab[10] * dy + lab[13] * dz,
         lab[8] * dx + lab[11] * dy + lab[14] * dz,
         lab[9] * dx + lab[12] * dy + lab[15] * dz,
@@ -164,10 +158,7 @@ def pose_in_H(lab, bw, bx, by, bz, px, py, pz) -> tuple:
 def pose_in_L(lab, bw, bx, by, bz, px, py, pz) -> tuple:
     """X_LPl = X_LH · X_HPl for the pose of X_HPl (qw ≥ 0)."""
     aw, ax, ay, az = lab[0], lab[1], lab[2], lab[3]
-    w = aw * bw - ax * bx - ay * by - az * bz
-    x = aw * bx + ax * bw + ay * bz - az * by
-    y = aw * by - ax * bz + ay * bw + az * bx
-    z = aw * bz + ax * by - ay * bx + az * bw
+    w, x, y, z = quaternion_product(aw, ax, ay, az, bw, bx, by, bz)
     if w < 0.0:
         w, x, y, z = -w, -x, -y, -z
     return (
