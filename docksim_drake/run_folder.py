@@ -31,7 +31,6 @@ import os
 import re
 import resource
 import shutil
-import tempfile
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Iterable, Optional, Union

@@ -13,7 +13,6 @@ builds another diagram.  The main process alone writes the database.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import os

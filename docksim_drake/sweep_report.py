@@ -458,8 +458,8 @@ def _render(summary, spec, rows, figures, worst_file) -> str:
         parts.append("</table>" + (f"<p>… and {len(failed) - 50} more (in the database).</p>" if len(failed) > 50 else ""))
         n += 1
     parts.append(f"<h2>{n}. Figures</h2>")
-    for i, (name, png, caption) in enumerate(figures, start=1):
-        b64 = base64.b64encode(png).decode("ascii")
+    for i, (name, image, caption) in enumerate(figures, start=1):
+        b64 = base64.b64encode(image).decode("ascii")
         parts.append(f'<figure id="{name}"><img alt="{name}" src="data:image/png;base64,{b64}">'
                      f"<figcaption><b>Figure {i} — <code>{name}</code>.</b> {esc(caption)}</figcaption></figure>")
     parts.append(f"<h2>{n + 1}. Runs of this sweep</h2><table><tr><th>started</th><th>ended</th><th>status</th><th>cases run</th><th>failed</th><th>executor</th><th>code</th></tr>")

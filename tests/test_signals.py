@@ -13,7 +13,6 @@ each in its own process, so the whole module takes about as long as its slowest 
 import json
 import os
 import re
-import shutil
 import signal
 import subprocess
 import sys

@@ -10,22 +10,19 @@ import pytest
 
 from docksim_drake.cli import main
 from docksim_drake.sweep import load_sweep_spec
-from docksim_drake.sweep_report import boundary_segments, cell_boundary, percentiles, wilson_interval
+from docksim_drake.sweep_report import cell_boundary, percentiles, wilson_interval
 from docksim_drake.sweep_spec import (
     LogUniform,
     Normal,
-    SweepSpecError,
     Uniform,
     boundary_cells,
     case_id,
     cell_corners,
     disagree,
-    grid_case,
     initial_cases,
     lattice_value,
     monte_carlo_params,
     normalize_point,
-    parse_spec,
     refinement,
 )
 

@@ -20,7 +20,7 @@ from docksim_drake.cli import main
 from docksim_drake.numerical_run import body_columns, total_kinetic_energy
 from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.runner import DockingSim, simulate
-from docksim_drake.scenario import ScenarioError, fixed_step_bound, load_scenario, takes_fixed_steps
+from docksim_drake.scenario import ScenarioError, fixed_step_bound, load_scenario
 from docksim_drake.systems.physics_watchdog import WATCHDOG_PARAMETERS, WATCHDOG_STATUS, PhysicsWatchdog
 from docksim_drake.watchdog import (
     ENERGY,
