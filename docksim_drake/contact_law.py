@@ -164,7 +164,7 @@ class ContactCoefficients(NamedTuple):
 
     stiffness: float  # K_c [N/m^n].
     exponent: float = 1.5  # Hertz exponent n [-].
-    damping_ratio: float = 0.01  # `thesis` law: β = damping_ratio · K_c [s/m].
+    damping_ratio: float = 0.01  # `thesis` law: β = damping_ratio · K_c [s·m^(n−γ−1)]: s·m^−0.9 for n = 1.5, γ = 1.4.
     damping_exponent: float = 1.4  # `thesis` law: γ [-].
     restitution: float = 1.0  # e for the restitution-based laws [-].
     mu_static: float = 0.15  # [-].

@@ -71,7 +71,7 @@ class Contact:
     stiffness: typing.Optional[float] = None  # K_c; None: Hertz from the two materials and R_p [N/m^1.5].
     exponent: float = 1.5  # Hertz exponent n [-].
     damping: str = "thesis"  # thesis | hunt_crossley | lankarani_nikravesh | flores | none.
-    damping_ratio: float = 0.01  # `thesis` law: β = damping_ratio · K_c [s/m].
+    damping_ratio: float = 0.01  # `thesis` law: β = damping_ratio · K_c [s·m^(n−γ−1)]: s·m^−0.9 for n = 1.5, γ = 1.4.
     damping_exponent: float = 1.4  # `thesis` law: γ in β δ^γ δ̇ [-].
     restitution: float = 0.5  # e, for hunt_crossley, lankarani_nikravesh, flores [-].
     friction: str = "adams_step"  # adams_step | thesis_sine | none.
