@@ -5,7 +5,8 @@ Three benchmarks, each figure the median of `repeat` runs in one process:
 
 - **numerical**: a numerical scenario (default the thesis worst case) through the
   build-once runner: simulated time over wall and CPU time of the integration alone
-  (`runner.advance`, what `summary.json`'s `realtime_factor` measures), steps,
+  (`DockingSim.advance`, the physics watchdog armed as in a run: what `summary.json`'s
+  `realtime_factor` measures), steps,
   derivative evaluations, the post-processing that `DockingSim.run` adds, and the time
   per call of each Python system and of the plant's time derivatives;
 - **hil**: the HIL presets (default IdealThesis and DefaultThesis) unpaced through
@@ -251,7 +252,7 @@ def _stop_if_interrupted() -> None:
 def bench_numerical(scenario, name: str, repeat: int, log: Log = lambda line: None) -> dict:
     """The numerical benchmark of `scenario` (module docstring)."""
     from docksim_drake.numerical_run import summarize
-    from docksim_drake.runner import DockingSim, advance
+    from docksim_drake.runner import DockingSim
 
     sim = DockingSim(scenario)
     cpu, wall, post = [], [], []
@@ -259,7 +260,7 @@ def bench_numerical(scenario, name: str, repeat: int, log: Log = lambda line: No
     for i in range(repeat):
         _stop_if_interrupted()
         sim.reset(scenario, name)
-        (status, _, _), c, w = _timed(lambda: advance(sim.simulator, sim.monitor, scenario.duration, scenario.log_period))
+        (status, _, _), c, w = _timed(sim.advance)  # With the physics watchdog, as in a run.
         cpu.append(c)
         wall.append(w)
         sim.reset(scenario, name)
@@ -279,7 +280,7 @@ def bench_numerical(scenario, name: str, repeat: int, log: Log = lambda line: No
         _stop_if_interrupted()
         probe.reset(scenario, name)
         timer.reset()
-        advance(probe.simulator, probe.monitor, scenario.duration, scenario.log_period)
+        probe.advance()
         per_run.append(timer.stats())
     plant_s = _plant_derivative_time(sim)
     rows = _median_stats(per_run, sim.diagram.get_name())

@@ -127,12 +127,19 @@ class DockingSim:
         with signals.deferred():  # Only the simulation itself (in `advance`) is interruptible.
             return self._run(hooks)
 
+    def advance(self, hooks: Sequence[StepHook] = ()) -> tuple[str, str, float]:
+        """The integration of `run` alone, with the physics watchdog armed: (status,
+        message, wall time [s]) of `advance`, the results left in the Context's logs (what
+        `docksim bench` times)."""
+        if self.scenario is None:
+            raise RuntimeError("DockingSim.advance: call reset(scenario) first")
+        self.arm_watchdog()
+        scenario = self.scenario
+        return advance(self.simulator, self.monitor, scenario.duration, scenario.log_period, hooks, watchdog=self.watchdog)
+
     def _run(self, hooks: Sequence[StepHook]) -> NumericalRun:
         scenario = self.scenario
-        self.arm_watchdog()
-        status, message, wall = advance(
-            self.simulator, self.monitor, scenario.duration, scenario.log_period, hooks, watchdog=self.watchdog
-        )
+        status, message, wall = self.advance(hooks)
         logs = [logger.FindLog(self.context) for logger in self.loggers]
         n = min(log.num_samples() for log in logs)
         t_step = logs[0].sample_times()[:n].copy()

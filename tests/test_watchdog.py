@@ -219,6 +219,24 @@ def test_a_breach_ends_the_run_diverged_with_its_reason_and_keeps_the_data(tmp_p
     assert (out / "report.html").is_file()  # A diverged run is reported like any other.
 
 
+def test_the_integration_alone_stops_where_the_run_does(tmp_path):
+    """`DockingSim.advance` (what `docksim bench` times) arms the watchdog as `run` does:
+    a head-on approach at 92.7 km/s (a scenario-file typo) ends diverged after the same
+    steps, not in an error-controlled integration that shrinks its steps for ever."""
+    scenario = load_scenario(name="HeadOn", overrides=[("duration", 0.02), ("initial.closing_speed", 92672.0)])
+    sim = DockingSim(scenario)
+    sim.reset(scenario)
+    status, message, _ = sim.advance()
+    steps = sim.simulator.get_integrator().get_num_steps_taken()
+    assert status == "diverged" and message.startswith("physics watchdog: the penetration reached"), message
+    sim.reset(scenario)
+    run = sim.run()
+    assert (run.status, run.message, run.steps) == (status, message, steps)
+    assert main(["bench", "--diagram", "numerical", "--repeat", "1", "--out", str(tmp_path / "bench.json"), "--scenario", "HeadOn",
+                 "--set", "duration=0.02", "initial.closing_speed=92672"]) == 0  # fmt: skip
+    assert json.loads((tmp_path / "bench.json").read_text())["numerical"]["status"] == "diverged"
+
+
 def test_a_watchdog_limit_is_a_parameter_of_the_context():
     """One DockingSim: a tighter penetration limit in the second scenario trips, with no
     rebuild; the limit came from the Context."""
