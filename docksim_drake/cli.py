@@ -311,8 +311,8 @@ def cmd_hil(args) -> int:
     scenario = load_from_args(args, schema=HilScenario)
     if args.reference is not None:
         try:
-            reference = reference_from_folder(args.reference)
-        except ValueError as e:
+            reference = reference_from_folder(args.reference, scenario)
+        except (UserError, ValueError) as e:
             raise UsageError(f"--reference: {e}") from None
     with claim_run_folder(out, scenario, HIL_PRODUCTS, args.force):
         try:

@@ -635,24 +635,13 @@ def reference_from_run(run: NumericalRun) -> Reference:
     return Reference(summarize(run), run.samples)
 
 
-def reference_from_folder(run_dir: Path) -> Reference:
-    """The Reference read from a numerical run folder (summary.json, timeseries.npz);
-    raises ValueError naming the file at fault."""
-    import json
+def reference_from_folder(run_dir: Path, scenario: Optional[HilScenario] = None) -> Reference:
+    """The Reference read from a numerical run folder, validated (and, given the HIL
+    `scenario`, checked to be a run of its numerical part) by `reference.load_reference`;
+    raises a ReportError or ScenarioError (user errors, ValueErrors) naming the file or field."""
+    from docksim_drake.reference import load_reference
 
-    run_dir = Path(run_dir)
-    try:
-        summary = json.loads((run_dir / "summary.json").read_text())
-        with np.load(run_dir / "timeseries.npz", allow_pickle=False) as data:
-            samples = {
-                k: data[k]
-                for k in ("t", "penetration", "penetration_rate", "probe_tip_in_drogue", "chaser_quaternion_W", "target_quaternion_W")
-            }
-    except (OSError, ValueError, KeyError) as e:
-        raise ValueError(f"{run_dir}: not a numerical run folder ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
-    if "hil" in summary:
-        raise ValueError(f"{run_dir}: a HIL run folder, not a numerical reference")
-    return Reference(summary, samples)
+    return load_reference(run_dir, scenario)
 
 
 def reference_platform_path(scenario: HilScenario, samples: dict, stride: int = 10):

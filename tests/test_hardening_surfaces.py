@@ -1,0 +1,162 @@
+"""Malformed and hostile inputs on the HIL, sweep, report, view and bench surfaces
+(README, "When things go wrong"): each row is refused with exit code 2, one line on
+stderr that names the field, option or file, no traceback, nothing created, and every
+file given as an input unchanged byte for byte (hashed before and after).
+
+The CLI runs in-process (`docksim_drake.cli.main`), as in tests/test_malformed_inputs.py.
+The valid folders the rows tamper with (a numerical run, a HIL run, a sweep database)
+are made once per module and copied into each row's own folder."""
+
+import hashlib
+import json
+import os
+import shutil
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from docksim_drake.cli import main
+from docksim_drake.resources import data_path
+
+HIL_FILE = str(data_path("diagrams", "hil.yaml"))
+SWEEP_SPEC = data_path("diagrams", "sweeps/monte_carlo.yaml")
+SHORT_HIL = ["--set", "duration=0.05"]
+
+
+# ---------------------------------------------------------------------------
+# Valid folders, made once.
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory):
+    root = tmp_path_factory.mktemp("made")
+    quiet = ["--no-progress", "--no-report", "--no-preview"]
+    assert main(["numerical", "--out", str(root / "ref"), *quiet, "--set", "duration=0.3"]) == 0
+    assert main(["numerical", "--scenario", "HeadOn", "--out", str(root / "headon"), *quiet, "--set", "duration=0.05"]) == 0
+    assert main(["hil", "--out", str(root / "hil"), "--reference", str(root / "ref"), "--no-progress", "--no-report",
+                 "--no-recording", "--set", "duration=0.3"]) == 0  # fmt: skip
+    return root
+
+
+def copy(made: Path, work: Path, name: str) -> Path:
+    shutil.copytree(made / name, work / name)
+    return work / name
+
+
+def tamper_json(name, change):
+    def tamper(folder: Path):
+        f = folder / name
+        data = json.loads(f.read_text())
+        out = change(data)
+        f.write_text(json.dumps(data if out is None else out))
+
+    return tamper
+
+
+def tamper_npz(key, change):
+    def tamper(folder: Path):
+        arrays = dict(np.load(folder / "timeseries.npz"))
+        if change is None:
+            arrays.pop(key)
+        else:
+            arrays[key] = change(arrays[key])
+        np.savez(folder / "timeseries.npz", **arrays)
+
+    return tamper
+
+
+def write(name, data):
+    def tamper(folder: Path):
+        (folder / name).write_bytes(data if isinstance(data, bytes) else data.encode())
+
+    return tamper
+
+
+def reference(tamper, name="ref", *extra):
+    """`docksim hil --reference` a copy of the numerical run `name`, tampered."""
+
+    def setup(work: Path, made: Path):
+        folder = copy(made, work, name)
+        tamper(folder)
+        return ["--reference", str(folder), *SHORT_HIL, *extra]
+
+    return setup
+
+
+def untouched(folder: Path):
+    return None
+
+
+# (command, id, setup(work, made) → arguments, what the one line must contain)
+REFERENCE_ROWS = [
+    ("hil", "ref-summary-5", reference(write("summary.json", "5")), "summary.json: must be a JSON object"),
+    ("hil", "ref-summary-list", reference(write("summary.json", "[]")), "summary.json: must be a JSON object"),
+    ("hil", "ref-summary-empty", reference(write("summary.json", "{}")), "summary.json: no key 'scenario'"),
+    ("hil", "ref-summary-no-steps", reference(tamper_json("summary.json", lambda s: s.pop("steps") and None)), "summary.json: no key 'steps'"),
+    ("hil", "ref-summary-not-json", reference(write("summary.json", "{nope")), "summary.json: not valid JSON"),
+    ("hil", "ref-status-bogus", reference(tamper_json("summary.json", lambda s: s.update(status="flying"))), "summary.json: status must be one of"),
+    ("hil", "ref-status-diverged", reference(tamper_json("summary.json", lambda s: s.update(status="diverged", reason="energy"))), "the reference run ended diverged"),
+    ("hil", "ref-status-interrupted", reference(tamper_json("summary.json", lambda s: s.update(status="interrupted"))), "the reference run ended interrupted"),
+    ("hil", "ref-npz-truncated", reference(lambda f: (f / "timeseries.npz").write_bytes((f / "timeseries.npz").read_bytes()[:1000])), "timeseries.npz: cannot read"),
+    ("hil", "ref-npz-not-zip", reference(write("timeseries.npz", b"not a zip")), "timeseries.npz: cannot read"),
+    ("hil", "ref-tip-n-by-2", reference(tamper_npz("probe_tip_in_drogue", lambda a: a[:, :2])), "array 'probe_tip_in_drogue' must have shape"),
+    ("hil", "ref-no-penetration-rate", reference(tamper_npz("penetration_rate", None)), "no array 'penetration_rate'"),
+    ("hil", "ref-penetration-text", reference(tamper_npz("penetration", lambda a: a.astype(str))), "array 'penetration' must hold floating-point numbers"),
+    ("hil", "ref-tip-nan", reference(tamper_npz("probe_tip_in_drogue", lambda a: np.where(np.arange(len(a))[:, None] >= 10, np.nan, a))), "holds non-finite samples"),
+    ("hil", "ref-time-reversed", reference(tamper_npz("t", lambda t: t[::-1].copy())), "array 't' must increase strictly"),
+    ("hil", "ref-no-scenario", reference(lambda f: (f / "scenario.yaml").unlink()), "not a run folder: no scenario.yaml"),
+    ("hil", "ref-scenario-broken", reference(write("scenario.yaml", "X: {chaser: 5}\n")), "scenario.yaml: X.chaser: expected a mapping"),
+    ("hil", "ref-another-scenario", reference(untouched, "headon"), "the reference's initial differs from the HIL scenario's"),
+    ("hil", "ref-another-mass", reference(untouched, "ref", "--set", "chaser.mass=400"), "the reference's chaser differs"),
+    ("hil", "ref-a-hil-folder", reference(untouched, "hil"), "a HIL run folder, not a numerical reference"),
+    ("hil", "ref-a-file", lambda work, made: ["--reference", str(SWEEP_SPEC), *SHORT_HIL], "--reference: "),
+]
+
+ROWS = REFERENCE_ROWS
+
+
+# ---------------------------------------------------------------------------
+# The contract.
+
+
+def snapshot(root: Path) -> dict:
+    """Every path under `root`: its kind, and for a file its size, modification time
+    and SHA-256."""
+    out = {}
+    for p in sorted(root.rglob("*")):
+        st = p.lstat()
+        digest = hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() and not p.is_symlink() else None
+        out[str(p.relative_to(root))] = (p.is_dir(), st.st_size if digest else None, st.st_mtime_ns if digest else None, digest)
+    return out
+
+
+@pytest.mark.parametrize("command, case_id, setup, expected", ROWS, ids=[r[1] for r in ROWS])
+def test_refused_with_one_line_exit_2_nothing_created_nothing_changed(made, tmp_path, monkeypatch, capsys, command, case_id, setup, expected):
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)  # A default --out would land in work/runs/.
+    args = setup(work, made)
+    before = snapshot(work)
+    inputs_outside = {a: hashlib.sha256(Path(a).read_bytes()).hexdigest() for a in args if os.path.isfile(a) and not a.startswith(str(work))}
+    code = main([command, *args])
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2, (case_id, code, err)
+    assert len(lines) == 1, err
+    assert lines[0].startswith("docksim: error: "), lines[0]
+    assert expected in lines[0], (expected, lines[0])
+    assert "Traceback" not in err
+    assert snapshot(work) == before, "something was created or changed"
+    assert {a: hashlib.sha256(Path(a).read_bytes()).hexdigest() for a in inputs_outside} == inputs_outside
+
+
+def test_a_reference_of_the_same_scenario_is_accepted(made):
+    """The run settings may differ (here the duration): the physics is what must agree."""
+    from docksim_drake.hil_scenario import load_hil_scenario
+    from docksim_drake.reference import load_reference
+
+    scenario = load_hil_scenario(overrides=[("duration", 0.05), ("log_period", 2e-4)])
+    ref = load_reference(made / "ref", scenario)
+    assert ref.summary["status"] in ("docked", "escaped", "timeout") and len(ref.samples["t"]) > 100
