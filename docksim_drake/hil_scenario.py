@@ -391,10 +391,25 @@ def initial_probe_in_drogue(scenario: NumericalScenario) -> RigidTransform:
 # Validation.
 
 
+MAX_LAB_POSITION = 100.0  # A rig part's distance from the origin of its parent frame in the lab [m].
+LAB_PARENTS = {"X_LH": "L", "X_LS": "L", "X_SD": "S", "X_PlP": "Pl"}
+
+
+def validate_lab(s: HilScenario) -> None:
+    """The lab mounting's four poses through the pose check of the initial poses
+    (scenario.check_pose), each in its parent frame: finite, deterministic, a non-zero
+    !AngleAxis axis, no base_frame, within MAX_LAB_POSITION."""
+    from docksim_drake.scenario import check_pose
+
+    for name, parent in LAB_PARENTS.items():
+        check_pose(getattr(s.rig.lab, name), f"rig.lab.{name}", parent, MAX_LAB_POSITION)
+
+
 def validate_rig(s: HilScenario) -> None:
     """Raise ScenarioError naming the first rig field that makes the scenario unrunnable,
     including a commanded start outside the hexapod's workspace."""
     r = s.rig
+    validate_lab(s)
     if not (math.isfinite(r.rate_hz) and r.rate_hz > 0):
         raise ScenarioError("rig.rate_hz", f"must be positive, got {r.rate_hz} Hz")
     if r.seed < 0:

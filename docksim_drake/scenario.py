@@ -303,17 +303,21 @@ def _check_vector3(v, path: str, what: str) -> np.ndarray:
     return v
 
 
-def _check_transform(t, path: str) -> None:
-    """A deterministic pose in W: refuses random translations and rotations, a zero
-    !AngleAxis axis, a base_frame (poses are always in W), non-finite numbers."""
+def check_pose(t, path: str, frame: str = "W", max_position: float = MAX_POSITION) -> None:
+    """A deterministic pose in `frame`: refuses random translations and rotations, a zero
+    !AngleAxis axis, a base_frame (a pose is always in its documented frame), non-finite
+    numbers and a translation farther than `max_position` from the frame's origin.  The
+    one check of every pose a scenario holds: the initial poses (in W) and the HIL rig's
+    lab mounting (hil_scenario.validate_lab)."""
     _check(isinstance(t, Transform), path, f"must be a pose (translation, rotation), got {type(t).__name__}")
+    in_frame = "the world frame W" if frame == "W" else f"its parent frame {frame}"
     _check(
         t.base_frame in (None, "", "world"),
         f"{path}.base_frame",
-        f"not supported ({t.base_frame!r}): poses are always in the world frame W; remove base_frame",
+        f"not supported ({t.base_frame!r}): this pose is always in {in_frame}; remove base_frame",
     )
     p = _check_vector3(t.translation, f"{path}.translation", "[m]")
-    _check(float(np.linalg.norm(p)) <= MAX_POSITION, f"{path}.translation", f"must lie within {MAX_POSITION:g} m of W's origin, got {p.tolist()} m")
+    _check(float(np.linalg.norm(p)) <= max_position, f"{path}.translation", f"must lie within {max_position:g} m of {frame}'s origin, got {p.tolist()} m")
     r = t.rotation.value if isinstance(t.rotation, Rotation) else t.rotation
     where = f"{path}.rotation"
     if isinstance(r, Rotation.Identity):
@@ -361,6 +365,9 @@ def _check_material(m: Material, path: str) -> None:
 
 def _check_vector(v: list, n: int, path: str) -> None:
     _check(len(v) == n, path, f"needs {n} numbers, got {len(v)}")
+
+
+_check_transform = check_pose  # Poses in W.
 
 
 def _check_body_state(b: BodyState, path: str) -> None:

@@ -114,7 +114,22 @@ REFERENCE_ROWS = [
     ("hil", "ref-a-file", lambda work, made: ["--reference", str(SWEEP_SPEC), *SHORT_HIL], "--reference: "),
 ]
 
-ROWS = REFERENCE_ROWS
+def sets(*items: str):
+    return lambda work, made: ["--set", *items, "duration=0.05"]
+
+
+LAB_ROWS = [
+    ("hil", "lab-translation-nan", sets("rig.lab.X_LS.translation=[.nan, 0, 0]"), "rig.lab.X_LS.translation[0]: must be a finite number"),
+    ("hil", "lab-translation-inf", sets("rig.lab.X_LH.translation=[0, .inf, 0]"), "rig.lab.X_LH.translation[1]: must be a finite number"),
+    ("hil", "lab-translation-far", sets("rig.lab.X_PlP.translation=[1e4, 0, 0]"), "rig.lab.X_PlP.translation: must lie within 100 m of Pl's origin"),
+    ("hil", "lab-rpy-nan", sets("rig.lab.X_LS.rotation=!Rpy {deg: [.nan, 0, 0]}"), "rig.lab.X_LS.rotation.deg[0]: must be a finite number"),
+    ("hil", "lab-angle-axis-zero", sets("rig.lab.X_SD.rotation=!AngleAxis {angle_deg: 5, axis: [0, 0, 0]}"), "rig.lab.X_SD.rotation.axis: must be a non-zero direction"),
+    ("hil", "lab-angle-axis-nan", sets("rig.lab.X_SD.rotation=!AngleAxis {angle_deg: .nan, axis: [0, 0, 1]}"), "rig.lab.X_SD.rotation.angle_deg: must be a finite number"),
+    ("hil", "lab-base-frame", sets("rig.lab.X_LH.base_frame=table"), "rig.lab.X_LH.base_frame: not supported ('table'): this pose is always in its parent frame L"),
+    ("hil", "lab-uniform", sets("rig.lab.X_LS.rotation=!Uniform {}"), "rig.lab.X_LS.rotation: !Uniform is a random value"),
+]
+
+ROWS = REFERENCE_ROWS + LAB_ROWS
 
 
 # ---------------------------------------------------------------------------
