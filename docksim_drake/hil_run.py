@@ -78,6 +78,38 @@ from docksim_drake.systems.stewart_platform import LEG_STATE, StewartParameters,
 from docksim_drake.vectors import pose_vector, rigid_transform
 
 
+LOOP_ENERGY_FACTOR = 10.0  # The loop may inject at most this multiple of the initial kinetic energy ...
+LOOP_ENERGY_FLOOR_J = 1.0  # ... or this much, whichever is larger, before the run ends `diverged` [J].
+
+
+class LoopEnergyDiverged(RuntimeError):
+    """The loop injected more energy than LOOP_ENERGY_FACTOR allows (runner.advance makes
+    the run `diverged` with this message)."""
+
+
+class LoopEnergyGuard:
+    """A step hook that ends a HIL run as `diverged` when the simulated spacecraft's
+    kinetic energy exceeds its initial value E0 by more than max(LOOP_ENERGY_FACTOR · E0,
+    LOOP_ENERGY_FLOOR_J), whatever the interlocks are: the simulated pair is passive, so
+    kinetic energy above E0 can only be energy the loop injected (the loop-energy
+    ledger, `loop_energy`, is at least that much).  The HIL's counterpart of the
+    numerical model's physics watchdog (README "When things go wrong")."""
+
+    def __init__(self, plant, plant_context):
+        self.plant, self.plant_context = plant, plant_context
+        self.initial = float(plant.EvalKineticEnergy(plant_context))
+        self.limit = self.initial + max(LOOP_ENERGY_FACTOR * self.initial, LOOP_ENERGY_FLOOR_J)
+
+    def __call__(self, root_context) -> None:
+        energy = self.plant.EvalKineticEnergy(self.plant_context)
+        if not energy <= self.limit:
+            raise LoopEnergyDiverged(
+                f"loop energy: the spacecraft's kinetic energy {energy:.4g} J at t = {root_context.get_time():.4f} s exceeds "
+                f"its initial {self.initial:.4g} J by more than the loop may inject (max({LOOP_ENERGY_FACTOR:g} × initial, "
+                f"{LOOP_ENERGY_FLOOR_J:g} J))"
+            )
+
+
 class HilSim:
     """The HIL diagram, its Context and its Simulator, built once."""
 
@@ -185,6 +217,7 @@ class HilSim:
             lateness = self.lateness = LatenessMonitor(self.simulator, realtime_rate)
             hooks = [lateness, *hooks]
             self.simulator.set_target_realtime_rate(realtime_rate)
+        hooks = [LoopEnergyGuard(self.plant, self.plant.GetMyContextFromRoot(self.context)), *hooks]
         try:
             status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks)
         finally:

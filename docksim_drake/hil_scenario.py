@@ -405,6 +405,98 @@ def validate_lab(s: HilScenario) -> None:
         check_pose(getattr(s.rig.lab, name), f"rig.lab.{name}", parent, MAX_LAB_POSITION)
 
 
+MAX_LOOP_STEPS = 500_000  # duration × (rig.rate_hz + the sensor's own rate): the Simulator's stops in a HIL run.
+LOG_BYTES_PER_LOOP_STEP = 6_000  # Memory a loop step's logs take: ≈ 170 numbers, in Drake's log (grown by doubling) and copied out, and what is derived from them [bytes].
+MAX_DELAY_SAMPLES = 10_000  # Longest added latency, as rig.faults' LatencySpike [loop samples].
+MAX_FK_ITERATIONS = 100  # Most forward-kinematics Newton steps per loop step.
+LOOP_SAMPLES_PER_CONTACT = 20  # Loop (and sensor) samples within the shortest contact, as the report's loop-rate requirement.
+
+
+def shortest_contact(s: HilScenario) -> float:
+    """The shortest contact an accepted run can have [s]: half the natural period π/ω of
+    the Hertz contact linearised at the watchdog's penetration limit (the stiffest it
+    gets, scenario.fixed_step_bound; a Hertz impact whose peak penetration is δ lasts
+    2.94 δ/v₀ > π/ω(δ) = 2.29 δ/v₀, and the deepest impact is the shortest)."""
+    from docksim_drake.scenario import fixed_step_bound
+
+    return 0.5 * fixed_step_bound(s).period
+
+
+def minimum_loop_rate(s: HilScenario) -> float:
+    """The lowest loop (and sensor) rate that samples the shortest contact
+    LOOP_SAMPLES_PER_CONTACT times [Hz] (README "The HIL rig", "Resource bounds")."""
+    return LOOP_SAMPLES_PER_CONTACT / shortest_contact(s)
+
+
+def available_memory_bytes() -> typing.Optional[int]:
+    """Physical memory free for the run (MemAvailable), None where unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def validate_rig_resources(s: HilScenario) -> None:
+    """What a HIL run costs, bounded before any work, each naming its field: the loop
+    rate against the contact's time scale (minimum_loop_rate), the sensor's rate (between
+    that and the loop rate: a faster sensor's extra samples are never read), the loop
+    steps (MAX_LOOP_STEPS) and the memory their logs take, the latencies' lengths
+    (MAX_DELAY_SAMPLES) and the forward kinematics' iterations (MAX_FK_ITERATIONS)."""
+    r = s.rig
+    minimum = minimum_loop_rate(s)
+    if r.rate_hz < minimum:
+        raise ScenarioError(
+            "rig.rate_hz",
+            f"{r.rate_hz:g} Hz cannot sample the contact: the shortest contact lasts {shortest_contact(s) * 1e3:.3g} ms "
+            f"(π/ω at the watchdog's penetration limit), and the loop needs {LOOP_SAMPLES_PER_CONTACT} samples within it: "
+            f"at least {minimum:.4g} Hz",
+        )
+    rate = None if r.sensor.ideal else r.sensor.sample_rate_hz
+    if rate is not None:
+        if rate < minimum:
+            raise ScenarioError(
+                "rig.sensor.sample_rate_hz",
+                f"{rate:g} Hz cannot sample the contact: the shortest contact lasts {shortest_contact(s) * 1e3:.3g} ms, and "
+                f"the sensor needs {LOOP_SAMPLES_PER_CONTACT} samples within it: at least {minimum:.4g} Hz",
+            )
+        if rate > r.rate_hz * (1.0 + 1e-12):
+            raise ScenarioError(
+                "rig.sensor.sample_rate_hz",
+                f"{rate:g} Hz is faster than the loop (rig.rate_hz = {r.rate_hz:g} Hz), which reads it once per period: at "
+                "most rig.rate_hz, or null for a sensor sampled at the loop rate",
+            )
+    steps = s.duration * (r.rate_hz + (rate or 0.0))
+    path = "rig.rate_hz" if r.rate_hz > Rig().rate_hz else "duration"
+    if steps > MAX_LOOP_STEPS:
+        raise ScenarioError(
+            path,
+            f"{s.duration:g} s at rig.rate_hz {r.rate_hz:g} Hz" + (f" (sensor {rate:g} Hz)" if rate else "")
+            + f" is {steps:.3g} loop steps; at most {MAX_LOOP_STEPS:.0e} (about "
+            f"{MAX_LOOP_STEPS * LOG_BYTES_PER_LOOP_STEP / 1e9:.0f} GB of logs): shorten duration or lower rig.rate_hz",
+        )
+    memory, available = s.duration * r.rate_hz * LOG_BYTES_PER_LOOP_STEP, available_memory_bytes()
+    if available is not None and memory > 0.8 * available:
+        raise ScenarioError(
+            path,
+            f"{s.duration:g} s at rig.rate_hz {r.rate_hz:g} Hz needs about {memory / 1e9:.2g} GB of memory for the loop's "
+            f"logs, more than 80 % of the {available / 1e9:.2g} GB available: shorten duration or lower rig.rate_hz",
+        )
+    for name in ("command_samples", "measurement_samples"):
+        v = getattr(r.latency, name)
+        if v > MAX_DELAY_SAMPLES:
+            raise ScenarioError(
+                f"rig.latency.{name}",
+                f"must be at most {MAX_DELAY_SAMPLES} loop samples ({MAX_DELAY_SAMPLES * r.period:g} s at {r.rate_hz:g} Hz), got {v}",
+            )
+    h = r.hexapod
+    if not 1 <= h.fk_max_iterations <= MAX_FK_ITERATIONS:
+        raise ScenarioError("rig.hexapod.fk_max_iterations", f"must be in 1..{MAX_FK_ITERATIONS} Newton steps per loop step, got {h.fk_max_iterations}")
+
+
 def validate_rig(s: HilScenario) -> None:
     """Raise ScenarioError naming the first rig field that makes the scenario unrunnable,
     including a commanded start outside the hexapod's workspace."""
@@ -441,6 +533,7 @@ def validate_rig(s: HilScenario) -> None:
     except ValueError as e:
         path, _, message = str(e).partition(": ")
         raise ScenarioError(path, message) from None
+    validate_rig_resources(s)
     if not (math.isfinite(r.contact_gate_N) and r.contact_gate_N >= 0):
         raise ScenarioError("rig.contact_gate_N", f"must be a non-negative force, got {r.contact_gate_N} N")
     validate_interlocks(s)

@@ -129,7 +129,26 @@ LAB_ROWS = [
     ("hil", "lab-uniform", sets("rig.lab.X_LS.rotation=!Uniform {}"), "rig.lab.X_LS.rotation: !Uniform is a random value"),
 ]
 
-ROWS = REFERENCE_ROWS + LAB_ROWS
+def default_rig(*items: str):
+    return lambda work, made: ["--scenario", "DefaultThesis", "--set", *items, "duration=0.05"]
+
+
+RESOURCE_ROWS = [
+    ("hil", "rate-1e9", sets("rig.rate_hz=1e9"), "rig.rate_hz: 0.05 s at rig.rate_hz 1e+09 Hz is 5e+07 loop steps; at most 5e+05"),
+    ("hil", "rate-1e7-long", lambda work, made: ["--set", "rig.rate_hz=1e7", "duration=1"], "rig.rate_hz: 1 s at rig.rate_hz 1e+07 Hz"),
+    ("hil", "duration-long", lambda work, made: ["--set", "duration=100"], "duration: 100 s at rig.rate_hz 10000 Hz is 1e+06 loop steps"),
+    ("hil", "rate-100", sets("rig.rate_hz=100", "log_period=0.01"), "rig.rate_hz: 100 Hz cannot sample the contact"),
+    ("hil", "rate-1000", sets("rig.rate_hz=1000", "log_period=0.001"), "at least 3165 Hz"),
+    ("hil", "sensor-rate-1e9", default_rig("rig.sensor.sample_rate_hz=1e9"), "rig.sensor.sample_rate_hz: 1e+09 Hz is faster than the loop"),
+    ("hil", "sensor-rate-tiny", default_rig("rig.sensor.sample_rate_hz=1e-3"), "rig.sensor.sample_rate_hz: 0.001 Hz cannot sample the contact"),
+    ("hil", "sensor-rate-100", default_rig("rig.sensor.sample_rate_hz=100"), "rig.sensor.sample_rate_hz: 100 Hz cannot sample the contact"),
+    ("hil", "command-latency-1e9", sets("rig.latency.command_samples=1000000000"), "rig.latency.command_samples: must be at most 10000 loop samples"),
+    ("hil", "measurement-latency-2e4", default_rig("rig.latency.measurement_samples=20000"), "rig.latency.measurement_samples: must be at most 10000"),
+    ("hil", "fk-iterations-1e13", default_rig("rig.hexapod.fk_max_iterations=10000000000000"), "rig.hexapod.fk_max_iterations: must be in 1..100"),
+    ("hil", "fk-iterations-0", default_rig("rig.hexapod.fk_max_iterations=0"), "rig.hexapod.fk_max_iterations:"),
+]
+
+ROWS = REFERENCE_ROWS + LAB_ROWS + RESOURCE_ROWS
 
 
 # ---------------------------------------------------------------------------
@@ -175,3 +194,40 @@ def test_a_reference_of_the_same_scenario_is_accepted(made):
     scenario = load_hil_scenario(overrides=[("duration", 0.05), ("log_period", 2e-4)])
     ref = load_reference(made / "ref", scenario)
     assert ref.summary["status"] in ("docked", "escaped", "timeout") and len(ref.samples["t"]) > 100
+
+
+def test_a_hil_run_that_injects_energy_ends_diverged_with_every_interlock_off(tmp_path, capsys):
+    """DefaultThesis at 4 kHz with every interlock off: the loop's lag pumps energy into
+    the contact at each impact (restitution > 1); the loop-energy guard ends the run
+    `diverged` once the spacecraft's kinetic energy exceeds 11 × its initial value,
+    and the run folder is kept (exit code 1, README "When things go wrong")."""
+    from docksim_drake.hil_run import LOOP_ENERGY_FACTOR
+
+    out = tmp_path / "run"
+    off = "{contact_force_limit: null, leg_stroke: false, leg_velocity: false, sensor_saturation: false, fk_not_converged: false, " \
+          "stale_sensor: false, following_error: false, unexpected_force: false}"
+    code = main(["hil", "--scenario", "DefaultThesis", "--out", str(out), "--no-progress", "--no-report", "--no-recording", "--set",
+                 "rig.rate_hz=4000", "log_period=1e-3", "rig.sensor.sample_rate_hz=4000", "rig.sensor.cutoff_hz=1000",
+                 f"rig.interlocks={off}", "duration=2.0"])  # fmt: skip
+    capsys.readouterr()
+    summary = json.loads((out / "summary.json").read_text())
+    assert code == 1 and summary["status"] == "diverged", summary["status"]
+    assert summary["reason"].startswith("loop energy: the spacecraft's kinetic energy"), summary["reason"]
+    assert summary["hil"]["interlock"] is None
+    initial = summary["energy_J"]["initial_kinetic"]
+    assert summary["energy_J"]["final_kinetic"] > (1 + LOOP_ENERGY_FACTOR) * initial  # The step that broke the bound is kept.
+    assert summary["sim_time_s"] < 2.0
+
+
+def test_the_log_memory_per_loop_step_is_an_upper_bound():
+    """LOG_BYTES_PER_LOOP_STEP covers the numbers the largest HIL diagram logs per loop
+    step, twice (Drake's log and the copy out of it) with Drake's doubling growth."""
+    from docksim_drake.hil_diagram import MakeHilDiagram
+    from docksim_drake.hil_scenario import LOG_BYTES_PER_LOOP_STEP, load_hil_scenario
+    from docksim_drake.typed_yaml import YamlText
+
+    overrides = [("rig.compensation", "passivity"), ("rig.faults", YamlText("[!LatencySpike {samples: 20}]"))]
+    scenario = load_hil_scenario(name="DefaultThesis", overrides=overrides)
+    built = MakeHilDiagram(scenario)
+    numbers = sum(logger.get_input_port().size() + 1 for logger in built.loggers if logger is not None)
+    assert 8 * numbers * (2 + 1) <= LOG_BYTES_PER_LOOP_STEP, numbers
