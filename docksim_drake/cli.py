@@ -23,6 +23,7 @@ from docksim_drake import signals
 from docksim_drake.errors import UserError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERLOCK = 0, 1, 2, 3, 4
+MAX_BENCH_REPEAT = 1000  # docksim bench --repeat.
 NUMERICAL_PRODUCTS = ("summary.json", "scenario.yaml", "timeseries.npz", "timeseries.csv", "recording.html", "preview.png",
                       "report.html", "requirements.json", "plots")
 HIL_PRODUCTS = ("summary.json", "comparison.json", "scenario.yaml", "timeseries.npz", "timeseries.csv", "recording.html",
@@ -48,6 +49,11 @@ def path_argument(text: str) -> Path:
         raise argparse.ArgumentTypeError("is empty; give a folder or file name")
     if "\x00" in text:
         raise argparse.ArgumentTypeError("contains a NUL character")
+    from docksim_drake.run_folder import path_length_problem
+
+    problem = path_length_problem(text)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
     return Path(text)
 
 
@@ -262,8 +268,8 @@ def cmd_bench(args) -> int:
     from docksim_drake.run_folder import check_file
     from docksim_drake.scenario import parse_set
 
-    if args.repeat < 1:
-        raise UsageError("--repeat: must be at least 1")
+    if not 1 <= args.repeat <= MAX_BENCH_REPEAT:
+        raise UsageError(f"--repeat: must be at least 1 and at most {MAX_BENCH_REPEAT}, got {args.repeat}")
     check_file(args.out, "--out")
     load_from_args(args)  # A bad numerical scenario is refused before anything runs.
     diagrams = DIAGRAMS if args.diagram == "all" else (args.diagram,)
@@ -429,22 +435,39 @@ def cmd_verify(args) -> int:
 
 def cmd_sweep(args) -> int:
     from docksim_drake.run_folder import RunFolder, check_file, default_run_folder
-    from docksim_drake.sweep import SweepError, load_sweep_spec, run_sweep
+    from docksim_drake.sweep import DaskExecutor, SweepError, check_database, check_workers, load_sweep_spec, run_sweep
     from docksim_drake.sweep_report import make_sweep_report, report_table
 
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers: must be at least 1, got {args.workers}")
+    try:
+        check_workers(args.workers)
+    except SweepError as e:
+        raise UsageError(str(e)) from None
     spec, _, base_text = load_sweep_spec(args.spec, model=args.model)
     out = args.out or (args.db.parent if args.db else default_run_folder(spec.name))
     db = args.db or out / "sweep.sqlite"
     if args.db is not None:
         check_file(db, "--db")
-    # A sweep folder is resumed, not replaced: claimed (locked) as it is.
-    with RunFolder(out, option="--out", reuse=out.is_dir()):
-        _stderr(f"docksim sweep: {spec.name} ({spec.model} model, base {spec.base_name}), database {db}")
+    executor = None
+    try:
+        # Everything checked, and the cluster connected, before anything is created.
+        check_database(spec, db, base_text)
+        if args.dask_scheduler:
+            executor = DaskExecutor(args.dask_scheduler)
+    except SweepError as e:
+        raise UsageError(str(e)) from None
+    try:
+        # A sweep folder is resumed, not replaced: claimed (locked) as it is.
+        folder = RunFolder(out, option="--out", reuse=out.is_dir())
+    except BaseException:
+        if executor is not None:
+            executor.close()
+        raise
+    with folder:
+        _stderr(f"docksim sweep: {spec.name} ({spec.model} model, base {spec.base_name}), {spec.case_count} cases"
+                + (f" before up to {spec.refine} rounds of refinement" if spec.refine else "") + f", database {db}")
         try:
             result = run_sweep(spec, db, base_text=base_text, workers=args.workers, scheduler=args.dask_scheduler,
-                               progress=not args.no_progress, log=_stderr)
+                               progress=not args.no_progress, log=_stderr, executor=executor)
         except SweepError as e:
             raise UsageError(str(e)) from None
         _stdout(f"{spec.name}: {result.status}: {result.cases_run} cases run now ({result.failures} failed or invalid) in "

@@ -87,12 +87,34 @@ def _reason(e: OSError) -> str:
     return e.strerror or str(e)
 
 
+NAME_MAX = 255  # Longest name of one path component, in bytes (Linux file systems).
+PATH_MAX = 4096  # Longest path, in bytes.
+
+
+def path_length_problem(text: str) -> Optional[str]:
+    """Why the path `text` is longer than the file system takes (a component over
+    NAME_MAX bytes, the whole over PATH_MAX), or None: asked of every path the command
+    line names (cli.path_argument) and every output location, so that ENAMETOOLONG is
+    never an exception halfway through a command."""
+    encoded = os.fsencode(text)
+    if len(encoded) >= PATH_MAX:
+        return f"is {len(encoded)} bytes long; a path may be at most {PATH_MAX - 1}"
+    for part in encoded.split(b"/"):
+        if len(part) > NAME_MAX:
+            shown = os.fsdecode(part[:24])
+            return f"holds a name of {len(part)} bytes ({shown}…); a file or folder name may be at most {NAME_MAX}"
+    return None
+
+
 def _as_path(path, option: str) -> Path:
     text = os.fspath(path) if path is not None else ""
     if not str(text).strip():
         raise OutputError(option, "is empty; give a folder or file name")
     if "\x00" in str(text):
         raise OutputError(option, "contains a NUL character")
+    problem = path_length_problem(str(text))
+    if problem:
+        raise OutputError(option, problem)
     return Path(text)
 
 

@@ -409,6 +409,39 @@ def _rows_for(spec: SweepSpec, cases: list[Case]) -> list[tuple[Task, dict]]:
     return out
 
 
+MAX_WORKERS = 1024  # Local worker processes.
+
+
+def check_workers(workers: typing.Optional[int]) -> None:
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise SweepError("--workers", f"must be at least 1 and at most {MAX_WORKERS}, got {workers}")
+
+
+def check_database(spec: SweepSpec, db: Path, base_text: str) -> None:
+    """An existing database, checked before anything is created or written (nothing is
+    written to a database that is refused): a docksim sweep database of this spec
+    (sweep_store.inspect_database, foreign_problem), and writable, since a resume writes
+    to it (a read-only mount, an immutable file, no permission).  Raises SweepError."""
+    from docksim_drake.sweep_store import foreign_problem, inspect_database
+
+    try:
+        held = inspect_database(db)
+    except StoreError as e:
+        raise SweepError("--db", str(e)) from None
+    except OSError as e:
+        raise SweepError("--db", f"{db}: cannot read: {e.strerror or e}") from None
+    if held is None and not db.exists():
+        return
+    if held is not None:
+        problem = foreign_problem(held["first"], held["swept"], spec_hash(spec, base_text), spec.paths, db)
+        if problem:
+            raise SweepError("--db", problem)
+    try:
+        os.close(os.open(db, os.O_WRONLY | os.O_APPEND))  # Opened for writing, nothing written.
+    except OSError as e:
+        raise SweepError("--db", f"cannot resume {db}: {e.strerror or e}") from None
+
+
 def run_sweep(
     spec: SweepSpec,
     db: typing.Union[str, Path],
@@ -418,17 +451,23 @@ def run_sweep(
     scheduler: typing.Optional[str] = None,
     progress: bool = True,
     log: typing.Callable[[str], None] = lambda line: None,
+    executor=None,
 ) -> SweepResult:
     """Runs the cases of `spec` missing from the database `db` (created if new), with
     `workers` local processes (default: the core count; 1: in this process) or on the
     dask scheduler at `scheduler`; refinement rounds follow the grid.  Ctrl-C ends the
-    sweep with status `interrupted`, every finished row kept.  Raises SweepSpecError,
-    SweepError."""
+    sweep with status `interrupted`, every finished row kept.  `executor`: one already
+    connected (DaskExecutor), used instead of making one.  Everything is checked before
+    anything is created (check_workers, check_database, the scheduler's connection).
+    Raises SweepSpecError, SweepError."""
     if base_text is None:
         spec, _, base_text = prepare(spec)
-    if workers is not None and workers < 1:
-        raise SweepError("--workers", f"must be at least 1, got {workers}")
+    check_workers(workers)
     db = Path(db)
+    check_database(spec, db, base_text)
+    given = executor
+    if given is None and scheduler:  # Connected before anything is created.
+        given = DaskExecutor(scheduler)
     db.parent.mkdir(parents=True, exist_ok=True)
     try:
         store = SweepStore(db)
@@ -438,9 +477,12 @@ def run_sweep(
             code_version=code_version(), executor="", swept=spec.paths,
         )
     except StoreError as e:
+        if given is not None:
+            given.close()
         raise SweepError("--db", str(e)) from None
     entry = get_model(spec.model)
-    executor = None
+    executor = given
+    announced: list = []
     bar = SweepProgress(spec.name, enabled=progress)
     start = time.perf_counter()
     run_now = failures = lost = 0
@@ -460,6 +502,8 @@ def run_sweep(
             else:  # No more workers than cases, unless refinement rounds will bring more.
                 n = workers or default_workers()
                 executor = LocalExecutor(n if spec.refine else min(n, len(todo)))
+        if not announced:
+            announced.append(True)
             log(f"docksim sweep: {spec.name}: running on {executor.description}")
         bar.add(len(todo))
         columns_of = {}

@@ -103,6 +103,11 @@ class SweepSpec:
     text: str = ""  # The spec file as written.
 
     @property
+    def case_count(self) -> int:
+        """The cases before refinement: grid points × samples (at most MAX_CASES)."""
+        return math.prod(len(values) for _, values in self.grid) * self.samples
+
+    @property
     def paths(self) -> list[str]:
         """The swept paths, in the spec's order (grid axes first)."""
         return [p for p, _ in self.grid] + [p for p, _ in self.distributions]
@@ -245,9 +250,14 @@ def _mapping(raw, path: str) -> dict:
         return {}
     if not isinstance(raw, dict):
         raise SweepSpecError(path, f"must be a mapping of scenario paths, got {type(raw).__name__}")
+    seen = {}
     for key in raw:
         if not isinstance(key, str) or not key.strip():
             raise SweepSpecError(path, f"keys must be scenario paths such as initial.closing_speed, got {key!r}")
+        same = ".".join(_path_parts(key.strip()))  # a[0] and a.0 are one path.
+        if same in seen:
+            raise SweepSpecError(f"{path}.{key}", f"is the path {seen[same]!r} again: the last one would silently win")
+        seen[same] = key
     return raw
 
 
@@ -257,11 +267,29 @@ def _int(raw, path: str, minimum: int) -> int:
     return raw
 
 
+MAX_CASES = 100_000  # Cases a spec may expand to before refinement (grid points × samples).
+MAX_REFINE = 10  # Rounds of boundary refinement.
+MAX_SPEC_BYTES = 1_000_000  # Largest sweep spec read [bytes] (the shipped ones are ≈ 2 kB).
+
+
 def read_spec_text(path: Path) -> str:
+    """A spec file's text, through the checks every YAML input takes
+    (typed_yaml.read_text, typed_yaml.check_structure): at most MAX_SPEC_BYTES, UTF-8,
+    no NUL, one document, no duplicate key at any depth, at most 64 levels.  Raises
+    SweepSpecError naming the file or the key."""
+    from docksim_drake.typed_yaml import check_structure, read_text
+
     path = Path(path)
     if not path.is_file():
         raise SweepSpecError("SPEC", f"no such file {path}")
-    return path.read_text()
+    try:
+        text = read_text(path, MAX_SPEC_BYTES, "a sweep spec")
+        check_structure(text, str(path), "fields")
+    except SweepSpecError:
+        raise
+    except ScenarioError as e:
+        raise SweepSpecError(e.path, str(e)[len(e.path) + 2:] if e.path else str(e)) from None
+    return text
 
 
 def parse_spec(text: str, *, file: typing.Optional[Path] = None, model: typing.Optional[str] = None) -> SweepSpec:
@@ -343,6 +371,20 @@ def parse_spec(text: str, *, file: typing.Optional[Path] = None, model: typing.O
             if key in raw:
                 raise SweepSpecError(key, "only with distributions")
         samples, seed = 1, None
+    if refine > MAX_REFINE:
+        raise SweepSpecError(
+            "refine",
+            f"must be at most {MAX_REFINE} rounds, got {refine}: each round halves the grid spacing near the capture "
+            f"boundary, and {MAX_REFINE} rounds already resolve it to 1/{2 ** MAX_REFINE} of the spacing",
+        )
+    count = math.prod(len(values) for _, values in grid) * samples
+    if count > MAX_CASES:
+        where = "grid" if count // samples > MAX_CASES or not distributions else "samples"
+        raise SweepSpecError(
+            where,
+            f"the spec expands to {count:.4g} cases ({' × '.join(str(len(v)) for _, v in grid) or '1'} grid points × "
+            f"{samples} samples); at most {MAX_CASES:.0e}: fewer values or samples",
+        )
     description = raw.get("description", "")
     if not isinstance(description, str):
         raise SweepSpecError("description", "must be text")

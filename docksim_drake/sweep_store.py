@@ -60,6 +60,62 @@ def _column_type(name: str) -> str:
     return "TEXT" if name in _TEXT else "REAL"
 
 
+SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def foreign_problem(first: typing.Optional[dict], existing_swept: typing.Sequence[str], spec_hash: str,
+                    swept: typing.Sequence[str], path) -> typing.Optional[str]:
+    """Why a database whose first sweep is `first` and whose cases table has the swept
+    columns `existing_swept` cannot hold this spec's sweep, or None: the one check of
+    SweepStore.begin and of inspect_database's callers (sweep.check_database)."""
+    if first is not None and first["spec_hash"] != spec_hash:
+        return (f"{path} holds the sweep of another spec ({first['spec_name']}, model {first['model']}, "
+                f"started {first['started_utc']}): the cases, the base scenario or the model differ; use another --db")
+    if existing_swept and list(existing_swept) != list(swept):
+        return f"{path}: its swept columns {list(existing_swept)} differ from the spec's {list(swept)}"
+    return None
+
+
+def inspect_database(path: typing.Union[str, Path]) -> typing.Optional[dict]:
+    """What an existing database file holds, read without writing to it or creating
+    anything beside it (SQLite's immutable read-only mode; a database left with its
+    -wal file by a killed sweep is opened normally, it is in WAL mode already):
+    {"first": the first sweep's spec_hash, spec_name, model and started_utc (or None),
+    "swept": the cases table's swept columns}.  None for a missing or empty file.
+    Raises StoreError for a file that is not a docksim sweep database."""
+    path = Path(path)
+    if not path.exists() or path.stat().st_size == 0:
+        return None
+    try:
+        with open(path, "rb") as f:
+            head = f.read(100)
+    except OSError as e:
+        raise StoreError(f"{path}: cannot read: {e.strerror or e}") from None
+    if head[:16] != SQLITE_MAGIC:
+        raise StoreError(f"{path}: not an SQLite file, so not a sweep database")
+    uri = path.resolve().as_uri() + ("?mode=ro" if Path(str(path) + "-wal").exists() else "?mode=ro&immutable=1")
+    try:
+        db = sqlite3.connect(uri, uri=True, timeout=30.0)
+        try:
+            tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+            if not tables:
+                return None
+            if not {"cases", "sweeps"} <= tables:
+                raise StoreError(f"{path}: an SQLite file, but not a docksim sweep database")
+            sweep_columns = {r[1] for r in db.execute("PRAGMA table_info(sweeps)")}
+            needed = {"spec_hash", "spec_name", "model", "started_utc"}
+            if not needed <= sweep_columns:
+                raise StoreError(f"{path}: its sweeps table lacks {sorted(needed - sweep_columns)}: not a docksim sweep database")
+            row = db.execute("SELECT spec_hash, spec_name, model, started_utc FROM sweeps ORDER BY id LIMIT 1").fetchone()
+            columns = [r[1] for r in db.execute("PRAGMA table_info(cases)")]
+        finally:
+            db.close()
+    except sqlite3.DatabaseError as e:
+        raise StoreError(f"{path}: not a sweep database ({e})") from None
+    first = None if row is None else dict(zip(("spec_hash", "spec_name", "model", "started_utc"), row))
+    return {"first": first, "swept": [c for c in columns if c not in RESERVED_COLUMNS]}
+
+
 class SweepStore:
     """The sweep database, opened by the main process."""
 
@@ -104,14 +160,9 @@ class SweepStore:
     def begin(self, *, spec_hash: str, spec_name: str, spec_file: str, spec_text: str, spec_json: dict, model: str,
               base_name: str, base_scenario: str, code_version: str, executor: str, swept: typing.Sequence[str]) -> int:
         """Records a new invocation; refuses a database of another spec."""
-        first = self.first_sweep()
-        if first is not None and first["spec_hash"] != spec_hash:
-            raise StoreError(
-                f"{self.path} holds the sweep of another spec ({first['spec_name']}, model {first['model']}, "
-                f"started {first['started_utc']}): the cases, the base scenario or the model differ; use another --db"
-            )
-        if self.swept and list(self.swept) != list(swept):
-            raise StoreError(f"{self.path}: its swept columns {self.swept} differ from the spec's {list(swept)}")
+        problem = foreign_problem(self.first_sweep(), self.swept, spec_hash, swept, self.path)
+        if problem:
+            raise StoreError(problem)
         self.create(swept)
         with self.db:
             cur = self.db.execute(

@@ -114,10 +114,11 @@ class _Frame:
         self.root = root
 
 
-def _compose(text: str, want: typing.Optional[str], label: str) -> Document:
+def _compose(text: str, want: typing.Optional[str], label: str, names_are: str = "scenario names") -> Document:
     """Parses `text`, a mapping of names to entries, with the event parser (one pass,
     no recursion); builds nodes for entry `want` and for anchored nodes only.  Raises
-    ScenarioError(label or the path, ...)."""
+    ScenarioError(label or the path, ...).  `names_are` says what the top-level keys
+    are, for the messages ("scenario names"; a sweep spec's are "fields")."""
     resolver = yaml.resolver.Resolver()
     loader = _Loader(text)
     names: list = []
@@ -160,7 +161,7 @@ def _compose(text: str, want: typing.Optional[str], label: str) -> Document:
             anchor = None if isinstance(event, yaml.AliasEvent) else event.anchor
             if not stack:  # The root.
                 if not isinstance(event, yaml.MappingStartEvent):
-                    raise ScenarioError(label, "must be a mapping of scenario names to scenarios")
+                    raise ScenarioError(label, f"must be a mapping of {names_are}" + (" to scenarios" if names_are == "scenario names" else ""))
                 root_seen = True
                 stack.append(_Frame(None, True, False, "", root=True))
                 continue
@@ -169,7 +170,7 @@ def _compose(text: str, want: typing.Optional[str], label: str) -> Document:
                 if isinstance(event, yaml.ScalarEvent):
                     key = event.value
                     if key in top.keys:
-                        what = "scenario name" if top.root else "key"
+                        what = names_are.rstrip("s") if top.root else "key"
                         raise ScenarioError(
                             label if top.root else _join(top.path, key),
                             f"duplicate {what} {key!r} ({_line(top.keys[key])} and {_line(event.start_mark)}): "
@@ -225,30 +226,43 @@ def _compose(text: str, want: typing.Optional[str], label: str) -> Document:
     except yaml.YAMLError as e:
         raise ScenarioError(label, f"not valid YAML: {' '.join(str(e).split())}") from None
     if not root_seen:
-        raise ScenarioError(label, "is empty: expected a mapping of scenario names to scenarios")
+        raise ScenarioError(label, f"is empty: expected a mapping of {names_are}" + (" to scenarios" if names_are == "scenario names" else ""))
     return Document(names, found[0])
 
 
-def read_document(filename: typing.Union[str, Path], want: typing.Optional[str] = None, max_bytes: int = MAX_FILE_BYTES) -> Document:
-    """The entry names of a file of named entries and the node of entry `want`."""
+def check_structure(text: str, label: str, names_are: str) -> list:
+    """The checks every YAML input takes, for a file that is not a scenario file (a
+    sweep spec): one document, a mapping at the top, no duplicate key at any depth, at
+    most MAX_DEPTH levels.  Returns the top-level keys; raises ScenarioError."""
+    return _compose(text, None, label, names_are).names
+
+
+def read_text(filename: typing.Union[str, Path], max_bytes: int = MAX_FILE_BYTES, what: str = "a scenario file") -> str:
+    """The text of an input file: at most `max_bytes`, UTF-8, no NUL; raises
+    ScenarioError naming the file."""
     path = Path(filename)
     label = str(path)
     try:
         size = path.stat().st_size
         if size > max_bytes:
-            raise ScenarioError(label, f"is {size / 1e6:.1f} MB; a scenario file may be at most {max_bytes / 1e6:.0f} MB")
+            raise ScenarioError(label, f"is {size / 1e6:.1f} MB; {what} may be at most {max_bytes / 1e6:.0f} MB")
         data = path.read_bytes()
     except OSError as e:
         raise ScenarioError(label, f"cannot read: {e.strerror or e}") from None
     if len(data) > max_bytes:
-        raise ScenarioError(label, f"a scenario file may be at most {max_bytes / 1e6:.0f} MB")
+        raise ScenarioError(label, f"{what} may be at most {max_bytes / 1e6:.0f} MB")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
-        raise ScenarioError(label, f"not UTF-8 text (byte {e.start}): not a scenario file") from None
+        raise ScenarioError(label, f"not UTF-8 text (byte {e.start}): not {what}") from None
     if "\x00" in text:
-        raise ScenarioError(label, "holds a NUL character: not a scenario file")
-    return _compose(text, want, label)
+        raise ScenarioError(label, f"holds a NUL character: not {what}")
+    return text
+
+
+def read_document(filename: typing.Union[str, Path], want: typing.Optional[str] = None, max_bytes: int = MAX_FILE_BYTES) -> Document:
+    """The entry names of a file of named entries and the node of entry `want`."""
+    return _compose(read_text(filename, max_bytes), want, str(Path(filename)))
 
 
 def parse_text(text: str, label: str) -> yaml.Node:

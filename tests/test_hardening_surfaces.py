@@ -23,6 +23,10 @@ from docksim_drake.resources import data_path
 HIL_FILE = str(data_path("diagrams", "hil.yaml"))
 SWEEP_SPEC = data_path("diagrams", "sweeps/monte_carlo.yaml")
 SHORT_HIL = ["--set", "duration=0.05"]
+NUMERICAL_FILE = str(data_path("diagrams", "numerical.yaml"))
+SPEC_HEAD = f"base: {{file: {NUMERICAL_FILE}, name: Defaults}}\nset: {{duration: 0.05}}\n"
+SPEC_DRAWS = "samples: 2\nseed: 1\ndistributions:\n  initial.closing_speed: !Uniform {min: 0.05, max: 0.15}\n"
+SPEC_GRID = "grid:\n  initial.closing_speed: [0.05, 0.1]\n"
 
 
 # ---------------------------------------------------------------------------
@@ -37,6 +41,8 @@ def made(tmp_path_factory):
     assert main(["numerical", "--scenario", "HeadOn", "--out", str(root / "headon"), *quiet, "--set", "duration=0.05"]) == 0
     assert main(["hil", "--out", str(root / "hil"), "--reference", str(root / "ref"), "--no-progress", "--no-report",
                  "--no-recording", "--set", "duration=0.3"]) == 0  # fmt: skip
+    (root / "spec.yaml").write_text(SPEC_HEAD + SPEC_DRAWS)
+    assert main(["sweep", str(root / "spec.yaml"), "--out", str(root / "sweep"), "--workers", "1", "--no-progress"]) == 0
     return root
 
 
@@ -148,7 +154,108 @@ RESOURCE_ROWS = [
     ("hil", "fk-iterations-0", default_rig("rig.hexapod.fk_max_iterations=0"), "rig.hexapod.fk_max_iterations:"),
 ]
 
-ROWS = REFERENCE_ROWS + LAB_ROWS + RESOURCE_ROWS
+def spec(body, head=SPEC_HEAD, *extra):
+    """`docksim sweep` of a spec file holding `head` + `body` (text or bytes)."""
+
+    def setup(work: Path, made: Path):
+        data = body if isinstance(body, bytes) else (head + body).encode()
+        (work / "spec.yaml").write_bytes(data)
+        return [str(work / "spec.yaml"), "--workers", "1", "--no-progress", *extra]
+
+    return setup
+
+
+def with_db(make_db, *extra):
+    """`docksim sweep` of the module's spec with --db a file made by make_db(work, made)."""
+
+    def setup(work: Path, made: Path):
+        (work / "spec.yaml").write_text(SPEC_HEAD + SPEC_DRAWS)
+        db = make_db(work, made)
+        return [str(work / "spec.yaml"), "--db", str(db), "--workers", "1", "--no-progress", *extra]
+
+    return setup
+
+
+def foreign_sqlite(work: Path, made: Path) -> Path:
+    db = sqlite3.connect(work / "foreign.db")
+    db.execute("CREATE TABLE notes (text TEXT)")
+    db.execute("INSERT INTO notes VALUES ('mine')")
+    db.commit()
+    db.close()
+    return work / "foreign.db"
+
+
+def made_db(work: Path, made: Path) -> Path:
+    shutil.copy(made / "sweep" / "sweep.sqlite", work / "db.sqlite")
+    return work / "db.sqlite"
+
+
+LONG = "n" * 300
+
+SPEC_ROWS = [
+    # Not UTF-8 (class 6).
+    ("sweep", "spec-latin-1-comment", spec(("# caf\xe9\n" + SPEC_HEAD + SPEC_DRAWS).encode("latin-1")), "spec.yaml: not UTF-8 text (byte 5): not a sweep spec"),
+    ("sweep", "spec-binary", spec(bytes(range(256)) * 4), "spec.yaml: not UTF-8 text"),
+    ("sweep", "spec-nul", spec((SPEC_HEAD + SPEC_DRAWS + "\x00").encode()), "spec.yaml: holds a NUL character"),
+    ("sweep", "spec-two-documents", spec(SPEC_DRAWS + "---\n" + SPEC_DRAWS), "spec.yaml: holds more than one YAML document"),
+    ("sweep", "spec-deep", spec(SPEC_DRAWS + "description: " + "[" * 70 + "]" * 70 + "\n"), "nested deeper than 64 levels"),
+    # Duplicate keys (class 13).
+    ("sweep", "spec-two-grids", spec(SPEC_GRID + "grid:\n  initial.closing_speed: [0.07, 0.2]\n"), "spec.yaml: duplicate field 'grid'"),
+    ("sweep", "spec-path-twice", spec("grid:\n  initial.closing_speed: [0.05, 0.1]\n  initial.closing_speed: [0.2, 0.3]\n"), "grid.initial.closing_speed: duplicate key"),
+    ("sweep", "spec-path-twice-spelled-apart", spec("grid:\n  initial.lateral_offset[0]: [0.0, 0.01]\n  initial.lateral_offset.0: [0.02, 0.03]\n"), "grid.initial.lateral_offset.0: is the path 'initial.lateral_offset[0]' again"),
+    ("sweep", "spec-distribution-twice", spec(SPEC_DRAWS + "  initial.closing_speed: !Uniform {min: 0.1, max: 0.2}\n"), "distributions.initial.closing_speed: duplicate key"),
+    ("sweep", "spec-set-twice", spec(SPEC_DRAWS, f"base: {{file: {NUMERICAL_FILE}, name: Defaults}}\nset: {{duration: 0.05, duration: 1}}\n"), "set.duration: duplicate key"),
+    ("sweep", "spec-base-twice", spec(SPEC_DRAWS, f"base: {{file: {NUMERICAL_FILE}, name: Defaults, name: HeadOn}}\n"), "base.name: duplicate key"),
+    ("sweep", "spec-min-twice", spec("samples: 2\nseed: 1\ndistributions:\n  initial.closing_speed: !Uniform {min: 0.05, min: 0.1, max: 0.15}\n"), "min: duplicate key"),
+    # Size (class 7).
+    ("sweep", "spec-samples-1e9", spec(SPEC_DRAWS.replace("samples: 2", "samples: 1000000000")), "samples: the spec expands to 1e+09 cases"),
+    ("sweep", "spec-grid-1000-cubed", spec("grid:\n" + "".join(f"  {p}: [{', '.join(str(i * 1e-4) for i in range(1000))}]\n" for p in ("initial.closing_speed", "initial.lateral_offset[0]", "initial.lateral_offset[1]"))), "grid: the spec expands to 1e+09 cases (1000 × 1000 × 1000 grid points × 1 samples)"),
+    ("sweep", "spec-refine-1e6", spec(SPEC_GRID + "refine: 1000000\n"), "refine: must be at most 10 rounds"),
+    ("sweep", "spec-too-large", spec(SPEC_DRAWS + "description: |\n" + ("  " + "x" * 98 + "\n") * 11000), "spec.yaml: is 1.1 MB; a sweep spec may be at most 1 MB"),
+]
+
+SWEEP_ROWS = [
+    # A refused sweep leaves nothing (class 8) and a refused --db is unchanged (class 9).
+    ("sweep", "scheduler-malformed", spec(SPEC_DRAWS, SPEC_HEAD, "--dask-scheduler", "nonsense://x"), "--dask-scheduler: cannot connect to nonsense://x"),
+    ("sweep", "scheduler-malformed-with-db", with_db(made_db, "--dask-scheduler", "nonsense://x"), "--dask-scheduler: cannot connect"),
+    ("sweep", "db-foreign-sqlite", with_db(foreign_sqlite), "foreign.db: an SQLite file, but not a docksim sweep database"),
+    ("sweep", "db-not-sqlite", with_db(lambda work, made: _text_file(work / "x.db", "hello")), "x.db: not an SQLite file"),
+    ("sweep", "db-of-another-spec", lambda work, made: [*spec(SPEC_DRAWS.replace("samples: 2", "samples: 3"))(work, made), "--db", str(made_db(work, made))], "holds the sweep of another spec"),
+    ("sweep", "db-not-a-sweeps-table", with_db(lambda work, made: _drop_table(made_db(work, made), "sweeps")), "an SQLite file, but not a docksim sweep database"),
+    # Locations and numbers at the edges (class 10).
+    ("sweep", "out-name-too-long", spec(SPEC_DRAWS, SPEC_HEAD, "--out", LONG), "argument --out: holds a name of 300 bytes"),
+    ("sweep", "db-name-too-long", spec(SPEC_DRAWS, SPEC_HEAD, "--db", LONG + ".sqlite"), "argument --db: holds a name of 307 bytes"),
+    ("sweep", "spec-name-too-long", lambda work, made: [LONG + ".yaml"], "argument SPEC.yaml: holds a name of 305 bytes"),
+    ("sweep", "workers-beyond-c-int", spec(SPEC_DRAWS, SPEC_HEAD, "--workers", str(2**70)), "--workers: must be at least 1 and at most 1024"),
+    ("sweep", "workers-2000", spec(SPEC_DRAWS, SPEC_HEAD, "--workers", "2000"), "--workers: must be at least 1 and at most 1024"),
+    ("hil", "hil-out-name-too-long", lambda work, made: ["--out", f"{LONG}/run"], "argument --out: holds a name of 300 bytes"),
+    ("hil", "hil-reference-name-too-long", lambda work, made: ["--reference", LONG], "argument --reference: holds a name of 300 bytes"),
+    ("hil", "hil-path-too-long", lambda work, made: ["--out", "/".join(["d" * 200] * 25)], "argument --out: is 5024 bytes long"),
+    ("report", "report-name-too-long", lambda work, made: [LONG], "argument RUN_DIR|DB: holds a name of 300 bytes"),
+    ("view", "view-name-too-long", lambda work, made: [LONG], "argument RUN_DIR: holds a name of 300 bytes"),
+    ("view", "view-port-beyond-c-int", lambda work, made: [str(copy(made, work, "ref")), "--port", str(2**70)], "--port: must be in 0..65535"),
+    ("view", "view-a-file", lambda work, made: [str(SWEEP_SPEC)], "RUN_DIR: no recording.html"),
+    ("bench", "bench-out-name-too-long", lambda work, made: ["--out", LONG + ".json"], "argument --out: holds a name of 305 bytes"),
+    ("bench", "bench-repeat-1e12", lambda work, made: ["--repeat", "1000000000000"], "--repeat: must be at least 1 and at most 1000"),
+    ("bench", "bench-scenario-file-not-utf8", lambda work, made: [(work / "s.yaml").write_bytes(b"Bad: {duration: 1} # \xe9\n") and "--scenario-file", str(work / "s.yaml"), "--scenario", "Bad"], "s.yaml: not UTF-8 text"),
+    ("bench", "bench-scenario-file-too-long", lambda work, made: ["--scenario-file", LONG], "argument --scenario-file: holds a name of 300 bytes"),
+]
+
+
+def _text_file(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def _drop_table(db_file: Path, table: str) -> Path:
+    db = sqlite3.connect(db_file)
+    db.execute(f"DROP TABLE {table}")
+    db.commit()
+    db.close()
+    return db_file
+
+
+ROWS = REFERENCE_ROWS + LAB_ROWS + RESOURCE_ROWS + SPEC_ROWS + SWEEP_ROWS
 
 
 # ---------------------------------------------------------------------------
@@ -231,3 +338,39 @@ def test_the_log_memory_per_loop_step_is_an_upper_bound():
     built = MakeHilDiagram(scenario)
     numbers = sum(logger.get_input_port().size() + 1 for logger in built.loggers if logger is not None)
     assert 8 * numbers * (2 + 1) <= LOG_BYTES_PER_LOOP_STEP, numbers
+
+
+def test_a_database_that_cannot_be_written_is_refused_on_resume_and_left_unchanged(made, tmp_path, capsys):
+    """An immutable --db (chattr +i; as root, permissions would not stop the write) or a
+    mode-444 one otherwise: refused before anything is written (it was an
+    OperationalError halfway through the resume)."""
+    import subprocess
+
+    db = made_db(tmp_path, made)
+    (tmp_path / "spec.yaml").write_text(SPEC_HEAD + SPEC_DRAWS)
+    if os.geteuid() == 0:
+        if subprocess.run(["chattr", "+i", str(db)], capture_output=True).returncode != 0:
+            pytest.skip("running as root on a file system without chattr +i")
+        expected = "Operation not permitted"
+    else:
+        db.chmod(0o444)
+        expected = "Permission denied"
+    before = snapshot(tmp_path)
+    try:
+        code = main(["sweep", str(tmp_path / "spec.yaml"), "--db", str(db), "--workers", "1", "--no-progress"])
+    finally:
+        if os.geteuid() == 0:
+            subprocess.run(["chattr", "-i", str(db)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.strip().splitlines() == [f"docksim: error: --db: cannot resume {db}: {expected}"], err
+    assert snapshot(tmp_path) == before
+
+
+def test_the_sweep_says_how_many_cases_its_spec_expands_to(made, capsys):
+    from docksim_drake.sweep import load_sweep_spec
+
+    spec, _, _ = load_sweep_spec(made / "spec.yaml")
+    assert spec.case_count == 2
+    code = main(["sweep", str(made / "spec.yaml"), "--db", str(made / "sweep" / "sweep.sqlite"), "--workers", "1", "--no-progress"])
+    assert code == 0
+    assert "2 cases, database" in capsys.readouterr().err  # Resumed: nothing left to run.
