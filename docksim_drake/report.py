@@ -44,7 +44,14 @@ from docksim_drake.requirements import (
     overall_pass,
     probe_motion,
 )
-from docksim_drake.run_schema import ReportError, check_summary, check_timeseries
+from docksim_drake.run_schema import (
+    ReportError,
+    check_comparison,
+    check_hil_summary,
+    check_hil_timeseries,
+    check_summary,
+    check_timeseries,
+)
 from docksim_drake.scenario import NumericalScenario, ScenarioError, contact_stiffness, drogue_profile, load_scenario, scenario_names
 
 # The figures, in the report's order: file stem → caption.  Captions may use {names}
@@ -132,6 +139,8 @@ def load_run_folder(run_dir: typing.Union[str, Path]) -> RunFolder:
     except (OSError, ValueError, UnicodeDecodeError, RecursionError) as e:
         raise ReportError(str(run_dir / "summary.json"), f"not valid JSON: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
     check_summary(summary, str(run_dir / "summary.json"))
+    if "hil" in summary:  # A HIL run folder (docksim hil): its block, its arrays, comparison.json.
+        check_hil_summary(summary, str(run_dir / "summary.json"))
     npz = run_dir / "timeseries.npz"
     try:
         with np.load(npz, allow_pickle=False) as data:
@@ -139,6 +148,15 @@ def load_run_folder(run_dir: typing.Union[str, Path]) -> RunFolder:
     except (OSError, ValueError, zipfile.BadZipFile, EOFError, AttributeError) as e:
         raise ReportError(str(npz), f"cannot read: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
     n = check_timeseries(series, str(npz))
+    if "hil" in summary:
+        check_hil_timeseries(series, n, str(npz))
+        comparison_file = run_dir / "comparison.json"
+        if comparison_file.exists():
+            try:
+                comparison = json.loads(comparison_file.read_text())
+            except (OSError, ValueError, UnicodeDecodeError, RecursionError) as e:
+                raise ReportError(str(comparison_file), f"not valid JSON: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+            check_comparison(comparison, str(comparison_file))
     # A diverged run may end in non-finite samples: the report covers the run until then.
     bad = np.zeros(n, dtype=bool)
     for k in REQUIRED_ARRAYS:

@@ -80,10 +80,34 @@ PER_SAMPLE_ARRAYS: dict[str, tuple] = {
 OPTIONAL_PER_SAMPLE_ARRAYS = {"contact_normal_W": _V3}
 
 
+class Nullable:
+    """A schema entry that may be null."""
+
+    def __init__(self, spec):
+        self.spec = spec
+
+
+class ListOf:
+    """A schema entry that is a list, each item of `spec`."""
+
+    def __init__(self, spec):
+        self.spec = spec
+
+
 def _check_value(value, spec, where: str, label: str) -> None:
     def bad(expected: str):
         raise ScenarioError(label, f"{where} must be {expected}, got {value!r:.80}")
 
+    if isinstance(spec, Nullable):
+        if value is not None:
+            _check_value(value, spec.spec, where, label)
+        return
+    if isinstance(spec, ListOf):
+        if not isinstance(value, list):
+            bad("a list")
+        for i, item in enumerate(value):
+            _check_value(item, spec.spec, f"{where}[{i}]", label)
+        return
     if isinstance(spec, dict):
         if not isinstance(value, dict):
             bad("an object")
@@ -172,3 +196,91 @@ def check_timeseries(series: dict, label: str = "timeseries.npz") -> int:
             label, f"array 'body_properties' must be ({len(BODIES)}, 4) positive masses and inertias, got {props.dtype} {props.shape}"
         )
     return n
+
+
+# ---------------------------------------------------------------------------
+# A HIL run folder (docksim hil; README "The HIL rig"): summary.json's `hil` block,
+# comparison.json and the rig's arrays, checked as the numerical ones are.
+
+_BOTH = _axes("final", "max")
+HIL_SUMMARY_SCHEMA: dict[str, Any] = {
+    "rig": "text",
+    "rate_hz": _NUMBER,
+    "fk_iterations": {"max": _COUNT, "mean": _NUMBER},
+    "tracking_error_m": _axes("rms", "max"),
+    "restitution": {"hil": ListOf(_OPTIONAL_NUMBER), "reference": ListOf(_OPTIONAL_NUMBER)},
+    "loop_energy_J": _BOTH,
+    "contact_point_error_m": Nullable(_axes("median", "p95")),
+    "compensation": {"mode": "text"},
+    "faults": ListOf({"kind": "text", "caught": Nullable({"reason": "text", "time_s": _NUMBER})}),
+    "timing": Nullable({"steps": _COUNT, "overruns": _COUNT, "p50_us": _OPTIONAL_NUMBER, "p99_us": _OPTIONAL_NUMBER,
+                        "max_us": _OPTIONAL_NUMBER, "histogram": Nullable({"edges_us": ListOf(_NUMBER), "counts": ListOf(_COUNT)})}),
+    "interlock": Nullable({"reason": "text", "time_s": _NUMBER, "value": _OPTIONAL_NUMBER, "limit": _NUMBER}),
+}
+# The compensation's numbers, where its mode writes them.
+OPTIONAL_COMPENSATION_KEYS = {"observed_energy_J": _NUMBER, "dissipated_J": _NUMBER, "loop_energy_without_J": _BOTH, "horizon_s": _NUMBER}
+HIL_PER_SAMPLE_ARRAYS: dict[str, tuple] = {
+    "probe_tip_in_drogue_cmd": _V3,
+    "leg_length_cmd": ((6,), "f"),
+    "leg_length": ((6,), "f"),
+    "leg_velocity": ((6,), "f"),
+    "true_wrench_S": ((6,), "f"),
+    "measured_wrench_S": ((6,), "f"),
+    "loop_energy": ((), "f"),
+    "estimated_contact_point_D": _V3,
+    "true_contact_point_D": _V3,
+}
+OPTIONAL_HIL_ARRAYS = {
+    "estimated_contact_zone": ((), "iu"),
+    "reference_probe_tip_in_drogue": _V3,
+    "fault_active": ((), "iu"),
+    "sensor_sample_age": ((), "f"),
+    "passivity_observed_energy": ((), "f"),
+    "passivity_dissipated_energy": ((), "f"),
+    "loop_energy_without_compensation": ((), "f"),
+}
+COMPARISON_SCHEMA: dict[str, Any] = {"passed": "boolean"}
+
+
+def check_hil_summary(summary: dict, label: str = "summary.json") -> None:
+    """Raises ScenarioError(label, ...) unless summary.json's `hil` block has its schema."""
+    h = summary["hil"]
+    if not isinstance(h, dict):
+        raise ScenarioError(label, f"hil must be an object, got {h!r:.80}")
+    for key, spec in HIL_SUMMARY_SCHEMA.items():
+        if key not in h:
+            raise ScenarioError(label, f"no key hil.{key} (not written by docksim hil?)")
+        _check_value(h[key], spec, f"hil.{key}", label)
+    for key, spec in OPTIONAL_COMPENSATION_KEYS.items():
+        if key in h["compensation"]:
+            _check_value(h["compensation"][key], spec, f"hil.compensation.{key}", label)
+
+
+def check_hil_timeseries(series: dict, n: int, label: str = "timeseries.npz") -> None:
+    """Raises ScenarioError(label, ...) unless the rig's arrays of a HIL timeseries.npz
+    have their shapes and dtypes (N samples)."""
+    for key in HIL_PER_SAMPLE_ARRAYS:
+        if key not in series:
+            raise ScenarioError(label, f"no array {key!r} (a HIL run folder not written by docksim hil?)")
+    arrays = {**HIL_PER_SAMPLE_ARRAYS, **{k: v for k, v in OPTIONAL_HIL_ARRAYS.items() if k in series}}
+    for key, (shape, kinds) in arrays.items():
+        a = series[key]
+        if a.shape != (n, *shape):
+            raise ScenarioError(label, f"array {key!r} must have shape {(n, *shape)}, has {a.shape}")
+        if a.dtype.kind not in kinds:
+            kind = "whole numbers" if kinds == "iu" else "floating-point numbers"
+            raise ScenarioError(label, f"array {key!r} must hold {kind}, holds {a.dtype}")
+
+
+def check_comparison(comparison, label: str = "comparison.json") -> None:
+    """Raises ScenarioError(label, ...) unless comparison.json is an object with a
+    boolean `passed` and, if it has them, `checks` of booleans."""
+    if not isinstance(comparison, dict):
+        raise ScenarioError(label, "must be a JSON object")
+    for key, spec in COMPARISON_SCHEMA.items():
+        if key not in comparison:
+            raise ScenarioError(label, f"no key {key!r} (not written by docksim hil?)")
+        _check_value(comparison[key], spec, key, label)
+    checks = comparison.get("checks")
+    if checks is not None and not (isinstance(checks, dict) and all(isinstance(v, bool) for v in checks.values())):
+        raise ScenarioError(label, f"checks must be an object of true/false, got {checks!r:.80}")

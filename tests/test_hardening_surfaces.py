@@ -255,7 +255,49 @@ def _drop_table(db_file: Path, table: str) -> Path:
     return db_file
 
 
-ROWS = REFERENCE_ROWS + LAB_ROWS + RESOURCE_ROWS + SPEC_ROWS + SWEEP_ROWS
+def hil_folder(tamper):
+    """`docksim report` of a copy of the HIL run folder, tampered."""
+
+    def setup(work: Path, made: Path):
+        folder = copy(made, work, "hil")
+        tamper(folder)
+        return [str(folder)]
+
+    return setup
+
+
+def hil_block(change):
+    """`docksim report` of a copy of the HIL run folder whose summary.json's `hil` block
+    `change` edits in place."""
+    return hil_folder(tamper_json("summary.json", lambda s: change(s["hil"]) and None))
+
+
+HIL_REPORT_ROWS = [
+    ("report", "hil-interlock-without-time", hil_block(lambda h: h.update(interlock={"reason": "contact_force", "value": 5000.0, "limit": 4500.0})), "summary.json: no key hil.interlock.time_s"),
+    ("report", "hil-interlock-a-number", hil_block(lambda h: h.update(interlock=3)), "summary.json: hil.interlock must be an object"),
+    ("report", "hil-restitution-text", hil_block(lambda h: h["restitution"].update(hil=["high"])), "summary.json: hil.restitution.hil[0] must be a finite number or null"),
+    ("report", "hil-restitution-not-a-list", hil_block(lambda h: h["restitution"].update(reference=0.9)), "summary.json: hil.restitution.reference must be a list"),
+    ("report", "hil-timing-incomplete", hil_block(lambda h: h.update(timing={"steps": 3})), "summary.json: no key hil.timing.overruns"),
+    ("report", "hil-timing-histogram-text", hil_block(lambda h: h.update(timing={"steps": 3, "overruns": 0, "p50_us": 1.0, "p99_us": 2.0, "max_us": 3.0, "histogram": {"edges_us": ["a"], "counts": [1]}})), "hil.timing.histogram.edges_us[0] must be a finite number"),
+    ("report", "hil-block-a-list", hil_folder(tamper_json("summary.json", lambda s: s.update(hil=[1, 2]))), "summary.json: hil must be an object"),
+    ("report", "hil-rate-text", hil_block(lambda h: h.update(rate_hz="fast")), "summary.json: hil.rate_hz must be a finite number"),
+    ("report", "hil-no-loop-energy", hil_block(lambda h: h.pop("loop_energy_J")), "summary.json: no key hil.loop_energy_J"),
+    ("report", "hil-faults-not-a-list", hil_block(lambda h: h.update(faults={"kind": "nan_sample"})), "summary.json: hil.faults must be a list"),
+    ("report", "hil-fault-caught-without-reason", hil_block(lambda h: h.update(faults=[{"kind": "nan_sample", "caught": {"time_s": 0.1}}])), "no key hil.faults[0].caught.reason"),
+    ("report", "hil-compensation-without-mode", hil_block(lambda h: h.update(compensation={})), "summary.json: no key hil.compensation.mode"),
+    ("report", "hil-contact-point-error-text", hil_block(lambda h: h.update(contact_point_error_m="small")), "hil.contact_point_error_m must be an object"),
+    ("report", "hil-comparison-a-list", hil_folder(write("comparison.json", "[1, 2]")), "comparison.json: must be a JSON object"),
+    ("report", "hil-comparison-not-json", hil_folder(write("comparison.json", "{nope")), "comparison.json: not valid JSON"),
+    ("report", "hil-comparison-passed-text", hil_folder(tamper_json("comparison.json", lambda c: c.update(passed="yes"))), "comparison.json: passed must be true or false"),
+    ("report", "hil-comparison-checks-a-list", hil_folder(tamper_json("comparison.json", lambda c: c.update(checks=[True]))), "comparison.json: checks must be an object of true/false"),
+    ("report", "hil-leg-length-n-by-5", hil_folder(tamper_npz("leg_length", lambda a: a[:, :5])), "timeseries.npz: array 'leg_length' must have shape"),
+    ("report", "hil-no-loop-energy-array", hil_folder(tamper_npz("loop_energy", None)), "timeseries.npz: no array 'loop_energy'"),
+    ("report", "hil-wrench-text", hil_folder(tamper_npz("measured_wrench_S", lambda a: a.astype(str))), "array 'measured_wrench_S' must hold floating-point numbers"),
+    ("report", "hil-zone-float", hil_folder(tamper_npz("estimated_contact_zone", lambda a: a.astype(float))), "array 'estimated_contact_zone' must hold whole numbers"),
+    ("report", "hil-tip-cmd-short", hil_folder(tamper_npz("probe_tip_in_drogue_cmd", lambda a: a[:-1])), "array 'probe_tip_in_drogue_cmd' must have shape"),
+]
+
+ROWS = REFERENCE_ROWS + LAB_ROWS + RESOURCE_ROWS + SPEC_ROWS + SWEEP_ROWS + HIL_REPORT_ROWS
 
 
 # ---------------------------------------------------------------------------
