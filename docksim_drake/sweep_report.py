@@ -32,7 +32,7 @@ from docksim_drake.outputs import write_atomic, write_json, write_text
 from docksim_drake.scenario import ScenarioError, dump_scenario
 from docksim_drake.sweep_models import BODY_AXES, get_model, model_names, resolve
 from docksim_drake.sweep_spec import SweepSpec, boundary_cells, cell_corners, grid_case, grid_shape, lattice_value, spec_from_record
-from docksim_drake.sweep_store import StoreError, SweepStore
+from docksim_drake.sweep_store import StoreError, read_sweep_database
 
 FAILED = ("error", "invalid")
 Z95 = 1.959963984540054  # Two-sided 95 % standard normal quantile.
@@ -269,17 +269,10 @@ def _fmt(v, digits=4) -> str:
 
 def summarize_sweep(db: typing.Union[str, Path]) -> tuple[dict, SweepSpec, list[dict], list[dict], dict]:
     """(summary, spec, case rows, reference rows, first sweeps row) of a sweep database."""
-    try:
-        store = SweepStore(db)
+    try:  # Read-only and checked row by row before anything is computed.
+        sweeps, rows, refs = read_sweep_database(db)
     except StoreError as e:
         raise ScenarioError("DB", str(e)) from None
-    try:
-        sweeps = store.sweeps()
-        if not sweeps:
-            raise ScenarioError("DB", f"{db}: no sweep recorded in it")
-        rows, refs = store.rows("case"), store.rows("reference")
-    finally:
-        store.close()
     first = sweeps[0]
     spec = spec_from_record(first["spec_json"])
     ok = [r for r in rows if r["status"] not in FAILED]

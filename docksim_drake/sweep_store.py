@@ -217,3 +217,160 @@ class SweepStore:
     def first_sweep(self) -> typing.Optional[dict]:
         s = self.sweeps()
         return s[0] if s else None
+
+
+# ---------------------------------------------------------------------------
+# Reading a database for the report (docksim report DB): read-only, and checked
+# before any figure, so that a tampered file is one line naming the table, row and
+# column, never a crash (README "When things go wrong").
+
+CASE_STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged", "interlock", "invalid", "error")
+FAILED_STATUSES = ("error", "invalid")
+SWEEP_COLUMNS = ("spec_hash", "spec_name", "spec_json", "model", "base_name", "base_scenario", "code_version", "executor",
+                 "started_utc", "ended_utc", "status", "cases_run", "failures")
+_JSON_COLUMNS = ("params", "lattice", "zones_touched", "restitution")
+_WHOLE = ("docked", "impacts", "steps", "round", "sample", "built", "sweep_run")
+
+
+def _number_or_none(v) -> bool:
+    return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool) and v == v and abs(v) != float("inf"))
+
+
+def check_spec_record(record, where: str) -> None:
+    """Raises StoreError unless `record` has the shape of sweep.spec_record's output."""
+    from docksim_drake.sweep_spec import DISTRIBUTIONS
+
+    def bad(key, expected):
+        raise StoreError(f"{where}.{key}: must be {expected}, got {record.get(key)!r:.60}" if isinstance(record, dict) else f"{where}: must be a JSON object")
+
+    if not isinstance(record, dict):
+        bad("", "")
+    for key in ("name", "model", "base_name"):
+        if not isinstance(record.get(key), str):
+            bad(key, "text")
+    for key, minimum in (("refine", 0), ("samples", 1)):
+        v = record.get(key)
+        if not isinstance(v, int) or isinstance(v, bool) or v < minimum:
+            bad(key, f"a whole number ≥ {minimum}")
+    if record.get("seed") is not None and (not isinstance(record["seed"], int) or isinstance(record["seed"], bool)):
+        bad("seed", "a whole number or null")
+    pairs = lambda v, ok: isinstance(v, list) and all(isinstance(x, list) and len(x) == 2 and isinstance(x[0], str) and ok(x[1]) for x in v)  # noqa: E731
+    if not pairs(record.get("set"), lambda v: True):
+        bad("set", "a list of [path, value]")
+    if not pairs(record.get("grid"), lambda v: isinstance(v, list) and v and all(isinstance(x, (int, float, str, bool)) for x in v)):
+        bad("grid", "a list of [path, [values]]")
+    dists = record.get("distributions")
+    if not (isinstance(dists, list) and all(isinstance(d, list) and len(d) == 3 and isinstance(d[0], str) and d[1] in DISTRIBUTIONS
+                                            and isinstance(d[2], dict) and all(_number_or_none(x) for x in d[2].values()) for d in dists)):
+        bad("distributions", f"a list of [path, {' | '.join(DISTRIBUTIONS)}, {{numbers}}]")
+    for path, kind, values in dists:
+        try:
+            DISTRIBUTIONS[kind](**values)
+        except TypeError as e:
+            raise StoreError(f"{where}.distributions: {path}: {e}") from None
+    axes = record.get("envelope_axes", [])
+    if not (isinstance(axes, list) and all(isinstance(a, list) and len(a) == 2 and isinstance(a[0], str) and (a[1] is None or isinstance(a[1], str)) for a in axes)):
+        bad("envelope_axes", "a list of [path, path or null]")
+    if not record["grid"] and not dists:
+        raise StoreError(f"{where}: sweeps nothing (no grid, no distributions)")
+
+
+def _check_case_row(r: dict, n: int, swept: typing.Sequence[str], label: str) -> None:
+    where = f"{label}: cases row {n} ({r.get('case_id')!r:.20})"
+    status = r["status"]
+    if status not in CASE_STATUSES:
+        raise StoreError(f"{where}: status must be one of {', '.join(CASE_STATUSES)}, got {status!r:.40}")
+    for key in _JSON_COLUMNS:
+        v = r[key]
+        if v is None and key != "params":
+            continue
+        if not isinstance(v, str):
+            raise StoreError(f"{where}: {key} must be JSON text, got {v!r:.40}")
+        try:
+            r[key + "\0"] = json.loads(v)
+        except (ValueError, RecursionError):
+            raise StoreError(f"{where}: {key} is not valid JSON: {v!r:.40}") from None
+    if not isinstance(r["params\0"], dict):
+        raise StoreError(f"{where}: params must be a JSON object of the swept values, got {r['params']!r:.40}")
+    lattice = r.get("lattice\0")
+    if lattice is not None and not (isinstance(lattice, list) and len(lattice) == 2 and isinstance(lattice[1], list)
+                                    and all(isinstance(i, int) for i in lattice[1])):
+        raise StoreError(f"{where}: lattice must be [level, [index per axis]], got {r['lattice']!r:.40}")
+    restitution = r.get("restitution\0")
+    if restitution is not None and not (isinstance(restitution, list) and all(_number_or_none(x) for x in restitution)):
+        raise StoreError(f"{where}: restitution must be a JSON list of numbers, got {r['restitution']!r:.40}")
+    if not _number_or_none(r["wall_time_s"]):
+        raise StoreError(f"{where}: wall_time_s must be a finite number, got {r['wall_time_s']!r:.40}")
+    for key in _WHOLE:
+        if r.get(key) is not None and (not isinstance(r[key], int) or isinstance(r[key], bool)):
+            raise StoreError(f"{where}: {key} must be a whole number, got {r[key]!r:.40}")
+    if status in FAILED_STATUSES:
+        return
+    if r["docked"] not in (0, 1):
+        raise StoreError(f"{where}: docked must be 0 or 1 for a {status} case, got {r['docked']!r:.40}")
+    for key in RESULT_COLUMNS:
+        if key in ("status", "docked", "zones_touched", "restitution", "message") or key in _WHOLE:
+            continue
+        v = r[key]
+        required = key.startswith("peak_") or key in ("max_penetration_m", "sim_time_s")
+        if (v is None and required) or not _number_or_none(v):
+            raise StoreError(f"{where}: {key} must be a finite number for a {status} case, got {v!r:.40}")
+    for key in swept:
+        v = r.get(key)
+        if not (isinstance(v, (int, float, str)) or v is None) or (isinstance(v, float) and not _number_or_none(v)):
+            raise StoreError(f"{where}: the swept {key} must be a finite number or a name, got {v!r:.40}")
+
+
+def read_sweep_database(path: typing.Union[str, Path]) -> tuple[list[dict], list[dict], list[dict]]:
+    """(sweeps, case rows, reference rows) of a sweep database, read without writing to
+    it (inspect_database's read-only mode) and checked row by row: the tables and their
+    columns, each sweep's spec_json (check_spec_record; returned parsed), each case's
+    status, JSON columns (returned as the JSON text they are) and numbers.  Raises
+    StoreError naming the file, the table, the row and the column."""
+    path = Path(path)
+    label = str(path)
+    held = inspect_database(path)
+    if held is None:
+        raise StoreError(f"{label}: an empty SQLite file, not a sweep database")
+    uri = path.resolve().as_uri() + ("?mode=ro" if Path(str(path) + "-wal").exists() else "?mode=ro&immutable=1")
+    try:
+        db = sqlite3.connect(uri, uri=True, timeout=30.0)
+        try:
+            columns = {t: [r[1] for r in db.execute(f"PRAGMA table_info({t})")] for t in ("cases", "sweeps")}
+            for table, needed in (("cases", CASE_COLUMNS + RESULT_COLUMNS + RUN_COLUMNS), ("sweeps", SWEEP_COLUMNS)):
+                missing = [c for c in needed if c not in columns[table]]
+                if missing:
+                    raise StoreError(f"{label}: the {table} table has no column {missing[0]!r} (not written by docksim sweep?)")
+            cur = db.execute("SELECT * FROM sweeps ORDER BY id")
+            names = [d[0] for d in cur.description]
+            sweeps = [dict(zip(names, r)) for r in cur.fetchall()]
+            cur = db.execute("SELECT * FROM cases ORDER BY rowid")
+            names = [d[0] for d in cur.description]
+            cases = [dict(zip(names, r)) for r in cur.fetchall()]
+        finally:
+            db.close()
+    except sqlite3.DatabaseError as e:
+        raise StoreError(f"{label}: not a sweep database ({e})") from None
+    if not sweeps:
+        raise StoreError(f"{label}: no sweep recorded in it")
+    for n, s in enumerate(sweeps):
+        where = f"{label}: sweeps row {n + 1}"
+        if not isinstance(s["spec_json"], str):
+            raise StoreError(f"{where}: spec_json must be JSON text, got {s['spec_json']!r:.40}")
+        try:
+            s["spec_json"] = json.loads(s["spec_json"])
+        except (ValueError, RecursionError):
+            raise StoreError(f"{where}: spec_json is not valid JSON: {s['spec_json']!r:.40}") from None
+        check_spec_record(s["spec_json"], f"{where}: spec_json")
+        for key in ("spec_name", "model", "started_utc"):
+            if not isinstance(s[key], str):
+                raise StoreError(f"{where}: {key} must be text, got {s[key]!r:.40}")
+    swept = [c for c in columns["cases"] if c not in RESERVED_COLUMNS]
+    for n, r in enumerate(cases):
+        if r["kind"] not in ("case", "reference"):
+            raise StoreError(f"{label}: cases row {n + 1}: kind must be case or reference, got {r['kind']!r:.40}")
+        _check_case_row(r, n + 1, swept, label)
+    for r in cases:
+        for key in _JSON_COLUMNS:
+            r.pop(key + "\0", None)
+    return sweeps, [r for r in cases if r["kind"] == "case"], [r for r in cases if r["kind"] == "reference"]

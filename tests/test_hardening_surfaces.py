@@ -297,7 +297,47 @@ HIL_REPORT_ROWS = [
     ("report", "hil-tip-cmd-short", hil_folder(tamper_npz("probe_tip_in_drogue_cmd", lambda a: a[:-1])), "array 'probe_tip_in_drogue_cmd' must have shape"),
 ]
 
-ROWS = REFERENCE_ROWS + LAB_ROWS + RESOURCE_ROWS + SPEC_ROWS + SWEEP_ROWS + HIL_REPORT_ROWS
+def tampered_db(*sql: str):
+    """`docksim report` of a copy of the module's sweep database after `sql`."""
+
+    def setup(work: Path, made: Path):
+        db_file = made_db(work, made)
+        db = sqlite3.connect(db_file)
+        for statement in sql:
+            db.execute(statement)
+        db.commit()
+        db.close()
+        return [str(db_file)]
+
+    return setup
+
+
+DB_REPORT_ROWS = [
+    ("report", "db-spec-json-malformed", tampered_db("UPDATE sweeps SET spec_json = '{nope'"), "sweeps row 1: spec_json is not valid JSON"),
+    ("report", "db-spec-json-empty", tampered_db("UPDATE sweeps SET spec_json = '{}'"), "sweeps row 1: spec_json.name: must be text"),
+    ("report", "db-spec-json-a-list", tampered_db("UPDATE sweeps SET spec_json = '[1]'"), "sweeps row 1: spec_json: must be a JSON object"),
+    ("report", "db-spec-json-null", tampered_db("UPDATE sweeps SET spec_json = NULL"), "sweeps row 1: spec_json must be JSON text"),
+    ("report", "db-spec-json-bad-distribution", tampered_db("""UPDATE sweeps SET spec_json = json_set(spec_json, '$.distributions[0][1]', 'Cauchy')"""), "spec_json.distributions: must be a list of [path,"),
+    ("report", "db-spec-json-samples-text", tampered_db("""UPDATE sweeps SET spec_json = json_set(spec_json, '$.samples', 'many')"""), "spec_json.samples: must be a whole number ≥ 1"),
+    ("report", "db-peak-text", tampered_db("UPDATE cases SET peak_chaser_norm_N = 'big'"), "peak_chaser_norm_N must be a finite number"),
+    ("report", "db-peak-null", tampered_db("UPDATE cases SET peak_target_axial_N = NULL"), "peak_target_axial_N must be a finite number"),
+    ("report", "db-status-null", tampered_db("UPDATE cases SET status = NULL"), "status must be one of"),
+    ("report", "db-status-bogus", tampered_db("UPDATE cases SET status = 'flying'"), "status must be one of"),
+    ("report", "db-docked-text", tampered_db("UPDATE cases SET docked = 'yes'"), "docked must be a whole number"),
+    ("report", "db-dropped-column", tampered_db("ALTER TABLE cases DROP COLUMN docked"), "the cases table has no column 'docked'"),
+    ("report", "db-dropped-sweeps-column", tampered_db("ALTER TABLE sweeps DROP COLUMN spec_json"), "the sweeps table has no column 'spec_json'"),
+    ("report", "db-params-malformed", tampered_db("UPDATE cases SET params = '{x'"), "params is not valid JSON"),
+    ("report", "db-params-a-number", tampered_db("UPDATE cases SET params = '5'"), "params must be a JSON object"),
+    ("report", "db-params-null", tampered_db("UPDATE cases SET params = NULL"), "params must be JSON text"),
+    ("report", "db-restitution-text", tampered_db("""UPDATE cases SET restitution = '["a"]'"""), "restitution must be a JSON list of numbers"),
+    ("report", "db-wall-time-text", tampered_db("UPDATE cases SET wall_time_s = 'slow'"), "wall_time_s must be a finite number"),
+    ("report", "db-no-sweeps", tampered_db("DELETE FROM sweeps"), "no sweep recorded in it"),
+    ("report", "db-kind-bogus", tampered_db("UPDATE cases SET kind = 'other'"), "kind must be case or reference"),
+    ("report", "db-foreign-sqlite", lambda work, made: [str(foreign_sqlite(work, made))], "foreign.db: an SQLite file, but not a docksim sweep database"),
+    ("report", "db-swept-text-blob", tampered_db("""UPDATE cases SET "initial.closing_speed" = x'00ff'"""), "the swept initial.closing_speed must be a finite number or a name"),
+]
+
+ROWS = REFERENCE_ROWS + LAB_ROWS + RESOURCE_ROWS + SPEC_ROWS + SWEEP_ROWS + HIL_REPORT_ROWS + DB_REPORT_ROWS
 
 
 # ---------------------------------------------------------------------------
