@@ -264,6 +264,46 @@ UNRELIABLE_SCHEMES = ("runge_kutta5", "bogacki_shampine3")
 UNSUPPORTED_SCHEMES = ("cenic",)
 RECOMMENDED_SCHEMES = "runge_kutta3 (the default), radau3 or implicit_euler"
 
+# What resolves the contact, per scheme (README "When things go wrong", "Integrator
+# settings"; tests/test_integrator_resolution.py holds it).  Error-controlled: the
+# loosest `accuracy` of the ladder 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, … from which every
+# tighter one keeps the thesis case's (ThesisWorstCase) chaser peak axial and shear
+# forces within 5 % of the converged run (1581.7 N / 3765.5 N at the default 1e-6), and
+# what the next looser one gives.  The Hertz contact lasts ≈ 4–13 ms here; the
+# first-order implicit schemes damp it numerically unless the error control keeps their
+# steps far shorter than that.
+MAX_ACCURACY_BY_SCHEME = {
+    "runge_kutta3": (3e-4, "at 1e-3 its peak shear is 6 % low"),
+    "radau3": (3e-4, "at 1e-3 its peak shear is 13 % low, at 1e-2 55 % low with 3 impacts instead of 4"),
+    "implicit_euler": (1e-6, "at 3e-6 its peak shear is 6 % low, at 1e-3 the run diverges"),
+    "velocity_implicit_euler": (1e-6, "at 3e-6 its peak shear is 6 % low, at 1e-2 98 % low with one impact"),
+    "radau1": (3e-7, "at 1e-6 its peak shear is 5.0 % low, at 1e-2 97 % low with one impact"),
+}
+# Fixed steps (no error control, or use_error_control: false) at the bound of
+# fixed_step_bound (1/100 of the contact's natural period) resolve the contact with
+# these schemes (peaks within 0.2 % on the thesis case) ...
+FIXED_STEP_SCHEMES = ("runge_kutta2", "runge_kutta3", "semi_explicit_euler", "radau3")
+# ... but not with these: explicit Euler multiplies an undamped oscillation's energy by
+# 1 + (ωh)² every step (at the bound the watchdog stops the thesis case at 2.2 s), and
+# the first-order implicit schemes damp it (at the bound the peak shear is 18 % low,
+# radau1's 29 %).
+FIXED_STEP_REFUSED = {
+    "explicit_euler": "explicit_euler adds energy to every undamped oscillation, the contact's included (|1 + iωh| > 1 at any step; "
+                      "at 1/100 of the contact period the thesis case diverges at 2.2 s)",
+    "implicit_euler": "implicit_euler with fixed steps damps the contact numerically (at 1/100 of its period the thesis case's "
+                      "peak shear is 18 % low)",
+    "velocity_implicit_euler": "velocity_implicit_euler with fixed steps damps the contact numerically (at 1/100 of its period "
+                               "the thesis case's peak shear is 18 % low)",
+    "radau1": "radau1 with fixed steps damps the contact numerically (at 1/100 of its period the thesis case's peak shear is 29 % low)",
+}
+
+
+def accuracy_bound(scheme: str) -> typing.Optional[float]:
+    """The loosest simulator_config.accuracy that resolves the contact with the
+    error-controlled `scheme`, None for a scheme without a measured bound."""
+    entry = MAX_ACCURACY_BY_SCHEME.get(scheme)
+    return None if entry is None else entry[0]
+
 
 def _check(cond: bool, path: str, message: str) -> None:
     if not cond:
@@ -422,12 +462,28 @@ def _check_simulator_config(s: NumericalScenario) -> None:
     )
     _check(sc.max_step_size > 0, f"{path}.max_step_size", f"must be positive, got {sc.max_step_size} s")
     _check(sc.accuracy > 0, f"{path}.accuracy", f"must be positive, got {sc.accuracy}")
-    _check(
-        sc.accuracy <= MAX_ACCURACY,
-        f"{path}.accuracy",
-        f"must be at most {MAX_ACCURACY:g}, got {sc.accuracy:g}: beyond it error control no longer resolves an impact "
-        "(the default 1e-6 is converged; see the README's convergence table)",
-    )
+    fixed = takes_fixed_steps(sc.integration_scheme, sc.use_error_control)
+    if not fixed:
+        bound = accuracy_bound(sc.integration_scheme)
+        _check(
+            bound is not None,
+            f"{path}.integration_scheme",
+            f"{sc.integration_scheme}: no accuracy is known to resolve the contact with it (not measured; see the README, "
+            f"\"Integrator settings\"); use {RECOMMENDED_SCHEMES}",
+        )
+        _check(
+            sc.accuracy <= bound * (1.0 + 1e-12),
+            f"{path}.accuracy",
+            f"must be at most {bound:g} with {sc.integration_scheme}, got {sc.accuracy:g}: looser, error control no longer "
+            f"resolves the contact ({MAX_ACCURACY_BY_SCHEME[sc.integration_scheme][1]} on the thesis case); "
+            f"set simulator_config.accuracy ≤ {bound:g} (the default 1e-6 is converged with runge_kutta3)",
+        )
+    else:
+        _check(
+            sc.accuracy <= MAX_ACCURACY,
+            f"{path}.accuracy",
+            f"must be at most {MAX_ACCURACY:g}, got {sc.accuracy:g} (unused by fixed steps, but a sane value)",
+        )
     _check(sc.start_time == 0.0, f"{path}.start_time", f"must be 0 (a run starts at t = 0), got {sc.start_time} s")
     _check(sc.target_realtime_rate >= 0.0, f"{path}.target_realtime_rate", f"must be non-negative, got {sc.target_realtime_rate}")
     _check(
@@ -435,7 +491,20 @@ def _check_simulator_config(s: NumericalScenario) -> None:
         f"{path}.publish_every_time_step",
         "not supported (deprecated in Drake; the loggers record every step anyway); remove it",
     )
-    if takes_fixed_steps(sc.integration_scheme, sc.use_error_control):
+    if fixed:
+        refused = FIXED_STEP_REFUSED.get(sc.integration_scheme)
+        _check(
+            refused is None,
+            f"{path}.integration_scheme" if sc.integration_scheme == "explicit_euler" else f"{path}.use_error_control",
+            f"{refused}; use {'runge_kutta2 with max_step_size ≤ the fixed-step bound, or ' if sc.integration_scheme == 'explicit_euler' else 'error control (use_error_control: true), or '}"
+            f"an error-controlled scheme ({RECOMMENDED_SCHEMES})" if refused else "",
+        )
+        _check(
+            sc.integration_scheme in FIXED_STEP_SCHEMES,
+            f"{path}.integration_scheme",
+            f"{sc.integration_scheme} with fixed steps: not known to resolve the contact (not measured); use one of "
+            f"{', '.join(FIXED_STEP_SCHEMES)} or an error-controlled scheme",
+        )
         ts = fixed_step_bound(s)
         why = "it has no error control" if sc.use_error_control else "use_error_control: false"
         _check(

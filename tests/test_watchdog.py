@@ -203,18 +203,19 @@ def test_converged_runs_never_trip_the_watchdog(name, damping):
 
 
 def test_a_breach_ends_the_run_diverged_with_its_reason_and_keeps_the_data(tmp_path, capsys):
-    """Accuracy 1e-2 without damping: error control lets the first impact inject energy;
-    the watchdog stops the run there, and the run folder says why."""
+    """semi_explicit_euler at 1e-4 s without damping: the fixed steps let the impacts
+    inject energy; the watchdog stops the run at the fourth, and the run folder says why."""
     out = tmp_path / "run"
     code = main(["numerical", "--out", str(out), "--no-progress", "--no-preview", "--set",
-                 "contact.damping=none", "contact.friction=none", "simulator_config.accuracy=1e-2"])
+                 "contact.damping=none", "contact.friction=none", "simulator_config.integration_scheme=semi_explicit_euler",
+                 "simulator_config.max_step_size=1e-4"])
     err = capsys.readouterr().err
     assert code == 1, err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "diverged"
     assert summary["reason"].startswith("physics watchdog: the total energy rose from 1.75 J")
     series = np.load(out / "timeseries.npz")
-    assert series["t"][-1] == pytest.approx(summary["sim_time_s"]) and 1.0 < summary["sim_time_s"] < 1.2  # At the first impact.
+    assert series["t"][-1] == pytest.approx(summary["sim_time_s"]) and 2.0 < summary["sim_time_s"] < 2.1  # At the fourth impact.
     assert np.all(np.isfinite(series["chaser_velocity_W"]))
     assert (out / "report.html").is_file()  # A diverged run is reported like any other.
 
@@ -272,7 +273,7 @@ FIXED = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
 def test_fixed_steps_too_long_and_loose_accuracies_are_refused(overrides):
     with pytest.raises(ScenarioError) as e:
         load_scenario(name="ThesisWorstCase", overrides=list(overrides.items()))
-    assert str(e.value).startswith(("simulator_config.max_step_size:", "simulator_config.accuracy:"))
+    assert str(e.value).startswith(("simulator_config.max_step_size:", "simulator_config.accuracy:", "simulator_config.integration_scheme:"))
 
 
 UNDAMPED = [("contact.damping", "none"), ("contact.friction", "none")]
@@ -281,14 +282,13 @@ UNDAMPED = [("contact.damping", "none"), ("contact.friction", "none")]
 @pytest.mark.parametrize(
     "overrides, expected",
     [
-        ([("simulator_config.integration_scheme", "explicit_euler"), ("simulator_config.max_step_size", 1e-4)], "diverged"),
         ([("simulator_config.integration_scheme", "semi_explicit_euler"), ("simulator_config.max_step_size", 1e-4), *UNDAMPED], "diverged"),
         ([("simulator_config.integration_scheme", "runge_kutta2"), ("simulator_config.max_step_size", 1e-4)], "docked"),
         ([("simulator_config.use_error_control", False), ("simulator_config.max_step_size", 1.2e-4), ("duration", 1.6), *UNDAMPED], None),
-        ([("simulator_config.accuracy", 1e-2)], None),
-        ([("simulator_config.accuracy", 5e-3), *UNDAMPED], None),
+        ([("simulator_config.accuracy", 3e-4)], None),
+        ([("simulator_config.accuracy", 3e-4), *UNDAMPED], None),
     ],
-    ids=["euler-1e-4", "semi-euler-undamped", "rk2-1e-4", "rk3-fixed-undamped", "acc-1e-2", "acc-5e-3-undamped"],
+    ids=["semi-euler-undamped", "rk2-1e-4", "rk3-fixed-undamped", "acc-3e-4", "acc-3e-4-undamped"],
 )
 def test_allowed_fixed_steps_and_loose_accuracies_end_diverged_or_without_energy_growth(overrides, expected):
     """Within the bounds the watchdog decides: a run ends diverged, or its energy never
