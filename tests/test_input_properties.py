@@ -1,7 +1,9 @@
 """Property tests (hypothesis): random `--set` overrides and random mutations of a valid
 scenario file never end in a traceback or an exit code outside the documented ones
 (README, "When things go wrong"): 0 or 1 for a run, 2 with one line naming the field
-for a bad input; never 3 (an unexpected error is a bug).
+for a bad input; never 3 (an unexpected error is a bug).  The same holds for random rig
+fields of a HIL scenario (`docksim hil`, 0.02 s simulated; 4 for an interlock trip) and
+random mutations of a sweep spec (`docksim sweep` when the mutated spec is small).
 
 Each example runs `docksim bench --repeat 1` (load, validate, build, simulate,
 summarize) with the run shortened to 0.02 s simulated by overrides applied after the
@@ -199,3 +201,139 @@ def test_the_properties_reached_runs_and_refusals():
     if sum(OUTCOMES.values()) < 100:
         pytest.skip("the property tests did not run in this session")
     assert OUTCOMES.get(2, 0) > 0 and OUTCOMES.get(0, 0) + OUTCOMES.get(1, 0) > 0, OUTCOMES
+
+
+# ---------------------------------------------------------------------------
+# The HIL rig's fields (docksim hil) and sweep specs (docksim sweep): the same property.
+
+from docksim_drake.hil_scenario import HilScenario, load_hil_scenario  # noqa: E402
+
+
+def load_scenario_for_leaves():
+    return load_hil_scenario(name="DefaultThesis").rig
+
+HIL_SHORT = ["duration=0.02", *SHORT[1:]]
+HIL_EXIT_CODES = DOCUMENTED_EXIT_CODES | {4}  # 4: an interlock stopped the HIL run.
+LAB_PARTS = [f"rig.lab.{name}{part}" for name in ("X_LH", "X_LS", "X_SD", "X_PlP")
+             for part in ("", ".translation", ".translation[0]", ".rotation", ".rotation.deg", ".base_frame")]
+HIL_PATHS = sorted({p for p in field_paths(HilScenario) if p.startswith("rig")} | set(LAB_PARTS))
+plausible = st.sampled_from(["0", "1", "2", "5", "10", "0.5", "0.001", "true", "false", "7000", "20000", "1e-4", "[0, 0, 1.2]",
+                             "!Rpy {deg: [0, 90, 0]}", "passivity", "prediction"])
+hil_values = st.one_of(plausible, plausible, values, st.sampled_from(["!LatencySpike {samples: 5}", "[!NanSample {time_s: 0.01}]", "[{start_s: 0.01}]",
+                                                  "!BiasStep {bias: [0, 0, 0, 5, 0, 0]}", "1e9", "100", "20000", "null"]))
+
+
+def _rig_leaves(obj, prefix="rig"):
+    """(path, value) of every number and flag of a rig (its defaults)."""
+    out = []
+    for f in dataclasses.fields(obj):
+        v, path = getattr(obj, f.name), f"{prefix}.{f.name}"
+        if dataclasses.is_dataclass(v):
+            out += _rig_leaves(v, path)
+        elif isinstance(v, (bool, int, float)):
+            out.append((path, v))
+    return out
+
+
+RIG_LEAVES = _rig_leaves(load_scenario_for_leaves())
+# A rig field near its own value (scaled, flipped): mostly accepted, so that the property reaches HIL runs.
+near = st.tuples(st.sampled_from(RIG_LEAVES), st.sampled_from([0.0, 0.5, 0.9, 1.1, 2.0, 10.0, -1.0])).map(
+    lambda lf: f"{lf[0][0]}={str(not lf[0][1]).lower() if isinstance(lf[0][1], bool) else (type(lf[0][1])(lf[0][1] * lf[1]) if isinstance(lf[0][1], float) else int(lf[0][1] * lf[1]))}"
+)
+anything = st.tuples(st.one_of(st.sampled_from(HIL_PATHS), st.sampled_from(HIL_PATHS), paths), hil_values).map(lambda pv: f"{pv[0]}={pv[1]}")
+hil_overrides = st.lists(st.one_of(near, near, anything), min_size=1, max_size=2)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(sets=hil_overrides, name=st.sampled_from(["IdealThesis", "DefaultThesis", "DefaultHeadOn"]))
+def test_random_rig_overrides_never_crash(tmp_path_factory, capsys, sets, name):
+    out = tmp_path_factory.mktemp("hil") / "run"
+    code = main(["hil", "--scenario", name, "--out", str(out), "--no-progress", "--no-report", "--no-recording",
+                 "--set", *sets, *HIL_SHORT])  # fmt: skip
+    err = capsys.readouterr().err
+    OUTCOMES[code] = OUTCOMES.get(code, 0) + 1
+    assert "Traceback" not in err and "internal error" not in err, err
+    assert code in HIL_EXIT_CODES, (code, err)
+    if code == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("docksim: error: "), err
+        assert not out.exists()
+
+
+SPEC_BASE = f"""\
+base: {{file: {DEFAULT_SCENARIO_FILE}, name: Defaults}}
+set:
+  duration: 0.02
+grid:
+  initial.closing_speed: [0.05, 0.1]
+samples: 2
+seed: 7
+distributions:
+  contact.mu_static: !LogUniform {{ min: 0.10, max: 0.25 }}
+  initial.lateral_offset[0]: !Normal {{ mean: -0.075, std: 0.02, min: -0.105, max: -0.02 }}
+report:
+  envelope_axes: [[initial.closing_speed, contact.mu_static]]
+"""
+SPEC_LINES = SPEC_BASE.splitlines()
+SPEC_VALUES = st.one_of(values, st.sampled_from(["1000000000", "[0.05, 0.05]", "!Uniform {min: 1, max: 0}", "!Cauchy {}", "-1",
+                                                  "[initial.closing_speed, initial.closing_speed]", "1000000"]))
+
+
+@st.composite
+def mutated_spec(draw) -> str:
+    lines = list(SPEC_LINES)
+    for _ in range(draw(st.integers(1, 2))):
+        kind = draw(st.sampled_from(["value", "value", "number", "delete", "duplicate", "insert", "indent", "path"]))
+        i = draw(st.integers(1, len(lines) - 1))  # The base line stays (a file of this machine).
+        if kind == "value" and ":" in lines[i]:
+            head = lines[i].split(":", 1)[0]
+            lines[i] = f"{head}: {draw(SPEC_VALUES)}"
+        elif kind == "number":
+            matches = list(NUMBER.finditer(lines[i]))
+            if matches:
+                m = draw(st.sampled_from(matches))
+                lines[i] = lines[i][: m.start()] + draw(st.sampled_from(["0.07", "0.2", "3", "0", "-0.05", "1e-3", "12"])) + lines[i][m.end() :]
+        elif kind == "delete":
+            del lines[i]
+        elif kind == "duplicate":
+            lines.insert(i, lines[i])
+        elif kind == "insert":
+            j = draw(st.integers(0, len(lines[i])))
+            lines[i] = lines[i][:j] + draw(junk) + lines[i][j:]
+        elif kind == "indent":
+            lines[i] = " " * draw(st.integers(0, 4)) + lines[i].lstrip()
+        elif ":" in lines[i]:
+            lines[i] = "  " + draw(st.sampled_from(PATHS)) + ":" + lines[i].split(":", 1)[1]
+    return "\n".join(lines) + "\n"
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(text=mutated_spec())
+def test_random_mutations_of_a_sweep_spec_never_crash(tmp_path_factory, capsys, text):
+    """Every mutated spec either loads (and then, if it is small and short, runs with exit
+    0 or 1) or is refused with one line naming the field; the library raises user errors
+    only."""
+    from docksim_drake.errors import UserError
+    from docksim_drake.sweep import load_sweep_spec
+
+    work = tmp_path_factory.mktemp("sweep")
+    f = work / "spec.yaml"
+    f.write_text(text)
+    try:
+        spec, base, _ = load_sweep_spec(f)
+    except UserError:
+        spec = None
+    small = spec is not None and spec.case_count <= 6 and spec.refine <= 1 and base.duration <= 0.1
+    if spec is None or small:
+        code = main(["sweep", str(f), "--out", str(work / "out"), "--workers", "1", "--no-progress"])
+        err = capsys.readouterr().err
+        check_outcome(code, err)
+        if spec is None:
+            assert code == 2 and not (work / "out").exists(), err
+
+
+def test_the_unmutated_spec_runs(tmp_path, capsys):
+    f = tmp_path / "spec.yaml"
+    f.write_text(SPEC_BASE)
+    assert main(["sweep", str(f), "--out", str(tmp_path / "out"), "--workers", "1", "--no-progress"]) == 0, capsys.readouterr().err
+    assert (tmp_path / "out" / "sweep.sqlite").is_file()
