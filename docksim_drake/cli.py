@@ -699,6 +699,16 @@ def _preload(command: str) -> None:
         importlib.import_module(name)
 
 
+MAX_ERROR_CHARS = 600  # The longest error line: a value echoed in it (a 100 kB --set value) is cut [characters].
+
+
+def _error_text(e: BaseException) -> str:
+    """A user error's message on one line, at most MAX_ERROR_CHARS long (the field it
+    names comes first)."""
+    text = " ".join(str(e).split())
+    return text if len(text) <= MAX_ERROR_CHARS else f"{text[:MAX_ERROR_CHARS]}… ({len(text)} characters in all)"
+
+
 def _one_line(e: BaseException) -> str:
     text = " ".join(str(e).split())
     return f"{type(e).__name__}: {text[:300]}" if text else type(e).__name__
@@ -732,7 +742,7 @@ def main(argv=None) -> int:
         except SystemExit as e:  # --help, or a command that exits by itself.
             return e.code if isinstance(e.code, int) else EXIT_USAGE
         except UserError as e:
-            _stderr(f"docksim: error: {' '.join(str(e).split())}")
+            _stderr(f"docksim: error: {_error_text(e)}")
             return signals.exit_code(EXIT_USAGE) if signals.received() is not None else EXIT_USAGE
         except KeyboardInterrupt:  # Outside a simulation (which keeps its results itself).
             name = signals.received_name() or "KeyboardInterrupt"

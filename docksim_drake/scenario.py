@@ -580,6 +580,12 @@ def validate(s: NumericalScenario) -> None:
         f"must exceed contact.stiction_velocity ({c.stiction_velocity} m/s), got {c.transition_velocity} m/s",
     )
     _check(c.docking_tolerance >= 0, "contact.docking_tolerance", f"must be non-negative, got {c.docking_tolerance} m")
+    _check(
+        c.docking_tolerance < d.cylinder_length,
+        "contact.docking_tolerance",
+        f"must be shorter than the docking cylinder (drogue.cylinder_length = {d.cylinder_length} m), got "
+        f"{c.docking_tolerance} m: a tip that far from the base has not entered the cylinder, and the run would dock at once",
+    )
     w = s.watchdog
     _check(w.energy_tolerance >= 0, "watchdog.energy_tolerance", f"must be non-negative, got {w.energy_tolerance}")
     _check(w.energy_floor >= 0, "watchdog.energy_floor", f"must be non-negative, got {w.energy_floor} J")

@@ -155,6 +155,11 @@ def fig_envelope(spec: SweepSpec, rows: list[dict], x: str, y: typing.Optional[s
     ax.set_xlabel(x)
     ax.set_ylabel(y or "peak contact force on the chaser |F| [kN]")
     ax.set_title(f"Capture envelope ({len(docked)} docked of {len(ok)})")
+    if not ax.get_legend_handles_labels()[0]:  # No case finished (every one failed or invalid): nothing to explain.
+        ax.text(0.5, 0.5, "no finished case", transform=ax.transAxes, ha="center", va="center", color="0.4")
+        cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, pad=0.02)
+        cb.set_label("peak |F| on the chaser [kN]")
+        return _png(fig)
     legend = ax.legend(loc="best", fontsize=8)
     for handle in legend.legend_handles:
         if hasattr(handle, "set_array") and handle.get_label() != "capture boundary":

@@ -362,12 +362,25 @@ def _scalar_value(node: yaml.ScalarNode):
         return node.value
 
 
+MAX_SHOWN = 80  # Longest piece of an input value quoted in a message [characters].
+
+
+def _clip(text: str) -> str:
+    """`text` as a message shows it: at most MAX_SHOWN characters."""
+    return text if len(text) <= MAX_SHOWN else f"{text[:MAX_SHOWN]}… ({len(text)} characters)"
+
+
 def _check_scalar(node, tp, path: str) -> None:
     if not isinstance(node, yaml.ScalarNode):
         raise ScenarioError(path, f"expected {_describe(tp)}, got {_node_text(node)}")
     if node.tag not in _SCALAR_TAGS:
         raise ScenarioError(path, f"the tag {node.tag.replace(_CORE, '!!')} is not allowed here")
     value = _scalar_value(node)
+    if tp in (float, int, bool) and node.style in ("'", '"'):
+        # A quoted value is text in YAML: refused for a number or flag rather than coerced
+        # (README "Scenario files"), in a file and in --set alike.
+        what = "true or false" if tp is bool else "a number"
+        raise ScenarioError(path, f"expected {what}, got the quoted text {_clip(node.value)!r}: write it without quotes")
     if tp is float or tp is int:
         if isinstance(value, bool) or value is None or not isinstance(value, (int, float, str)):
             raise ScenarioError(path, f"expected a number, got {_node_text(node)}")

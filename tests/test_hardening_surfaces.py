@@ -333,11 +333,24 @@ DB_REPORT_ROWS = [
     ("report", "db-wall-time-text", tampered_db("UPDATE cases SET wall_time_s = 'slow'"), "wall_time_s must be a finite number"),
     ("report", "db-no-sweeps", tampered_db("DELETE FROM sweeps"), "no sweep recorded in it"),
     ("report", "db-kind-bogus", tampered_db("UPDATE cases SET kind = 'other'"), "kind must be case or reference"),
-    ("report", "db-foreign-sqlite", lambda work, made: [str(foreign_sqlite(work, made))], "foreign.db: an SQLite file, but not a docksim sweep database"),
+    ("report", "report-db-foreign-sqlite", lambda work, made: [str(foreign_sqlite(work, made))], "foreign.db: an SQLite file, but not a docksim sweep database"),
     ("report", "db-swept-text-blob", tampered_db("""UPDATE cases SET "initial.closing_speed" = x'00ff'"""), "the swept initial.closing_speed must be a finite number or a name"),
 ]
 
-ROWS = REFERENCE_ROWS + LAB_ROWS + RESOURCE_ROWS + SPEC_ROWS + SWEEP_ROWS + HIL_REPORT_ROWS + DB_REPORT_ROWS
+HUGE = "x" * 100_000
+
+DEBATABLE_ROWS = [
+    ("bench", "bench-quoted-number", lambda work, made: ["--set", 'duration="0.5"'], "duration: expected a number, got the quoted text '0.5'"),
+    ("hil", "hil-quoted-boolean", sets("stop_on_docking='false'"), "stop_on_docking: expected true or false, got the quoted text 'false'"),
+    ("hil", "hil-quoted-rate", sets('rig.rate_hz="10000"'), "rig.rate_hz: expected a number, got the quoted text"),
+    ("sweep", "spec-quoted-base-number", spec(SPEC_DRAWS, f"base: {{file: {NUMERICAL_FILE}, name: Defaults}}\nset: {{duration: 0.05}}\nrefine: '1'\n"), "refine: "),
+    ("bench", "bench-100-kB-value", lambda work, made: ["--set", f"duration={HUGE}"], "characters in all)"),
+    ("hil", "hil-100-kB-value", lambda work, made: ["--set", f"rig.name={{{HUGE}: 1}}"], "characters in all)"),
+    ("bench", "bench-docking-tolerance-1", lambda work, made: ["--set", "contact.docking_tolerance=1"], "contact.docking_tolerance: must be shorter than the docking cylinder"),
+    ("hil", "hil-docking-tolerance-0.05", sets("contact.docking_tolerance=0.05"), "contact.docking_tolerance: must be shorter than the docking cylinder"),
+]
+
+ROWS = REFERENCE_ROWS + LAB_ROWS + RESOURCE_ROWS + SPEC_ROWS + SWEEP_ROWS + HIL_REPORT_ROWS + DB_REPORT_ROWS + DEBATABLE_ROWS
 
 
 # ---------------------------------------------------------------------------
@@ -456,3 +469,44 @@ def test_the_sweep_says_how_many_cases_its_spec_expands_to(made, capsys):
     code = main(["sweep", str(made / "spec.yaml"), "--db", str(made / "sweep" / "sweep.sqlite"), "--workers", "1", "--no-progress"])
     assert code == 0
     assert "2 cases, database" in capsys.readouterr().err  # Resumed: nothing left to run.
+
+
+def test_the_table_holds_at_least_60_rows_across_the_five_commands():
+    commands = {command for command, *_ in ROWS}
+    assert len(ROWS) >= 60 and commands == {"hil", "sweep", "report", "view", "bench"}, (len(ROWS), commands)
+    assert len({case_id for _, case_id, *_ in ROWS}) == len(ROWS)
+
+
+def test_a_100_kB_value_is_cut_in_the_error_line(capsys):
+    from docksim_drake.cli import MAX_ERROR_CHARS
+
+    assert main(["bench", "--set", f"duration={HUGE}"]) == 2
+    line = capsys.readouterr().err.strip()
+    assert line.startswith("docksim: error: duration: expected a number") and len(line) < MAX_ERROR_CHARS + 80, len(line)
+
+
+def test_an_untagged_fault_is_a_sensor_dropout_as_drake_writes_it(tmp_path):
+    """Decided: an untagged rig.faults entry is the first kind, !SensorDropout, because
+    Drake's yaml_dump_typed writes that kind untagged (every run folder's scenario.yaml
+    with a dropout has it so) — refusing it would refuse those files."""
+    from docksim_drake.hil_scenario import SensorDropout, load_hil_scenario
+    from docksim_drake.scenario import dump_scenario, load_scenario
+    from docksim_drake.hil_scenario import HilScenario
+    from docksim_drake.typed_yaml import YamlText
+
+    s = load_hil_scenario(name="DefaultThesis", overrides=[("rig.faults", YamlText("[{start_s: 0.01, end_s: 0.02}]"))])
+    assert isinstance(s.rig.faults[0], SensorDropout) and s.rig.faults[0].end_s == 0.02
+    f = tmp_path / "scenario.yaml"
+    f.write_text("S:\n" + "".join(f"  {line}\n" for line in dump_scenario(s).splitlines()))
+    again = load_scenario(f, "S", schema=HilScenario)
+    assert again.rig.faults == s.rig.faults
+
+
+def test_the_report_of_a_sweep_whose_cases_all_failed_prints_no_warning(tmp_path, capsys):
+    spec_file = tmp_path / "spec.yaml"
+    spec_file.write_text(SPEC_HEAD + "grid:\n  initial.axial_gap: [-0.5, -0.45]\n")  # Both start inside the drogue: invalid.
+    assert main(["sweep", str(spec_file), "--out", str(tmp_path / "out"), "--workers", "1", "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["report", str(tmp_path / "out" / "sweep.sqlite")]) == 0
+    err = capsys.readouterr().err
+    assert err == "", err
