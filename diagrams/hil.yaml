@@ -84,43 +84,75 @@ DefaultThesis:
       tip_rms_m: 1.0e-3          # [m]
 
 # DefaultThesis with the better of the two loop-energy compensations (docs/hil_rig.md,
-# "Compensation"): `prediction`, the command led over the loop's pure delays
-# (0.44 ms here: latencies, the sensor's filter and hold) and by the inverse of the leg
-# servo (its 2.2 ms lag).  It docks with the reference's four impacts; `passivity`
-# only halves the first impact's excess restitution, and the force interlock still trips.
+# "Compensation"): `prediction`, the command led by the inverse of the leg servo (its
+# 2.2 ms lag) and over a horizon for the loop's pure delays.  The horizon is tuned: the
+# pure delays of hil_scenario.loop_delay (0.44 ms: latencies, the sensor's filter and
+# hold) plus about half a loop period (the hold of the command over the period) give
+# 0.52 ms, with which it reproduces the reference (verdict `reproduced`: docking time,
+# both peaks and the tip path within the tolerances).  The peak shear is sensitive to it:
+# 0.50 ms gives +13 %, 0.54 ms −6 %, the default 0.44 ms trips the force interlock at
+# 2.21 s.  `passivity` only halves the first impact's excess restitution.
 CompensatedThesis:
   initial: *thesis_initial
   rig:
     <<: *default_rig
     name: CompensatedThesis
     compensation: prediction
+    compensation_tuning:
+      prediction_horizon_s: 0.00052  # [s]
 
-# Head on: on the axis, aligned, 0.1 m/s (as numerical.yaml's HeadOn).
+# Head on through the base: on the axis, aligned, 0.1 m/s, the tip centre starting 0.19 m
+# inside the mouth plane so that it strikes the drogue's base 0.1 s later and rebounds
+# (stop_on_docking off: the run shows the rebound).  The base impact is the hardest of a
+# docking (numerical model: 6.99 kN for 12.6 ms, restitution 0.998, docs/physics.md §7)
+# and the one where a loop delay is easiest to read: e/e_ref ≈ exp(5.57 τ/T_c), §6.2.
+# IdealHeadOn tests the ideal rig's loop semantics and its friction on a purely normal
+# impact (the chaser's shear stays ≈ 0 as in the numerical model, docs/physics.md §6.7).
 IdealHeadOn:
   initial: &head_on_initial !Approach
-    axial_gap: 0.020                 # [m] in front of the mouth plane
+    axial_gap: -0.19                 # [m] inside the mouth plane: the tip sphere 10 mm from the base
     lateral_offset: [0.0, 0.0]       # [m] (y, z) in D
     misalignment_deg: [0.0, 0.0, 0.0]
     closing_speed: 0.1               # [m/s]
+  stop_on_docking: false
+  duration: 0.16                     # [s] the impact at 0.100–0.113 s, then the rebound
   rig:
     <<: *ideal_rig
     name: IdealHeadOn
+    interlocks:
+      contact_force_limit: 10000.0   # [N] above the impact's 7 kN: this preset tests the loop, not the hardware's limits
 
+# The same impact on the default rig: its 6.99 kN exceeds the 4.5 kN contact-force
+# interlock (thesis Table 5.1) and the sensor's 6 kN axial range, and `docksim hil` warns
+# so before the run; the verdict is `stopped` by the force interlock partway into the
+# impact.  It tests the interlock against a real load.
 DefaultHeadOn:
   initial: *head_on_initial
+  stop_on_docking: false
+  duration: 0.16
   rig:
     <<: *default_rig
     name: DefaultHeadOn
 
-# Off nominal in all three axes (as numerical.yaml's OffNominal), on the default rig.
-DefaultOffNominal:
-  initial: !Approach
+# Off nominal in all three axes (as numerical.yaml's OffNominal): the probe enters off
+# the axis, misaligned and tumbling, and touches the cone out of the x-y plane.
+# IdealOffNominal tests that the ideal rig reproduces a three-dimensional docking.
+IdealOffNominal:
+  initial: &off_nominal_initial !Approach
     axial_gap: 0.030                 # [m]
     lateral_offset: [0.040, -0.030]  # [m] (y, z) in D
     misalignment_deg: [0.0, 3.0, -4.0]
     closing_speed: 0.08              # [m/s]
     lateral_velocity: [-0.002, 0.001]  # [m/s] (y, z) in D
     angular_velocity: [0.0, 0.002, -0.001]  # [rad/s] chaser body axes
+  rig:
+    <<: *ideal_rig
+    name: IdealOffNominal
+
+# The same on the default rig: the lagging legs pump energy into each impact until the
+# contact-force interlock stops it (verdict `stopped`).
+DefaultOffNominal:
+  initial: *off_nominal_initial
   rig:
     <<: *default_rig
     name: DefaultOffNominal

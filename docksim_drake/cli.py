@@ -295,6 +295,7 @@ def cmd_bench(args) -> int:
 def cmd_hil(args) -> int:
     from docksim_drake.hil_run import (
         HilSim,
+        load_warnings,
         reference_from_folder,
         reference_from_run,
         reference_platform_path,
@@ -325,6 +326,8 @@ def cmd_hil(args) -> int:
                     raise KeyboardInterrupt
                 reference = reference_from_run(reference_run)
                 _stderr(f"docksim hil: numerical reference {reference.summary['status']} in {reference_run.wall_time_s:.2f} s")
+            for line in load_warnings(scenario, reference):
+                _stderr(f"docksim hil: warning: {line}")
             # The path the rig will be commanded along, checked against the hexapod's workspace first.
             path, times = reference_platform_path(scenario, reference.samples)
             check = check_path(stewart_geometry(scenario), path, scenario.rig.hexapod.stroke, times=times)
@@ -373,6 +376,8 @@ def cmd_hil(args) -> int:
 
 def hil_table(summary: dict, comparison: dict) -> str:
     """The HIL block of the result table, and the comparison's verdict."""
+    from docksim_drake.hil_run import verdict_text
+
     h, d = summary["hil"], comparison["deltas"]
 
     def rel(delta):
@@ -388,8 +393,13 @@ def hil_table(summary: dict, comparison: dict) -> str:
                                                            f"limit {h['interlock']['limit']:.6g})"),
         ("tracking error rms / max", f"{h['tracking_error_m']['rms'] * 1e3:.4f} mm / {h['tracking_error_m']['max'] * 1e3:.4f} mm"),
         ("FK iterations max / mean", f"{h['fk_iterations']['max']} / {h['fk_iterations']['mean']:.2f}"),
-        ("restitution HIL", restitution(h["restitution"]["hil"])),
+        ("restitution spacecraft", restitution(h["restitution"]["hil"])),
+        ("restitution hardware", restitution(h["restitution"]["hardware"])),
         ("restitution reference", restitution(h["restitution"]["reference"])),
+        ("friction chatter rms", f"{h['friction_chatter']['rms_N']:.3g} N"),
+        ("loop delay measured", "—" if h["loop_delay"] is None or h["loop_delay"]["total_samples"] is None else
+         f"{h['loop_delay']['total_samples']:.2f} samples ({h['loop_delay']['total_s'] * 1e3:.3f} ms; configured "
+         f"{h['loop_delay']['configured_total_samples']:.2f})"),
         ("loop energy final / max", f"{h['loop_energy_J']['final']:.4g} J / {h['loop_energy_J']['max']:.4g} J"),
         ("compensation", h["compensation"]["mode"]),
         ("contact point error median / p95", "—" if h["contact_point_error_m"] is None else
@@ -402,7 +412,7 @@ def hil_table(summary: dict, comparison: dict) -> str:
         ("vs reference: docking time", rel(d["docking_time_s"])),
         ("vs reference: chaser axial / shear", f"{rel(d['peak_force_N']['chaser']['axial'])} / {rel(d['peak_force_N']['chaser']['shear'])}"),
         ("vs reference: tip rms / max", f"{d['probe_tip_in_drogue_m']['rms'] * 1e3:.4f} mm / {d['probe_tip_in_drogue_m']['max'] * 1e3:.4f} mm"),
-        ("comparison", "PASSED" if comparison["passed"] else "FAILED: " + ", ".join(k for k, v in comparison["checks"].items() if not v)),
+        ("verdict", verdict_text(comparison)),
     ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)

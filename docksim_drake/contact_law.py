@@ -176,12 +176,18 @@ class ContactCoefficients(NamedTuple):
     # (seen with runge_kutta5 at accuracy 1e-8: a trial stage overflowed to inf and NaN,
     # and the retries of the rejected step never ended).  The diagrams set R_p.
     max_penetration: float = math.inf  # [m].
+    # The largest friction force per unit slip speed, f_t ≤ c_max·s: the stiction slope
+    # a sampled loop can resolve (docs/physics.md §6.7).  The continuous numerical model
+    # resolves any slope and leaves it infinite; the HIL rig's hardware contact sets it to
+    # 1/(T·w_max), the force that stops the simulated pair's slip within one loop period.
+    friction_damping_limit: float = math.inf  # [N s/m].
 
 
 # `contact_force_code` reads the coefficients by index, in this order.
 assert ContactCoefficients._fields == (
     "stiffness", "exponent", "damping_ratio", "damping_exponent", "restitution",
     "mu_static", "mu_dynamic", "stiction_velocity", "transition_velocity", "max_penetration",
+    "friction_damping_limit",
 )  # fmt: skip
 
 
@@ -214,6 +220,7 @@ def contact_force_code(damping, friction, c, delta, nx, ny, nz, vx, vy, vz, impa
         return 0.0, 0.0, 0.0, 0.0, 0.0
     stiffness, exponent, damping_ratio, damping_exponent, restitution = c[0], c[1], c[2], c[3], c[4]
     mu_static, mu_dynamic, stiction_velocity, transition_velocity, max_penetration = c[5], c[6], c[7], c[8], c[9]
+    friction_damping_limit = c[10]
     delta = min(delta, max_penetration)
     vn = vx * nx + vy * ny + vz * nz
     f_n = normal_force_code(
@@ -226,7 +233,7 @@ def contact_force_code(damping, friction, c, delta, nx, ny, nz, vx, vy, vz, impa
         s = math.sqrt(tx * tx + ty * ty + tz * tz)
         if s > 0.0:
             mu = friction_coefficient_code(s, friction, mu_static, mu_dynamic, stiction_velocity, transition_velocity)
-            f_t = mu * f_n
+            f_t = min(mu * f_n, friction_damping_limit * s)  # inf · s > 0: the law itself.
             k = -f_t / s
             Fx, Fy, Fz = Fx + k * tx, Fy + k * ty, Fz + k * tz
     return Fx, Fy, Fz, f_n, f_t

@@ -38,6 +38,7 @@ from docksim_drake.docking_contact import AddDockingContact, DockingContact, Doc
 from docksim_drake.hil_scenario import (
     HilScenario,
     LabFrames,
+    friction_damping_limit,
     interlock_parameters,
     latency_spike_samples,
     measurement_delay_samples,
@@ -80,7 +81,8 @@ def rig_contact_parameters(scenario: HilScenario) -> DockingContactParameters:
         docking_tolerance=scenario.contact.docking_tolerance,
         p_AP=tuple(frames.X_PlP.translation()),
         X_BD=frames.X_SD,
-        coefficients=contact_coefficients(scenario),
+        # The hardware's stiction resolved over the loop period (docs/physics.md §6.7).
+        coefficients=contact_coefficients(scenario)._replace(friction_damping_limit=friction_damping_limit(scenario)),
     )
 
 
@@ -107,9 +109,11 @@ class HilLoggers(NamedTuple):
     contact_geometry: object  # The contact unit's contact_geometry (in L).
     contact_force: object  # The contact unit's contact_force (in L).
     platform_command: object  # The platform command (FRAME_KINEMATICS), before the command latency.
+    hexapod_command: object  # The command the hexapod receives (after the command latency; None without one: the same).
     platform_kinematics: object  # The hexapod's achieved X_LPl and V_LPl.
     leg_state: object  # The hexapod's LEG_STATE (None for an ideal hexapod).
     true_wrench_S: object  # The wrench on the drogue at S, S axes.
+    filtered_wrench_S: object  # The sensor's signal before its sample-and-hold (gauges, filter, bias).
     sensor_reading_S: object  # What the sensor reads (the table's output, before the measurement latency).
     measured_wrench_S: object  # What the simulation receives (after the measurement latency, the link and the gate).
     sensor_saturated: object
@@ -192,6 +196,12 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
     chaser, target = add_spacecraft_pair(plant, scenario)
     plant.AddFrame(FixedOffsetFrame("sensor", target.body_frame(), frames.X_TS))
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    # The plant's step in the same discrete phase as every other stage of the loop
+    # (docs/physics.md §6.6): with sampled output ports (Drake's default) the plant steps
+    # in an unrestricted update, before the discrete updates of the same tick, and the
+    # first discrete stage downstream of it would read the new state: every delay in
+    # the loop one sample short.
+    plant.SetUseSampledOutputPorts(False)
     plant.Finalize()
     nq = plant.num_positions()
     layout = {
@@ -319,11 +329,13 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
         contact_geometry=log(contact.GetOutputPort("contact_geometry"), "contact_geometry"),
         contact_force=log(contact.GetOutputPort("contact_force"), "contact_force"),
         platform_command=log(command.get_platform_command_output_port(), "platform_command"),
+        hexapod_command=None if rig.latency.command_samples == 0 else log(delayed, "hexapod_command"),
         platform_kinematics=log(stewart.get_platform_kinematics_output_port(), "platform_kinematics"),
         # The ideal hexapod's legs are the command's inverse kinematics: computed after the
         # run (hil_run.ideal_leg_state) instead of by Python at every loop step.
         leg_state=None if rig.hexapod.ideal else log(stewart.get_leg_state_output_port(), "leg_state"),
         true_wrench_S=log(in_S.get_output_port(), "true_wrench_S"),
+        filtered_wrench_S=log(table.GetOutputPort("filtered_wrench_S"), "filtered_wrench_S"),
         sensor_reading_S=log(table.GetOutputPort("measured_wrench_S"), "sensor_reading_S"),
         measured_wrench_S=log(measured, "measured_wrench_S"),
         sensor_saturated=log(table.GetOutputPort("saturated"), "sensor_saturated"),

@@ -232,7 +232,7 @@ def fig_contact_points(series: dict, scenario, u, lateral_label: str, error: Opt
         ax.text(1.02, 0.75, f"error median {error['median'] * 1e3:.3g} mm\np95 {error['p95'] * 1e3:.3g} mm\nmax {error['max'] * 1e3:.3g} mm",
                 transform=ax.transAxes, fontsize=8, va="top")
     ax.set_ylabel(lateral_label)
-    ax.set_title("Contact points on the drogue's meridian plane: estimated from the sensor's wrench and true")
+    ax.set_title("Contact points on the meridian plane: estimated vs true", fontsize=10)
     return png(fig)
 
 
@@ -290,7 +290,8 @@ def make_figures(run, motion) -> dict[str, bytes]:
         "hil_meridian_path": fig_meridian_path(series, run.scenario, u, label),
         "hil_contact_points": fig_contact_points(series, run.scenario, u, label, h.get("contact_point_error_m")),
         "hil_loop_energy": fig_loop_energy(series, h, interlock),
-        "hil_lateness": fig_lateness(h.get("timing")),
+        # Only a paced run has step lateness to draw.
+        **({"hil_lateness": fig_lateness(h.get("timing"))} if h.get("timing") else {}),
     }
 
 
@@ -357,8 +358,9 @@ def html_section(run, pngs: dict[str, bytes], caps: dict[str, str], comparison: 
     t = h.get("tracking_error_m") or {}
     body.append(_row("tracking error rms / max", f"{num((t.get('rms') or 0) * 1e3)} mm / {num((t.get('max') or 0) * 1e3)} mm"))
     r = h.get("restitution") or {}
-    body.append(_row("restitution per impact, HIL / reference",
+    body.append(_row("restitution per impact, spacecraft / hardware / reference",
                      f"{esc(', '.join('—' if v is None else f'{v:.3f}' for v in r.get('hil', [])) or '—')} / "
+                     f"{esc(', '.join('—' if v is None else f'{v:.3f}' for v in r.get('hardware', [])) or '—')} / "
                      f"{esc(', '.join('—' if v is None else f'{v:.3f}' for v in r.get('reference', [])) or '—')}"))
     le = h.get("loop_energy_J") or {}
     body.append(_row("loop energy final / max", f"{num(le.get('final'))} J / {num(le.get('max'))} J"))
@@ -376,12 +378,13 @@ def html_section(run, pngs: dict[str, bytes], caps: dict[str, str], comparison: 
     if timing:
         body.append(_row("lateness p50 / p99 / max", f"{num(timing['p50_us'])} / {num(timing['p99_us'])} / {num(timing['max_us'])} µs; "
                          f"{timing['overruns']} overruns in {timing['steps']} steps"))
-    if comparison is not None:
-        verdict = "pass" if comparison.get("passed") else "fail"
-        failing = [k for k, v in (comparison.get("checks") or {}).items() if not v]
-        body.append(_row("comparison with the numerical reference",
-                         f"<span class='verdict {verdict}'>{'PASSED' if verdict == 'pass' else 'FAILED'}</span> "
-                         + esc(", ".join(failing))))
+    if comparison is not None and "verdict" in comparison:
+        from docksim_drake.hil_run import verdict_text
+
+        word = comparison["verdict"]["verdict"]
+        body.append(_row("comparison with the numerical reference (section 1)",
+                         f"<span class='verdict {'pass' if word == 'reproduced' else 'fail'}'>{esc(word.upper())}</span> "
+                         + esc(verdict_text(comparison))))
     body.append("</table>")
     faults = h.get("faults") or []
     if faults:
@@ -398,9 +401,200 @@ def html_section(run, pngs: dict[str, bytes], caps: dict[str, str], comparison: 
             )
         body.append("<h3>Injected faults</h3>")
         body += table(("fault", "from [s]", "to [s]", "values", "caught by"), rows, numeric=(1, 2))
-    for i, name in enumerate(HIL_FIGURES, start=first_figure):
+    for i, name in enumerate((n for n in HIL_FIGURES if n in pngs), start=first_figure):
         body.append(
             f'<figure id="{name}">{img(pngs[name], name)}'
             f"<figcaption><b>Figure {i} — <code>{name}</code>.</b> {esc(caps[name])}</figcaption></figure>"
+        )
+    return body
+
+
+# ---------------------------------------------------------------------------
+# The verdict section: what the report leads with for a HIL run.
+
+IMPACT_LEAD_S = 2e-3  # The impact figures start this long before each impact [s].
+IMPACT_TAIL_S = 6e-3  # ... and end this long after it [s].
+MAX_IMPACT_COLUMNS = 4
+
+
+def impact_windows(series: dict) -> list[tuple[int, int, bool]]:
+    """(first, last, cut) sample of each hardware impact of the time series (cut: the
+    run ended in it)."""
+    from docksim_drake.events import contact_intervals
+
+    n = len(series["t"])
+    return [(a, b, b >= n - 1) for a, b in contact_intervals(series["penetration"])]
+
+
+def fig_impacts(series: dict) -> Optional[bytes]:
+    """Each impact over its few milliseconds (a column per impact, the first four): the
+    true vs the measured force at the sensor, the commanded vs the achieved tip along the
+    direction it moves most, the HIL's vs the numerical model's contact force; None
+    without an impact."""
+    windows = impact_windows(series)[:MAX_IMPACT_COLUMNS]
+    if not windows:
+        return None
+    t = series["t"]
+    cols = len(windows)
+    fig, flat = new_figure(3.0 * cols + 3.2, 7.2, rows=3, cols=cols, margins=(0.8, 2.6, 0.62, 0.45))
+    axes = np.asarray(flat, dtype=object).reshape(3, cols)
+    for j, (a, b, cut) in enumerate(windows):
+        lo = np.searchsorted(t, t[a] - IMPACT_LEAD_S)
+        hi = min(np.searchsorted(t, t[b] + IMPACT_TAIL_S), len(t) - 1) + 1
+        tw = (t[lo:hi] - t[a]) * 1e3
+        true = np.linalg.norm(series["true_wrench_S"][lo:hi, :3], axis=1)
+        measured = np.linalg.norm(series["measured_wrench_S"][lo:hi, :3], axis=1)
+        ax = axes[0][j]
+        ax.plot(tw, true, color="k", lw=1.2, ls="--", label="true |F| at S")
+        ax.plot(tw, measured, color="tab:blue", lw=1.3, label="measured |F| (what the simulation receives)")
+        ax.set_title(f"impact {j + 1} at {t[a]:.4f} s" + (" (cut by the run's end)" if cut else ""), fontsize=9)
+        cmd, ach = series["probe_tip_in_drogue_cmd"][lo:hi], series["probe_tip_in_drogue"][lo:hi]
+        axis = int(np.argmax(np.ptp(cmd, axis=0)))
+        ax = axes[1][j]
+        ax.plot(tw, (cmd[:, axis] - cmd[0, axis]) * 1e3, color="k", lw=1.2, ls="--", label="commanded tip (the simulation)")
+        ax.plot(tw, (ach[:, axis] - cmd[0, axis]) * 1e3, color="tab:orange", lw=1.3, label="achieved tip (the hexapod)")
+        ax.set_ylabel(f"tip along {'xyz'[axis]}_D [mm]" if j == 0 else "")
+        ax = axes[2][j]
+        ax.plot(tw, np.linalg.norm(series["contact_force_on_chaser_W"][lo:hi], axis=1), color="tab:blue", lw=1.3, label="HIL contact |F|")
+        if "reference_contact_force" in series:
+            ax.plot(tw, series["reference_contact_force"][lo:hi], color="k", lw=1.2, ls="--", label="numerical model |F|")
+        ax.set_xlabel("time from the impact's onset [ms]")
+        for row in range(3):
+            axes[row][j].grid(True, alpha=0.3)
+    axes[0][0].set_ylabel("force at S [N]")
+    axes[2][0].set_ylabel("contact force [N]")
+    for row in range(3):
+        axes[row][-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, borderaxespad=0.0)
+    return png(fig)
+
+
+def rig_requirements(run) -> list[tuple[str, Optional[float], Optional[float], str, str]]:
+    """What the run asked of the rig it simulated, beside that rig's limits: (what, used,
+    available, unit, note) rows; `used` over `available` is the margin."""
+    from docksim_drake.hil_scenario import stewart_geometry
+
+    series, rig = run.series, run.hil_scenario.rig
+    h = rig.hexapod
+    l0 = stewart_geometry(run.hil_scenario).neutral_leg_length
+    ideal = " (ideal legs: not limited)" if h.ideal else ""
+    rows = [("leg stroke used", float(np.max(np.abs(series["leg_length"] - l0))), h.stroke, "m", "")]
+    v = series["leg_velocity"]
+    rows.append(("leg speed", float(np.max(np.abs(v))), None if h.ideal else h.velocity_limit, "m/s", ideal))
+    t = series["t"]
+    acc = np.abs(np.diff(v, axis=0) / np.diff(t)[:, None]) if len(t) > 1 else np.zeros((1, 6))
+    rows.append(("leg acceleration", float(np.max(acc)), None if h.ideal else h.acceleration_limit, "m/s²", ideal))
+    measured = series["measured_wrench_S"]  # Forces, then torques (timeseries.npz order).
+    s = rig.sensor
+    ranges = None if s.ideal or s.range is None else list(s.range[3:]) + list(s.range[:3])
+    for i, (name, unit) in enumerate((("fx", "N"), ("fy", "N"), ("fz", "N"), ("tx", "N m"), ("ty", "N m"), ("tz", "N m"))):
+        with np.errstate(invalid="ignore"):
+            peak = float(np.nanmax(np.abs(measured[:, i]))) if len(measured) else 0.0
+        rows.append((f"sensor {name} measured", peak, None if ranges is None else float(ranges[i]), unit, "" if ranges else " (unlimited sensor)"))
+    limit = rig.interlocks.contact_force_limit
+    if "reference_contact_force" in series:
+        rows.append(("contact-force interlock vs the reference's peak |F|", float(np.max(series["reference_contact_force"])), limit, "N",
+                     "" if limit is not None else " (interlock off)"))
+    return rows
+
+
+def _check_rows(comparison: dict) -> list[str]:
+    rows = []
+    for name, d in (comparison.get("check_details") or {}).items():
+        tol = d.get("tolerance")
+        if isinstance(tol, dict):
+            parts = []
+            if tol.get("relative"):
+                parts.append(f"{tol['relative'] * 100:g} %")
+            if tol.get("absolute"):
+                parts.append(f"{tol['absolute']:g} {tol.get('unit', '')}")
+            tol_text = " or ".join(parts) or "—"
+        else:
+            tol_text = "equal"
+        cls = "pass" if d["passed"] else "fail"
+        rel = d.get("relative")
+        rows.append(
+            f"<tr><td>{esc(name)}</td><td class='num'>{esc(_value(d['hil']))}</td><td class='num'>{esc(_value(d['reference']))}</td>"
+            f"<td class='num'>{esc(_value(d.get('delta')))}{'' if rel is None else esc(f' ({rel * 100:+.2f} %)')}</td>"
+            f"<td>{esc(tol_text)}</td><td><span class='{cls}'>{'pass' if d['passed'] else 'FAIL'}</span></td></tr>"
+        )
+    return rows
+
+
+def _ms(seconds) -> str:
+    return "—" if seconds is None else f"{seconds * 1e3:.4f}"
+
+
+def _value(v) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (int, float)):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def verdict_section(run, comparison: Optional[dict], impacts_png: Optional[bytes], number: int) -> list[str]:
+    """Section `number` of a HIL run's report, which it leads with: the verdict, each
+    check, the loop's measured delays, the restitution per impact, what the run asked of
+    the simulated rig, and each impact over its milliseconds."""
+    from docksim_drake.hil_run import verdict_text
+
+    h = run.summary["hil"]
+    body = [f"<h2>{number}. HIL verdict</h2>"]
+    if comparison is None or "verdict" not in comparison:
+        body.append("<p>No comparison with a numerical reference in this run folder (comparison.json).</p>")
+    else:
+        word = comparison["verdict"]["verdict"]
+        cls = {"reproduced": "pass", "distorted": "fail", "stopped": "fail"}[word]
+        body.append(f"<p><span class='verdict {cls}'>{esc(word.upper())}</span> {esc(verdict_text(comparison))}</p>")
+        body += table(("check", "HIL", "reference", "delta", "tolerance", "pass"), _check_rows(comparison), numeric=(1, 2, 3))
+    status = run.summary.get("status")
+    if status in ("interlock", "interrupted", "diverged"):
+        body.append(
+            f"<p class='fail'>This run was cut short ({esc(status)} at {num(float(run.series['t'][-1]))} s): every figure, "
+            "requirement and contact below covers only the part that was simulated, and an impact under way at the end is cut "
+            "(its force-penetration loop is not closed).</p>"
+        )
+    delay = h.get("loop_delay")
+    if delay and delay.get("stages"):
+        rows = [
+            f"<tr><td>{esc(s['stage'])}</td><td class='num'>{esc(_value(s['samples']))}</td>"
+            f"<td class='num'>{esc(_ms(s['seconds']))}</td>"
+            f"<td class='num'>{esc(_value(s['configured_samples']))}</td></tr>"
+            for s in delay["stages"]
+        ]
+        body.append("<h3>The loop's delays, measured on the first impact</h3>")
+        body += table(("stage", "measured [samples]", "measured [ms]", "configured [samples]"), rows, numeric=(1, 2, 3))
+    r = h.get("restitution") or {}
+    n = max(len(r.get("hil", [])), len(r.get("reference", [])))
+    if n:
+        rows = [
+            f"<tr><td class='num'>{i + 1}</td>" + "".join(
+                f"<td class='num'>{esc(_value((r.get(k) or [None] * n)[i] if i < len(r.get(k) or []) else None))}</td>"
+                for k in ("hil", "hardware", "reference")
+            ) + "</tr>"
+            for i in range(n)
+        ]
+        body.append("<h3>Restitution per impact</h3>")
+        body += table(("impact", "spacecraft (simulated)", "hardware (penetration rate)", "numerical reference"), rows, numeric=(0, 1, 2, 3))
+    rows = []
+    for what, used, available, unit, note in rig_requirements(run):
+        margin = "—" if available is None or not used else f"{available / used:.3g}×"
+        ok = available is None or used <= available
+        rows.append(
+            f"<tr><td>{esc(what + note)}</td><td class='num'>{esc(_value(used))}</td><td class='num'>{esc(_value(available))}</td>"
+            f"<td>{esc(unit)}</td><td class='num'>{esc(margin)}</td><td><span class='{'pass' if ok else 'fail'}'>{'ok' if ok else 'EXCEEDED'}</span></td></tr>"
+        )
+    body.append(f"<h3>What the run asked of the simulated rig ({esc(h.get('rig'))})</h3>")
+    body += table(("quantity", "used", "available", "unit", "margin", ""), rows, numeric=(1, 2, 4))
+    if impacts_png is not None:
+        body.append(
+            f'<figure id="hil_impacts">{img(impacts_png, "hil_impacts")}'
+            "<figcaption><b>Figure V — <code>hil_impacts</code>.</b> Each impact over its few milliseconds (the first "
+            f"{MAX_IMPACT_COLUMNS}): top, the true force at the sensor (dashed) and what the simulation receives (solid), "
+            "their gap in time the measurement path's lag; middle, the probe tip along the direction it moves most as the "
+            "simulation commands it (dashed) and as the hexapod achieves it (solid), their gap the command path's lag; "
+            "bottom, the HIL's contact force (solid) and the numerical model's (dashed) at the same times.</figcaption></figure>"
         )
     return body

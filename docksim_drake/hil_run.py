@@ -68,6 +68,7 @@ from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.runner import StepHook, StructureError, advance
 from docksim_drake.scenario import X_CP, X_TD, drogue_profile, dump_scenario
 from docksim_drake.contact_point import ESTIMATED_CONTACT
+from docksim_drake.delay_budget import measure_loop_delay
 from docksim_drake.pacing import LatenessMonitor
 from docksim_drake.systems.contact_point_estimator import estimate_rows
 from docksim_drake.systems.force_torque_table import LatchForceTorqueTable, set_bias
@@ -224,7 +225,8 @@ class HilSim:
             stiffness=coefficients.stiffness,
             exponent=coefficients.exponent,
         )
-        data["hexapod_command"] = _delayed(data["platform_command"], scenario.rig.latency.command_samples)
+        if "hexapod_command" not in data:  # No command latency: the hexapod receives the command itself.
+            data["hexapod_command"] = data["platform_command"]
         if "leg_state" not in data:
             data["leg_state"] = ideal_leg_state(b.stewart, data["platform_kinematics"], stewart_parameters(scenario))
         data["leg_length_commands"] = leg_lengths_of(b.stewart, data["hexapod_command"])
@@ -267,13 +269,6 @@ def fault_activity(scenario: HilScenario, t: np.ndarray, period: float) -> np.nd
         k0, k1 = fault_window(f, period)
         out[(k >= k0) & (k < k1)] |= FAULT_BITS[FAULT_KINDS[type(f)]]
     return out
-
-
-def _delayed(rows: np.ndarray, samples: int) -> np.ndarray:
-    """The rows as a consumer `samples` loop steps late sees them (the first row held)."""
-    if samples <= 0:
-        return rows
-    return np.concatenate((np.repeat(rows[:1], samples, axis=0), rows[:-samples]), axis=0)
 
 
 def leg_lengths_of(stewart: StewartPlatform, kinematics: np.ndarray) -> np.ndarray:
@@ -452,15 +447,87 @@ def simulated_probe_in_drogue(hil: HilRun) -> np.ndarray:
     return np.einsum("nji,nj->ni", R_WD, p_WP - p_WD)
 
 
+def simulated_tip_velocity_in_drogue(hil: HilRun) -> np.ndarray:
+    """v_DP_D (K, 3): the simulated tip centre's velocity as seen in the drogue frame D,
+    from the plant's states (what the hardware is told to realise)."""
+    run, scenario = hil.run, hil.scenario
+    series = body_columns(run.x_step, run.body_layout)
+    K = len(run.t_step)
+    R_WC = rotation_matrices(series["chaser_quaternion_W"])
+    R_WT = rotation_matrices(series["target_quaternion_W"])
+    p_WP = series["chaser_position_W"] + _rotate(R_WC, np.broadcast_to(X_CP(scenario).translation(), (K, 3)))
+    v_WP = series["chaser_velocity_W"] + np.cross(series["chaser_angular_velocity_W"], p_WP - series["chaser_position_W"])
+    v_WD_at_P = series["target_velocity_W"] + np.cross(series["target_angular_velocity_W"], p_WP - series["target_position_W"])
+    R_WD = R_WT @ X_TD(scenario).rotation().matrix()
+    return np.einsum("nji,nj->ni", R_WD, v_WP - v_WD_at_P)
+
+
+def spacecraft_restitutions(hil: HilRun) -> list[Optional[float]]:
+    """e = −v_n,out / v_n,in of the simulated spacecraft at every hardware impact: their
+    relative velocity at the contact along the impact's normal (the hardware contact's
+    at its deepest sample, in D), before the impact's force reached the simulation (the
+    sample before the hardware's onset) and after the last of it did (the first sample
+    after the wrench the simulation receives has fallen below the larger of the contact
+    gate and 1 % of the impact's peak, before the next impact).  With a lagging rig it
+    differs from the hardware's penetration-rate restitution: it is the energy the
+    spacecraft gained or lost.  None for an impact cut by the run's start or end."""
+    run, rig = hil.run, hil.rig
+    g = rig["contact_geometry"]
+    K = len(run.t_step)
+    intervals = contact_intervals(g[:, G["penetration"]])
+    if not intervals:
+        return []
+    v_D = simulated_tip_velocity_in_drogue(hil)
+    R_DL = LabFrames(hil.scenario).X_LD.rotation().inverse().matrix()
+    received = np.linalg.norm(rig["measured_wrench_S"][:, 3:6], axis=1)
+    received = np.where(np.isfinite(received), received, 0.0)
+    out = []
+    for n, (a, b) in enumerate(intervals):
+        following = intervals[n + 1][0] if n + 1 < len(intervals) else K
+        if a == 0 or b >= K - 1:
+            out.append(None)
+            continue
+        deepest = a + int(np.argmax(g[a : b + 1, G["penetration"]]))
+        normal = R_DL @ g[deepest, G["n_W"]]
+        span = received[a:following]
+        threshold = max(hil.scenario.rig.contact_gate_N, 0.01 * float(span.max()) if len(span) else 0.0)
+        above = np.flatnonzero(span > threshold)
+        after = a + (int(above[-1]) + 1 if len(above) else b - a + 1)
+        if after >= following or after >= K:  # Still receiving the impact's force at the next impact or the run's end.
+            out.append(None)
+            continue
+        v_in, v_out = float(v_D[a - 1] @ normal), float(v_D[after] @ normal)
+        out.append(float(-v_out / v_in) if v_in < 0.0 else None)
+    return out
+
+
+def friction_chatter(hil: HilRun) -> dict:
+    """hil.friction_chatter: the hardware contact's friction force at the loop's Nyquist
+    frequency (docs/physics.md §6.7), the RMS and the largest of |F_t[k+1] − 2F_t[k] +
+    F_t[k−1]|/4 over the samples in contact with their two neighbours (a force that
+    alternates ±A every sample gives A; a smooth one ≈ 0) [N]."""
+    g, f = hil.rig["contact_geometry"], hil.rig["contact_force"]
+    F_L = f[:, F["F_W"]]
+    n = g[:, G["n_W"]]
+    F_t = F_L - np.einsum("ij,ij->i", F_L, n)[:, None] * n
+    touching = g[:, G["penetration"]] > 0.0
+    k = np.flatnonzero(touching[1:-1] & touching[:-2] & touching[2:]) + 1
+    if not len(k):
+        return {"rms_N": 0.0, "max_N": 0.0, "samples": 0}
+    c = np.linalg.norm(F_t[k + 1] - 2.0 * F_t[k] + F_t[k - 1], axis=1) / 4.0
+    return {"rms_N": float(np.sqrt(np.mean(c**2))), "max_N": float(c.max()), "samples": int(len(k))}
+
+
 def summarize_hil(hil: HilRun, reference: Optional[Reference] = None) -> dict:
     """summary.json of a HIL run: every numerical key (the hardware contact; the
     simulated spacecraft) and the `hil` block."""
     summary = summarize(hil.run)
     rig, run = hil.rig, hil.run
     iterations = rig["leg_state"][:, LEG_STATE["fk_iterations"]]
-    error = np.linalg.norm(run.geometry_step[:, G["p_DP_D"]] - simulated_probe_in_drogue(hil), axis=1)
     energy = loop_energy(hil)
-    hil_restitution = impact_restitutions(run.t_step, run.geometry_step[:, G["penetration"]], run.geometry_step[:, G["penetration_rate"]])
+    simulated_tip = simulated_probe_in_drogue(hil)
+    error = np.linalg.norm(run.geometry_step[:, G["p_DP_D"]] - simulated_tip, axis=1)
+    hardware_restitution = impact_restitutions(run.t_step, run.geometry_step[:, G["penetration"]], run.geometry_step[:, G["penetration_rate"]])
     ref_restitution = reference.restitution if reference is not None else []
     measured = rig["measured_wrench_S"]
     flags = rig["leg_state"][:, LEG_STATE["limit_flags"]]
@@ -472,7 +539,11 @@ def summarize_hil(hil: HilRun, reference: Optional[Reference] = None) -> dict:
         "rate_hz": hil.scenario.rig.rate_hz,
         "fk_iterations": {"max": int(iterations.max()) if len(iterations) else 0, "mean": float(iterations.mean()) if len(iterations) else 0.0},
         "tracking_error_m": {"rms": float(np.sqrt(np.mean(error**2))), "max": float(error.max())},
-        "restitution": {"hil": hil_restitution, "reference": ref_restitution},
+        # Per impact: the simulated spacecraft's (what the comparison uses), the hardware's
+        # (its penetration rate) and the reference's.
+        "restitution": {"hil": spacecraft_restitutions(hil), "hardware": hardware_restitution, "reference": ref_restitution},
+        "friction_chatter": friction_chatter(hil),
+        "loop_delay": measure_loop_delay(hil, simulated_tip_velocity_in_drogue(hil), loop_delay(hil.scenario)),
         "loop_energy_J": {"final": float(energy[-1]), "max": float(energy.max())},
         "measured_peak_force_N": {
             "axial_S": _finite_max(axial),
@@ -488,6 +559,7 @@ def summarize_hil(hil: HilRun, reference: Optional[Reference] = None) -> dict:
         "faults": fault_summary(hil),
         "timing": hil.timing,
         "interlock": hil.interlock,
+        "warnings": load_warnings(hil.scenario, reference) if reference is not None else [],
     }
     return summary
 
@@ -585,9 +657,11 @@ def _delta(hil: Optional[float], ref: Optional[float]) -> dict:
 
 
 def compare(hil_summary: dict, hil: HilRun, reference: Reference) -> dict:
-    """comparison.json: the HIL against the numerical reference on the same scenario."""
+    """comparison.json: the HIL against the numerical reference on the same scenario,
+    each check with its values and tolerance, and the verdict (`verdict`)."""
     reference_summary = reference.summary
     tol = hil.scenario.rig.tolerances
+    h = hil_summary["hil"]
     deltas = {
         "docking_time_s": _delta(hil_summary["docking_time_s"], reference_summary["docking_time_s"]),
         "first_contact_time_s": _delta(hil_summary["first_contact_time_s"], reference_summary["first_contact_time_s"]),
@@ -599,35 +673,158 @@ def compare(hil_summary: dict, hil: HilRun, reference: Reference) -> dict:
             }
             for body in BODIES
         },
-        "restitution": [
-            _delta(h, r) for h, r in zip(hil_summary["hil"]["restitution"]["hil"], hil_summary["hil"]["restitution"]["reference"])
-        ],
+        "restitution": [_delta(e, r) for e, r in zip(h["restitution"]["hil"], h["restitution"]["reference"])],
+        "restitution_hardware": [_delta(e, r) for e, r in zip(h["restitution"]["hardware"], h["restitution"]["reference"])],
     }
     difference = _tip_difference(hil, reference)
     deltas["probe_tip_in_drogue_m"] = {"rms": float(np.sqrt(np.mean(difference**2))), "max": float(difference.max())}
-    checks = {
-        "same_outcome": hil_summary["docked"] == reference_summary["docked"],
-        "docking_time": _within(deltas["docking_time_s"], tol.docking_time_rel),
-        "peak_chaser_axial": _within(deltas["peak_force_N"]["chaser"]["axial"], tol.peak_force_rel),
-        "peak_chaser_shear": _within(deltas["peak_force_N"]["chaser"]["shear"], tol.peak_force_rel),
-        "probe_tip_rms": deltas["probe_tip_in_drogue_m"]["rms"] <= tol.tip_rms_m,
+    force = deltas["peak_force_N"]["chaser"]
+    tip_rms = deltas["probe_tip_in_drogue_m"]["rms"]
+    chatter = h["friction_chatter"]["rms_N"]
+    details = {
+        "same_outcome": _check(hil_summary["docked"], reference_summary["docked"], None, hil_summary["docked"] == reference_summary["docked"]),
+        "docking_time": _relative_check(deltas["docking_time_s"], tol.docking_time_rel, 0.0, "s"),
+        "peak_chaser_axial": _relative_check(force["axial"], tol.peak_force_rel, tol.peak_force_abs_N, "N"),
+        "peak_chaser_shear": _relative_check(force["shear"], tol.peak_force_rel, tol.peak_force_abs_N, "N"),
+        "probe_tip_rms": _check(tip_rms, 0.0, {"absolute": tol.tip_rms_m, "unit": "m"}, tip_rms <= tol.tip_rms_m),
+        "friction_chatter": _check(chatter, 0.0, {"absolute": tol.friction_chatter_N, "unit": "N"}, chatter <= tol.friction_chatter_N),
     }
+    checks = {name: d["passed"] for name, d in details.items()}
+    result = verdict(details, hil.interlock, reference, hil_summary["impacts"])
     return {
         "scenario": hil_summary["scenario"],
-        "rig": hil_summary["hil"]["rig"],
+        "rig": h["rig"],
         "reference": reference_summary,
         "deltas": deltas,
-        "loop_energy_J": hil_summary["hil"]["loop_energy_J"],
+        "loop_energy_J": h["loop_energy_J"],
         "tolerances": dataclasses.asdict(tol),
         "checks": checks,
-        "passed": all(checks.values()),
+        "check_details": details,
+        "passed": result["verdict"] == "reproduced",
+        "verdict": result,
     }
 
 
-def _within(delta: dict, rel: float) -> bool:
-    if delta["hil"] is None and delta["reference"] is None:
-        return True  # Neither docked: nothing to compare.
-    return delta["relative"] is not None and abs(delta["relative"]) <= rel
+def _check(hil, reference, tolerance, passed: bool) -> dict:
+    numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (hil, reference))
+    return {"hil": hil, "reference": reference, "delta": hil - reference if numbers else None, "tolerance": tolerance, "passed": bool(passed)}
+
+
+def _relative_check(delta: dict, rel: float, floor: float, unit: str) -> dict:
+    """A check of `delta` (_delta) within rel·|reference|, or `floor` if larger; two
+    absent values (neither docked) agree, and so do 0 and 0."""
+    out = {**delta, "tolerance": {"relative": rel, "absolute": floor, "unit": unit}}
+    if delta["hil"] is None or delta["reference"] is None:
+        out["passed"] = delta["hil"] is None and delta["reference"] is None
+    else:
+        out["passed"] = bool(abs(delta["hil"] - delta["reference"]) <= max(rel * abs(delta["reference"]), floor))
+    return out
+
+
+def verdict(details: dict, interlock: Optional[dict], reference: Reference, impacts: int = 0) -> dict:
+    """comparison.verdict: `stopped` (an interlock ended the run: which, when, against
+    which limit, and the reference's value of the same quantity then and its peak in the
+    same impact, the run's `impacts`-th), else `distorted` (the checks that failed, with
+    their values) or `reproduced`."""
+    if interlock is not None:
+        stopped = dict(interlock)
+        stopped["reference_value"] = _reference_value_at(reference, interlock["reason"], interlock["time_s"])
+        stopped["reference_impact_peak"] = _reference_impact_peak(reference, interlock["reason"], impacts)
+        return {"verdict": "stopped", "interlock": stopped, "failed": []}
+    failed = [{"check": name, **{k: v for k, v in d.items() if k != "passed"}} for name, d in details.items() if not d["passed"]]
+    return {"verdict": "distorted" if failed else "reproduced", "interlock": None, "failed": failed}
+
+
+def _reference_value_at(reference: Reference, reason: str, t: float) -> Optional[float]:
+    """The reference's value of what an interlock checks, at time t: the contact force's
+    magnitude for `contact_force` (the only interlock with a counterpart in the
+    numerical model), else None."""
+    s = reference.samples
+    if reason != "contact_force" or "contact_force_on_chaser_W" not in s:
+        return None
+    magnitude = np.linalg.norm(s["contact_force_on_chaser_W"], axis=1)
+    return float(np.interp(t, s["t"], magnitude))
+
+
+def _reference_impact_peak(reference: Reference, reason: str, impact: int) -> Optional[float]:
+    """The reference's peak contact-force magnitude in its `impact`-th impact (1-based;
+    None for another interlock, or where the reference has fewer impacts)."""
+    s = reference.samples
+    if reason != "contact_force" or "contact_force_on_chaser_W" not in s or impact < 1:
+        return None
+    intervals = contact_intervals(s["penetration"])
+    if impact > len(intervals):
+        return None
+    a, b = intervals[impact - 1]
+    return float(np.max(np.linalg.norm(s["contact_force_on_chaser_W"][a : b + 1], axis=1)))
+
+
+def verdict_text(comparison: dict) -> str:
+    """The verdict in one line, as the console prints it."""
+    v = comparison["verdict"]
+    if v["verdict"] == "stopped":
+        i = v["interlock"]
+        value = "—" if i["value"] is None else f"{i['value']:.6g}"
+        ref = "" if i["reference_value"] is None else f"; the reference then: {i['reference_value']:.6g}"
+        if i.get("reference_impact_peak") is not None:
+            ref += f", its peak in the same impact: {i['reference_impact_peak']:.6g}"
+        return f"stopped: {i['reason']} interlock at {i['time_s']:.4f} s ({value}, limit {i['limit']:.6g}{ref})"
+    if v["verdict"] == "reproduced":
+        return "reproduced: every check within its tolerance"
+
+    def what(f):
+        if f.get("relative") is not None:
+            return f"{f['check']} {f['relative'] * 100:+.1f} %"
+        numbers = all(isinstance(f[k], (int, float)) and not isinstance(f[k], bool) for k in ("hil", "reference"))
+        return f"{f['check']} {f['hil']:.4g} vs {f['reference']:.4g}" if numbers else f"{f['check']} ({f['hil']} vs {f['reference']})"
+
+    return "distorted: " + ", ".join(what(f) for f in v["failed"])
+
+
+def reference_wrench_at_sensor(scenario: HilScenario, samples: dict) -> Optional[np.ndarray]:
+    """The reference's contact wrench on the drogue at the sensor frame S, S axes
+    (WrenchVector rows [τ, f]): what an exact rig's sensor would read; None where the
+    reference lacks the arrays."""
+    need = ("contact_force_on_target_T", "contact_point_W", "target_position_W", "target_quaternion_W")
+    if not all(k in samples for k in need):
+        return None
+    X_TS = LabFrames(scenario).X_TS
+    R_TS = X_TS.rotation().matrix()
+    F_S = samples["contact_force_on_target_T"] @ R_TS  # R_TS^T · F_T, row by row.
+    R_WT = rotation_matrices(samples["target_quaternion_W"])
+    p_TC = np.einsum("nji,nj->ni", R_WT, samples["contact_point_W"] - samples["target_position_W"])
+    p_SC = (p_TC - X_TS.translation()) @ R_TS
+    touching = np.any(F_S != 0.0, axis=1)
+    tau_S = np.where(touching[:, None], np.cross(p_SC, F_S), 0.0)
+    return np.concatenate((tau_S, F_S), axis=1)
+
+
+def load_warnings(scenario: HilScenario, reference: Reference) -> list[str]:
+    """What the reference says the rig will meet before the HIL run starts: a peak
+    contact force above the rig's force interlock, a wrench at the sensor beyond its
+    range (each a line naming the field; a warning, not an error: the run shows what
+    the rig does then)."""
+    out = []
+    s, rig = reference.samples, scenario.rig
+    limit = rig.interlocks.contact_force_limit
+    if limit is not None and "contact_force_on_chaser_W" in s:
+        peak = float(np.max(np.linalg.norm(s["contact_force_on_chaser_W"], axis=1), initial=0.0))
+        if peak > limit:
+            out.append(
+                f"rig.interlocks.contact_force_limit: the reference's peak contact force {peak:.0f} N exceeds the interlock's "
+                f"{limit:.0f} N: the run will stop at it"
+            )
+    sensor = rig.sensor
+    if not sensor.ideal and sensor.range is not None:
+        wrench = reference_wrench_at_sensor(scenario, s)
+        if wrench is not None and len(wrench):
+            peaks = np.max(np.abs(wrench), axis=0)
+            names = ("tx", "ty", "tz", "fx", "fy", "fz")
+            over = [i for i in range(6) if peaks[i] >= sensor.range[i]]
+            if over:
+                what = ", ".join(f"{names[i]} {peaks[i]:.0f} ≥ {sensor.range[i]:g}" for i in over)
+                out.append(f"rig.sensor.range: the reference's wrench at the sensor exceeds its full scale ({what}): the reading saturates")
+    return out
 
 
 def reference_from_run(run: NumericalRun) -> Reference:
@@ -648,6 +845,9 @@ def reference_from_folder(run_dir: Path) -> Reference:
                 k: data[k]
                 for k in ("t", "penetration", "penetration_rate", "probe_tip_in_drogue", "chaser_quaternion_W", "target_quaternion_W")
             }
+            for k in ("contact_force_on_chaser_W", "contact_force_on_target_T", "contact_point_W", "target_position_W"):
+                if k in data.files:  # The interlock's and the sensor's margins against the reference.
+                    samples[k] = data[k]
     except (OSError, ValueError, KeyError) as e:
         raise ValueError(f"{run_dir}: not a numerical run folder ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
     if "hil" in summary:
@@ -710,6 +910,9 @@ def hil_timeseries(hil: HilRun, reference: Optional[Reference] = None) -> dict:
         out["loop_energy_without_compensation"] = out["loop_energy"] + out["passivity_dissipated_energy"]
     if reference is not None:
         out["reference_probe_tip_in_drogue"] = reference.probe_tip_at(out["t"])
+        if "contact_force_on_chaser_W" in reference.samples:  # For the report's impact figures and the interlock margin.
+            r = reference.samples
+            out["reference_contact_force"] = np.interp(out["t"], r["t"], np.linalg.norm(r["contact_force_on_chaser_W"], axis=1))
     return out
 
 

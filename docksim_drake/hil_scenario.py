@@ -22,7 +22,7 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from docksim_drake.resources import data_path
-from docksim_drake.scenario import X_TD, NumericalScenario, ScenarioError, initial_state
+from docksim_drake.scenario import X_CP, X_TD, NumericalScenario, ScenarioError, drogue_profile, initial_state
 from docksim_drake.stewart import StewartGeometry, StewartGeometryError, check_path
 from docksim_drake.systems.force_torque_table import ForceTorqueSensor, validate_force_torque_sensor
 from docksim_drake.systems.stewart_platform import StewartParameters
@@ -165,6 +165,7 @@ FAULT_KINDS = {SensorDropout: "sensor_dropout", NanSample: "nan_sample", BiasSte
 SENSOR_FAULTS = (SensorDropout, NanSample, BiasStep, LatencySpike)  # Injected by the sensor link.
 
 COMPENSATIONS = ("none", "passivity", "prediction")
+FRICTION_RESOLUTIONS = ("implicit", "explicit")
 
 
 @dataclass
@@ -181,7 +182,9 @@ class Tolerances:
 
     docking_time_rel: float = 0.01  # Docking time, relative [-].
     peak_force_rel: float = 0.05  # Peak chaser axial and shear force, relative [-].
+    peak_force_abs_N: float = 10.0  # ... or within this, whichever is larger: a peak of a few newtons (a head-on impact's shear) is compared absolutely [N].
     tip_rms_m: float = 1e-3  # RMS of the probe-tip-in-drogue difference [m].
+    friction_chatter_N: float = 10.0  # Largest friction chatter (hil.friction_chatter: the tangential force's RMS at the loop's Nyquist frequency) [N].
 
 
 @dataclass
@@ -199,6 +202,7 @@ class Rig:
     compensation: str = "none"  # Loop-energy compensation: none | passivity | prediction [-].
     compensation_tuning: CompensationTuning = field(default_factory=CompensationTuning)
     contact_point_threshold_N: float = 10.0  # The contact-point estimate is valid while the measured force exceeds this [N].
+    friction_resolution: str = "implicit"  # The hardware contact's stiction over a loop period (docs/physics.md §6.7): implicit (capped at the force that stops the simulated slip in one period) | explicit (the law's slope as it is: chatters at 10 kHz) [-].
     tolerances: Tolerances = field(default_factory=Tolerances)
 
     @property
@@ -327,8 +331,8 @@ def loop_delay(scenario: HilScenario) -> dict:
     """The rig's delays between the simulated pose and the wrench it causes reaching the
     simulation, each as an equivalent pure delay against a rig whose parts all act
     within the loop step [s] (docs/physics.md §6.2–6.3, docs/hil_rig.md "Prediction"),
-    and their sum `total`: the command latency; the hexapod's own sample (its outputs are
-    those of its last update) and its servo's lag 2ζ/ω_n; the sensor's filter (its
+    and their sum `total`: the command latency; the hexapod's servo lag 2ζ/ω_n, at least
+    one sample (`hexapod_sample` is what one sample adds to it); the sensor's filter (its
     low-frequency group delay, 1/(1 − a) loop samples: force_torque_table.lowpass_pole),
     its sample-and-hold (on average half its period, less the half loop sample the loop's
     own sampling has anyway) and the measurement latency."""
@@ -339,8 +343,12 @@ def loop_delay(scenario: HilScenario) -> dict:
     h = r.hexapod
     s = r.sensor
     out = {"command_latency": r.latency.command_samples * T}
-    out["hexapod_sample"] = 0.0 if h.ideal else T
-    out["servo_lag"] = 0.0 if h.ideal else 2.0 * h.servo.damping_ratio / (2.0 * math.pi * h.servo.natural_frequency_hz)
+    lag = 0.0 if h.ideal else 2.0 * h.servo.damping_ratio / (2.0 * math.pi * h.servo.natural_frequency_hz)
+    # The servo's update reads the command of its own sample and is exact over the
+    # period: legs much slower than the loop lag by 2ζ/ω_n alone, legs as fast as the
+    # loop by its one sample (measured in the loop: docs/physics.md §6.3, §6.6).
+    out["hexapod_sample"] = 0.0 if h.ideal else max(T - lag, 0.0)
+    out["servo_lag"] = lag
     out["sensor_filter"] = 0.0 if s.ideal or s.cutoff_hz is None else T / (1.0 - lowpass_pole(s.cutoff_hz, T))
     Ts = sensor_period(scenario)
     out["sensor_hold"] = 0.0 if Ts is None else 0.5 * max(Ts - T, 0.0)
@@ -371,6 +379,31 @@ def prediction_leads_of(scenario: HilScenario) -> tuple[float, float, float]:
     return prediction_leads(prediction_horizon(scenario), 2.0 * math.pi * h.servo.natural_frequency_hz, h.servo.damping_ratio)
 
 
+def tangential_mobility_bound(scenario: HilScenario) -> float:
+    """w_max [1/kg]: an upper bound of the simulated pair's mobility at the contact along
+    any direction, 1/m_C + 1/m_T + r_C²/I_C,min + r_T²/I_T,min, with r_C the farthest a
+    contact point on the tip sphere is from the chaser's centre of mass and r_T the
+    farthest a point of the drogue is from the target's (docs/physics.md §6.7): a force
+    F held over a loop period T changes the pair's relative velocity at the contact by
+    at most w_max·T·|F|."""
+    profile = drogue_profile(scenario)
+    r_C = float(np.linalg.norm(X_CP(scenario).translation())) + scenario.probe.tip_radius
+    r_T = float(np.linalg.norm(X_TD(scenario).translation())) + math.hypot(profile.depth, max(profile.mouth_radius, profile.face_radius))
+    w = 0.0
+    for body, r in ((scenario.chaser, r_C), (scenario.target, r_T)):
+        w += 1.0 / body.mass + r * r / min(body.inertia)
+    return w
+
+
+def friction_damping_limit(scenario: HilScenario) -> float:
+    """The hardware contact's friction_damping_limit (contact_law.ContactCoefficients):
+    `implicit`, 1/(T·w_max), the friction per unit slip speed that at most stops the
+    simulated slip within one loop period; `explicit`, none (inf) [N s/m]."""
+    if scenario.rig.friction_resolution == "explicit":
+        return math.inf
+    return 1.0 / (scenario.rig.period * tangential_mobility_bound(scenario))
+
+
 def measurement_delay_samples(scenario: HilScenario) -> int:
     """The measurement path's delay in whole loop samples (the sensor's filter and hold
     and the measurement latency, `loop_delay`): how late the passivity observer pairs the
@@ -381,8 +414,6 @@ def measurement_delay_samples(scenario: HilScenario) -> int:
 
 def initial_probe_in_drogue(scenario: NumericalScenario) -> RigidTransform:
     """X_DP at t = 0 (P parallel to C, D to T)."""
-    from docksim_drake.scenario import X_CP
-
     s = initial_state(scenario)
     return (s.X_WT @ X_TD(scenario)).inverse() @ s.X_WC @ X_CP(scenario)
 
@@ -439,7 +470,9 @@ def validate_rig(s: HilScenario) -> None:
         raise ScenarioError("rig.compensation_tuning.passivity_damping_limit", f"must be positive, got {tuning.passivity_damping_limit} N s/m")
     if not r.contact_point_threshold_N > 0:
         raise ScenarioError("rig.contact_point_threshold_N", f"must be positive, got {r.contact_point_threshold_N} N")
-    for name in ("docking_time_rel", "peak_force_rel", "tip_rms_m"):
+    if r.friction_resolution not in FRICTION_RESOLUTIONS:
+        raise ScenarioError("rig.friction_resolution", f"unknown {r.friction_resolution!r}; one of {', '.join(FRICTION_RESOLUTIONS)}")
+    for name in ("docking_time_rel", "peak_force_rel", "peak_force_abs_N", "tip_rms_m", "friction_chatter_N"):
         v = getattr(r.tolerances, name)
         if not v > 0:
             raise ScenarioError(f"rig.tolerances.{name}", f"must be positive, got {v}")

@@ -14,6 +14,7 @@ of docksim_drake/html_report.py.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 import time
@@ -697,26 +698,35 @@ def _contact_line(row: dict) -> str:
 
 
 def render_html(
-    run: RunFolder, requirements: dict, pngs: dict[str, bytes], captions: dict[str, str], obs: list[str], extra: typing.Sequence[str] = ()
+    run: RunFolder,
+    requirements: dict,
+    pngs: dict[str, bytes],
+    captions: dict[str, str],
+    obs: list[str],
+    extra: typing.Sequence[str] = (),
+    lead: typing.Sequence[str] = (),
 ) -> str:
-    """Self-contained report.html: summary and observations, the rig's requirements,
-    the contacts, every figure of FIGURES (embedded PNG) with its caption, `extra`
-    markup (a HIL run's section), the scenario."""
+    """Self-contained report.html: `lead` markup (a HIL run's verdict, section 1), the
+    summary and observations, the rig's requirements, the contacts, every figure of
+    FIGURES (embedded PNG) with its caption, `extra` markup (a HIL run's section), the
+    scenario."""
     verdict = requirements["pass"]
     rig = requirements["rig"]
     opts = requirements["options"]
+    number = itertools.count(2 if lead else 1)
     body = [
         f"<h1>Docking report: {esc(run.scenario_name)}</h1>",
         f'<p class="meta">Run folder <code>{esc(run.path.resolve())}</code> · generated {esc(requirements["generated_utc"])} '
         "by docksim-drake · figures are also in <code>plots/</code>, the requirements in <code>requirements.json</code>.</p>",
-        "<h2>1. Summary</h2>",
+        *lead,
+        f"<h2>{next(number)}. Summary</h2>",
         "<table>",
         *(f"<tr><th>{esc(k)}</th><td>{v}</td></tr>" for k, v in _summary_rows(run.summary)),
         "</table>",
         "<p>What the run shows (checked on its time series):</p><ul class='obs'>",
         *(f"<li>{esc(o)}</li>" for o in obs),
         "</ul>",
-        "<h2>2. Hardware requirements of the HIL rig</h2>",
+        f"<h2>{next(number)}. Hardware requirements of the HIL rig</h2>",
     ]
     if rig is None:
         body.append("<p>No rig specification given: the requirements are not checked.</p>")
@@ -734,12 +744,12 @@ def render_html(
         f"{opts['samples_per_contact']} loop samples per contact, accuracy {opts['accuracy_fraction']:g} × the peak penetration.</p>"
     )
     body += table(_REQUIREMENT_HEADER, [_requirement_line(k, r) for k, r in requirements["requirements"].items()], numeric=(1, 2))
-    body.append("<h2>3. Contacts</h2>")
+    body.append(f"<h2>{next(number)}. Contacts</h2>")
     if not requirements["contacts"]:
         body.append("<p>No contact.</p>")
     else:
         body += table(_CONTACT_HEADER, [_contact_line(row) for row in requirements["contacts"]], numeric=(0, 1, 2, 5, 6, 7, 8))
-    body.append("<h2>4. Figures</h2>")
+    body.append(f"<h2>{next(number)}. Figures</h2>")
     for i, name in enumerate(FIGURES, start=1):
         body.append(
             f'<figure id="{name}">{img(pngs[name], name)}'
@@ -747,7 +757,7 @@ def render_html(
         )
     if extra:
         body += list(extra)
-    body.append("<h2>5. Scenario</h2><details><summary>The resolved scenario of the run (scenario.yaml)</summary>")
+    body.append(f"<h2>{next(number)}. Scenario</h2><details><summary>The resolved scenario of the run (scenario.yaml)</summary>")
     body.append(f"<pre>{esc(run.scenario_text)}</pre></details>")
     return page(f"docksim report — {run.scenario_name}", body, _CSS)
 
@@ -805,17 +815,19 @@ def make_report(
     contacts = find_contacts(run.series["t"], run.series["penetration"])
 
     extra: list[str] = []
+    lead: list[str] = []
     with plot_style():
         pngs = make_figures(run, motion, contacts, table)
         if run.hil_scenario is not None:  # A HIL run: the rig's figures and section after the numerical ones.
             from docksim_drake import hil_report
 
             hil_pngs = hil_report.make_figures(run, motion)
-            extra = hil_report.html_section(
-                run, hil_pngs, hil_report.captions(run), hil_report.read_comparison(run_dir), first_figure=len(FIGURES) + 1
-            )
-            pngs = {**pngs, **hil_pngs}
-    html_text = render_html(run, requirements, pngs, _captions(run, motion, contacts), observations(run, contacts, table), extra)
+            comparison = hil_report.read_comparison(run_dir)
+            extra = hil_report.html_section(run, hil_pngs, hil_report.captions(run), comparison, first_figure=len(FIGURES) + 1)
+            impacts = hil_report.fig_impacts(run.series)
+            lead = hil_report.verdict_section(run, comparison, impacts, number=1)
+            pngs = {**pngs, **hil_pngs, **({"hil_impacts": impacts} if impacts is not None else {})}
+    html_text = render_html(run, requirements, pngs, _captions(run, motion, contacts), observations(run, contacts, table), extra, lead)
 
     # Write: the plots, then requirements.json, then report.html (which embeds them),
     # with signals deferred (docksim_drake.signals): a report is written whole.

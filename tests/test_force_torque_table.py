@@ -402,9 +402,10 @@ def test_ports_and_their_sizes():
     )
     assert table.get_name() == DIAGRAM_NAME
     assert table.num_input_ports() == 1 and table.GetInputPort("true_wrench_S").size() == 6
-    assert table.num_output_ports() == 2
+    assert table.num_output_ports() == 3
     assert table.GetOutputPort("measured_wrench_S").size() == 6
     assert table.GetOutputPort("saturated").size() == 1
+    assert table.GetOutputPort("filtered_wrench_S").size() == 6  # The signal before the hold, for the delay budget.
 
 
 @pytest.mark.parametrize(

@@ -13,7 +13,7 @@ from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_
 from docksim_drake.runner import simulate
 from docksim_drake.scenario import ScenarioError, load_scenario, scenario_names
 
-PRESETS = ("IdealThesis", "DefaultThesis", "IdealHeadOn", "DefaultHeadOn", "DefaultOffNominal")
+PRESETS = ("IdealThesis", "DefaultThesis", "CompensatedThesis", "IdealHeadOn", "DefaultHeadOn", "IdealOffNominal", "DefaultOffNominal")
 
 
 def hil_scenario(name, overrides=()):
@@ -77,7 +77,7 @@ def test_ideal_thesis_reproduces_the_numerical_model(ideal_thesis):
     assert abs(d["peak_force_N"]["chaser"]["axial"]["relative"]) < 0.05
     assert abs(d["peak_force_N"]["chaser"]["shear"]["relative"]) < 0.05
     assert d["probe_tip_in_drogue_m"]["rms"] < 1e-3
-    assert comparison["passed"] is True
+    assert comparison["passed"] is True and comparison["verdict"]["verdict"] == "reproduced"
     # Tighter than the tolerances, for the record (docs/physics.md §6: the loop's own
     # sampling, with every rig part ideal).
     assert abs(d["docking_time_s"]["relative"]) < 1e-4
@@ -85,6 +85,7 @@ def test_ideal_thesis_reproduces_the_numerical_model(ideal_thesis):
     r = summary["hil"]["restitution"]
     assert len(r["hil"]) == len(r["reference"]) == summary["impacts"] == 4
     np.testing.assert_allclose(r["hil"], r["reference"], atol=1e-3)
+    np.testing.assert_allclose(r["hardware"], r["reference"], atol=1e-3)
     assert abs(summary["hil"]["loop_energy_J"]["final"]) < 1e-5  # A perfect loop injects nothing.
     assert summary["momentum_drift"]["linear_Ns"] < 1e-9 and summary["momentum_drift"]["angular_Nms"] < 1e-9
     assert summary["hil"]["tracking_error_m"]["max"] < 1e-12  # Ideal legs: the command exactly.
@@ -92,9 +93,11 @@ def test_ideal_thesis_reproduces_the_numerical_model(ideal_thesis):
 
 def test_a_servo_hexapod_along_the_thesis_run():
     """A fast non-ideal hexapod (2 kHz legs, exact sensor, no latency, the force
-    interlock off) docks; its warm-started forward kinematics takes at most 3 Newton
-    steps per loop step all the way, and the loop injects energy (restitution above the
-    reference at every impact: a lag is negative damping, docs/physics.md §6)."""
+    interlock off): its warm-started forward kinematics takes at most 3 Newton steps per
+    loop step all the way, and the loop injects energy (restitution above the
+    reference at every impact: a lag is negative damping, docs/physics.md §6).  The
+    legs' lag alone (≈ one loop sample) is enough to grow the impacts until a leg reaches
+    its velocity limit, and the verdict names that interlock."""
     scenario = hil_scenario(
         "DefaultThesis",
         [
@@ -106,11 +109,13 @@ def test_a_servo_hexapod_along_the_thesis_run():
         ],
     )
     hil, summary, comparison = run_with_reference(scenario, "fast servo")
-    assert summary["status"] == "docked"
+    assert comparison["verdict"]["verdict"] == "stopped"
+    assert comparison["verdict"]["interlock"]["reason"] == "leg_velocity"
+    assert summary["impacts"] > 4  # More than the reference's four: the impacts grew.
     assert 1 <= summary["hil"]["fk_iterations"]["max"] <= 3
-    assert summary["hil"]["tracking_error_m"]["max"] < 1e-4
+    assert summary["hil"]["tracking_error_m"]["max"] < 1e-3  # The legs' lag at the grown impacts' speeds.
     r = summary["hil"]["restitution"]
-    assert all(h > ref for h, ref in zip(r["hil"], r["reference"]))
+    assert all(h > ref for h, ref in zip(r["hil"], r["reference"]) if h is not None)
     assert summary["hil"]["loop_energy_J"]["max"] > 1e-3
 
 

@@ -66,7 +66,14 @@ def test_docksim_report_on_a_hil_run_folder(ideal_run, capsys):
     assert main(["report", str(ideal_run)]) == 0
     page = (ideal_run / "report.html").read_text()
     assert "<h2>HIL rig</h2>" in page
+    # The report leads with the verdict: the first section, before the numerical summary.
+    assert page.index("<h2>1. HIL verdict</h2>") < page.index("<h2>2. Summary</h2>")
+    assert "REPRODUCED" in page and 'id="hil_impacts"' in page
+    assert (ideal_run / "plots" / "hil_impacts.png").stat().st_size > 5000
     for name in HIL_FIGURES:
+        if name == "hil_lateness":  # An unpaced run has no lateness to draw: no empty figure.
+            assert f'id="{name}"' not in page and not (ideal_run / "plots" / f"{name}.png").exists()
+            continue
         assert f'id="{name}"' in page and (ideal_run / "plots" / f"{name}.png").stat().st_size > 5000, name
     assert 'id="contact_trajectory"' in page  # The numerical figures too, from the simulated spacecraft.
     assert "report in" in capsys.readouterr().out

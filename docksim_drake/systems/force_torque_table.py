@@ -211,10 +211,13 @@ def MakeForceTorqueTable(sensor: ForceTorqueSensor, loop_period: float) -> Diagr
         output_ports:
         - measured_wrench_S
         - saturated
+        - filtered_wrench_S
 
     ``true_wrench_S`` is the wrench the drogue puts on the sensor, about S, in S axes (a
     WrenchVector); ``measured_wrench_S`` is what the sensor reports (WrenchVector);
-    ``saturated`` is [1.0] while any channel of the reading is at its range, else [0.0].
+    ``saturated`` is [1.0] while any channel of the reading is at its range, else [0.0];
+    ``filtered_wrench_S`` is the signal before the sample-and-hold (gauges, filter and
+    bias), which the HIL run logs to measure the filter's and the hold's delays apart.
 
     All discrete stages run at ``loop_period`` except the sample-and-hold, at the
     sensor's own period. Timing, as a discrete consumer updating at the loop's sample
@@ -235,6 +238,7 @@ def MakeForceTorqueTable(sensor: ForceTorqueSensor, loop_period: float) -> Diagr
         builder.ExportOutput(through.get_output_port(), "measured_wrench_S")
         flag = builder.AddNamedSystem(NOT_SATURATED, ConstantVectorSource([0.0]))
         builder.ExportOutput(flag.get_output_port(), "saturated")
+        builder.ExportOutput(through.get_output_port(), "filtered_wrench_S")
         return _build(builder)
 
     noise_std = np.asarray(sensor.noise_std, dtype=float)
@@ -307,6 +311,7 @@ def MakeForceTorqueTable(sensor: ForceTorqueSensor, loop_period: float) -> Diagr
         builder.Connect(signal, clip.get_input_port())
         signal = clip.get_output_port()
     builder.ExportOutput(signal, "measured_wrench_S")
+    builder.ExportOutput(total.get_output_port(), "filtered_wrench_S")
     return _build(builder)
 
 
