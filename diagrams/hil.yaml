@@ -86,12 +86,12 @@ DefaultThesis:
 # DefaultThesis with the better of the two loop-energy compensations (docs/hil_rig.md,
 # "Compensation"): `prediction`, the command led by the inverse of the leg servo (its
 # 2.2 ms lag) and over a horizon for the loop's pure delays.  The horizon is tuned: the
-# pure delays of hil_scenario.loop_delay (0.44 ms: latencies, the sensor's filter and
+# pure delays of hil_scenario.loop_delay (0.46 ms: latencies, the sensor's filter and
 # hold) plus about half a loop period (the hold of the command over the period) give
 # 0.52 ms, with which it reproduces the reference (verdict `reproduced`: docking time,
 # both peaks and the tip path within the tolerances).  The peak shear is sensitive to it:
-# 0.50 ms gives +13 %, 0.54 ms −6 %, the default 0.44 ms trips the force interlock at
-# 2.21 s.  `passivity` only halves the first impact's excess restitution.
+# 0.50 ms gives +13 %, 0.54 ms −6 %, the computed 0.46 ms trips the force interlock at
+# 2.32 s.  `passivity` lowers the first impact's excess restitution, and trips at 1.93 s.
 CompensatedThesis:
   initial: *thesis_initial
   rig:

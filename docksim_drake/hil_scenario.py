@@ -334,8 +334,8 @@ def loop_delay(scenario: HilScenario) -> dict:
     and their sum `total`: the command latency; the hexapod's servo lag 2ζ/ω_n, at least
     one sample (`hexapod_sample` is what one sample adds to it); the sensor's filter (its
     low-frequency group delay, 1/(1 − a) loop samples: force_torque_table.lowpass_pole),
-    its sample-and-hold (on average half its period, less the half loop sample the loop's
-    own sampling has anyway) and the measurement latency."""
+    its sample-and-hold (the mean age of the reading it holds, `hold_mean_age`) and the
+    measurement latency."""
     from docksim_drake.systems.force_torque_table import lowpass_pole
 
     r = scenario.rig
@@ -351,10 +351,39 @@ def loop_delay(scenario: HilScenario) -> dict:
     out["servo_lag"] = lag
     out["sensor_filter"] = 0.0 if s.ideal or s.cutoff_hz is None else T / (1.0 - lowpass_pole(s.cutoff_hz, T))
     Ts = sensor_period(scenario)
-    out["sensor_hold"] = 0.0 if Ts is None else 0.5 * max(Ts - T, 0.0)
+    out["sensor_hold"] = 0.0 if Ts is None else hold_mean_age(T, Ts) * T
     out["measurement_latency"] = r.latency.measurement_samples * T
     out["total"] = sum(out.values())
     return out
+
+
+def hold_mean_age(loop_period: float, sensor_period: float, ticks: int = 10000) -> float:
+    """The mean age, in loop samples, of the sensor reading the loop sees through the
+    sensor's sample-and-hold (docs/physics.md §6.6): at loop sample k the loop reads the
+    hold's last sample t_j = j·T_s strictly before t_k = k·T; that sample took the
+    signal of the first loop sample m with t_m ≥ t_j (at t_m itself the updates of one
+    time are simultaneous; after it, sample m's update is done).  The times are the
+    Simulator's, in double precision: a hold sample that is a loop sample in exact
+    arithmetic may fall just after it.  Averaged over `ticks` loop samples; ≈ 0.4 for
+    7 kHz in a 10 kHz loop."""
+    total = 0.0
+    j = 0
+    for k in range(1, ticks + 1):
+        t_k = k * loop_period
+        while (j + 1) * sensor_period < t_k:
+            j += 1
+        total += k - first_sample_at_or_after(j * sensor_period, loop_period)
+    return total / ticks
+
+
+def first_sample_at_or_after(t: float, period: float) -> int:
+    """The first m with m·period ≥ t, in double precision [-]."""
+    m = max(math.ceil(t / period), 0)
+    while m > 0 and (m - 1) * period >= t:
+        m -= 1
+    while m * period < t:
+        m += 1
+    return m
 
 
 def prediction_horizon(scenario: HilScenario) -> float:

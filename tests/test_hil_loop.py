@@ -231,3 +231,22 @@ def test_friction_in_the_loop_is_resolved_over_the_period():
     assert explicit["peak_force_N"]["chaser"]["shear"] > 50.0 * max(ref_shear, 1.0)
     assert implicit["hil"]["friction_chatter"]["rms_N"] < 1.0
     assert abs(implicit["peak_force_N"]["chaser"]["shear"] - ref_shear) <= max(0.05 * ref_shear, 10.0)
+
+
+@pytest.mark.parametrize("rate_hz", [7000.0, 5000.0])
+def test_the_sensor_hold_holds_the_filter_output_of_the_documented_sample(rate_hz):
+    """docs/physics.md §6.6: at loop sample k the reading is the hold's last sample t_j
+    strictly before t_k, which holds the signal of the first loop sample at or after t_j
+    (in the Simulator's double-precision times)."""
+    hil, summary = run(head_on("contact.friction=none", "rig.sensor.ideal=false", f"rig.sensor.sample_rate_hz={rate_hz}"))
+    signal, reading = hil.rig["filtered_wrench_S"], hil.rig["sensor_reading_S"]
+    Ts = 1.0 / rate_hz
+    ages = []
+    for k in range(1, len(reading)):
+        j = max(n for n in range(int(k * T / Ts) + 2) if n * Ts < k * T)  # The hold's last sample before t_k.
+        m = min(n for n in range(k + 1) if n * T >= j * Ts)  # The first loop sample at or after it (doubles, as the Simulator's times).
+        np.testing.assert_array_equal(reading[k], signal[m])
+        ages.append(k - m)
+    stages = {s["stage"]: s for s in summary["hil"]["loop_delay"]["stages"]}
+    assert stages["sensor_hold"]["configured_samples"] == pytest.approx(np.mean(ages), abs=0.01)  # Over 10 000 samples, not this run's.
+    assert stages["sensor_hold"]["samples"] == pytest.approx(np.mean(ages), abs=0.1)  # The centroid of one impact.
