@@ -77,5 +77,7 @@ def load_reference(run_dir: typing.Union[str, Path], scenario=None):
                 f"the reference's {field} differs from the HIL scenario's: a reference must be a run of the HIL scenario's "
                 f"numerical part (the same {', '.join(REFERENCE_FIELDS)}); omit --reference to run it now",
             )
-    keys = ("t", "penetration", "penetration_rate", "probe_tip_in_drogue", "chaser_quaternion_W", "target_quaternion_W")
+    keys = ("t", "penetration", "penetration_rate", "probe_tip_in_drogue", "chaser_quaternion_W", "target_quaternion_W",
+            # The interlock's and the sensor's margins against the reference (hil_run).
+            "contact_force_on_chaser_W", "contact_force_on_target_T", "contact_point_W", "target_position_W")
     return Reference(run.summary, {k: run.series[k] for k in keys})
