@@ -79,7 +79,7 @@ from docksim_drake.systems.stewart_platform import LEG_STATE, StewartParameters,
 from docksim_drake.vectors import pose_vector, rigid_transform
 
 
-LOOP_ENERGY_FACTOR = 10.0  # The loop may inject at most this multiple of the initial kinetic energy ...
+LOOP_ENERGY_FACTOR = 100.0  # The loop may inject at most this multiple of the initial kinetic energy (a head-on restitution of 10) ...
 LOOP_ENERGY_FLOOR_J = 1.0  # ... or this much, whichever is larger, before the run ends `diverged` [J].
 
 

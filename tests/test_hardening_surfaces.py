@@ -400,9 +400,10 @@ def test_a_reference_of_the_same_scenario_is_accepted(made):
 
 def test_a_hil_run_that_injects_energy_ends_diverged_with_every_interlock_off(tmp_path, capsys):
     """DefaultThesis at 4 kHz with every interlock off: the loop's lag pumps energy into
-    the contact at each impact (restitution > 1); the loop-energy guard ends the run
-    `diverged` once the spacecraft's kinetic energy exceeds 11 × its initial value,
-    and the run folder is kept (exit code 1, README "When things go wrong")."""
+    the contact at each impact (restitutions 9.0, 4.7, …; unguarded it "docks" at 1.96 s
+    with 123 kJ from 1.75 J, exit 0); the loop-energy guard ends the run `diverged` once
+    the spacecraft's kinetic energy exceeds 101 × its initial value (at 1.53 s), and the
+    run folder is kept (exit code 1, README "When things go wrong")."""
     from docksim_drake.hil_run import LOOP_ENERGY_FACTOR
 
     out = tmp_path / "run"
