@@ -314,7 +314,8 @@ def captions(run) -> dict[str, str]:
         "hil_wrench": (
             "The wrench on the drogue at the sensor frame S: the contact's true wrench (dashed) and what the simulation "
             f"receives (solid: after the sensor's stages, {rig.latency.measurement_samples} sample(s) of measurement latency, "
-            "the fault link and the contact gate). Their difference in time is the measurement path's lag."
+            "the fault link and the contact gate), over the whole run; the measurement path's lag between them shows "
+            "impact by impact in Figure V (section 1)."
         ),
         "hil_meridian_path": (
             "The achieved probe-tip path of the HIL run against the numerical model's on the same scenario, in the "
@@ -325,6 +326,7 @@ def captions(run) -> dict[str, str]:
             "points estimated from the sensor's wrench alone (crosses; its line of action intersected with the drogue "
             "surface where the force pushes the drogue outward, valid above "
             f"{rig.contact_point_threshold_N:g} N), joined sample by sample. "
+            + "The legend counts the samples of each; the error is over the loop samples where both exist. "
             + ("" if not e else f"Error over {e['samples']} samples: median {e['median'] * 1e3:.3g} mm, p95 {e['p95'] * 1e3:.3g} mm, max {e['max'] * 1e3:.3g} mm.")
         ),
         "hil_loop_energy": (
@@ -446,13 +448,13 @@ def fig_impacts(series: dict) -> Optional[bytes]:
         measured = np.linalg.norm(series["measured_wrench_S"][lo:hi, :3], axis=1)
         ax = axes[0][j]
         ax.plot(tw, true, color="k", lw=1.2, ls="--", label="true |F| at S")
-        ax.plot(tw, measured, color="tab:blue", lw=1.3, label="measured |F| (what the simulation receives)")
+        ax.plot(tw, measured, color="tab:blue", lw=1.3, label="measured |F| (to the simulation)")
         ax.set_title(f"impact {j + 1} at {t[a]:.4f} s" + (" (cut by the run's end)" if cut else ""), fontsize=9)
         cmd, ach = series["probe_tip_in_drogue_cmd"][lo:hi], series["probe_tip_in_drogue"][lo:hi]
         axis = int(np.argmax(np.ptp(cmd, axis=0)))
         ax = axes[1][j]
-        ax.plot(tw, (cmd[:, axis] - cmd[0, axis]) * 1e3, color="k", lw=1.2, ls="--", label="commanded tip (the simulation)")
-        ax.plot(tw, (ach[:, axis] - cmd[0, axis]) * 1e3, color="tab:orange", lw=1.3, label="achieved tip (the hexapod)")
+        ax.plot(tw, (cmd[:, axis] - cmd[0, axis]) * 1e3, color="k", lw=1.2, ls="--", label="commanded tip")
+        ax.plot(tw, (ach[:, axis] - cmd[0, axis]) * 1e3, color="tab:orange", lw=1.3, label="achieved tip")
         ax.set_ylabel(f"tip along {'xyz'[axis]}_D [mm]" if j == 0 else "")
         ax = axes[2][j]
         ax.plot(tw, np.linalg.norm(series["contact_force_on_chaser_W"][lo:hi], axis=1), color="tab:blue", lw=1.3, label="HIL contact |F|")
@@ -491,9 +493,9 @@ def rig_requirements(run) -> list[tuple[str, Optional[float], Optional[float], s
             peak = float(np.nanmax(np.abs(measured[:, i]))) if len(measured) else 0.0
         rows.append((f"sensor {name} measured", peak, None if ranges is None else float(ranges[i]), unit, "" if ranges else " (unlimited sensor)"))
     limit = rig.interlocks.contact_force_limit
-    if "reference_contact_force" in series:
-        rows.append(("contact-force interlock vs the reference's peak |F|", float(np.max(series["reference_contact_force"])), limit, "N",
-                     "" if limit is not None else " (interlock off)"))
+    peak = run.summary["hil"].get("reference_peak_contact_force_N")  # Over the whole reference, not only the part the HIL ran.
+    if peak is not None:
+        rows.append(("contact-force interlock vs the reference's peak |F|", float(peak), limit, "N", "" if limit is not None else " (interlock off)"))
     return rows
 
 

@@ -560,6 +560,7 @@ def summarize_hil(hil: HilRun, reference: Optional[Reference] = None) -> dict:
         "timing": hil.timing,
         "interlock": hil.interlock,
         "warnings": load_warnings(hil.scenario, reference) if reference is not None else [],
+        "reference_peak_contact_force_N": reference_peak_contact_force(reference),
     }
     return summary
 
@@ -799,6 +800,14 @@ def reference_wrench_at_sensor(scenario: HilScenario, samples: dict) -> Optional
     return np.concatenate((tau_S, F_S), axis=1)
 
 
+def reference_peak_contact_force(reference: Optional[Reference]) -> Optional[float]:
+    """The reference's largest contact-force magnitude over its whole run [N] (None
+    without a reference or its force)."""
+    if reference is None or "contact_force_on_chaser_W" not in reference.samples:
+        return None
+    return float(np.max(np.linalg.norm(reference.samples["contact_force_on_chaser_W"], axis=1), initial=0.0))
+
+
 def load_warnings(scenario: HilScenario, reference: Reference) -> list[str]:
     """What the reference says the rig will meet before the HIL run starts: a peak
     contact force above the rig's force interlock, a wrench at the sensor beyond its
@@ -807,8 +816,8 @@ def load_warnings(scenario: HilScenario, reference: Reference) -> list[str]:
     out = []
     s, rig = reference.samples, scenario.rig
     limit = rig.interlocks.contact_force_limit
-    if limit is not None and "contact_force_on_chaser_W" in s:
-        peak = float(np.max(np.linalg.norm(s["contact_force_on_chaser_W"], axis=1), initial=0.0))
+    peak = reference_peak_contact_force(reference)
+    if limit is not None and peak is not None:
         if peak > limit:
             out.append(
                 f"rig.interlocks.contact_force_limit: the reference's peak contact force {peak:.0f} N exceeds the interlock's "

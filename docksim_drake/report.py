@@ -380,14 +380,17 @@ def fig_force_penetration(run, contacts, table) -> bytes:
     n = sc.contact.exponent
     fig, (a1, a2) = new_figure(8.6, 6.0, rows=2, margins=MARGINS, sharex=True)
     d_max = 0.0
+    last = len(sr["t"]) - 1
     for i, (c, row) in enumerate(zip(contacts, table)):
         sl = slice(c.first, c.last + 1)
-        d = np.concatenate([[0.0], np.maximum(sr["penetration"][sl], 0.0), [0.0]])
-        f = np.concatenate([[0.0], sr["normal_force"][sl], [0.0]])
+        cut = c.last >= last  # The run ended inside this impact: its loop is open.
+        d = np.concatenate([[0.0], np.maximum(sr["penetration"][sl], 0.0)] + ([] if cut else [[0.0]]))
+        f = np.concatenate([[0.0], sr["normal_force"][sl]] + ([] if cut else [[0.0]]))
         named = i < len(SERIES_COLORS)  # A colour and a legend entry each; grey beyond.
         color = SERIES_COLORS[i] if named else "0.5"
         work = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(d)))  # ∮ f_n dδ: loading minus unloading.
-        label = f"{row['index']}: {row['t_on_s']:.3f} s, {', '.join(row['zones'])}; loop {work * 1e3:.2f} mJ" if named else None
+        what = "cut by the run's end: no loop" if cut else f"loop {work * 1e3:.2f} mJ"
+        label = f"{row['index']}: {row['t_on_s']:.3f} s, {', '.join(row['zones'])}; {what}" if named else None
         a1.plot(d * 1e3, f, color=color, lw=1.2, label=label)
         a2.plot(d * 1e3, f - K * d**n, color=color, lw=1.2)
         # Mark the direction: an arrow on the loading branch.

@@ -40,7 +40,7 @@ def test_ideal_thesis_hil_numbers_are_those_before_compilation():
     assert s["max_penetration_m"] == pytest.approx(0.00028883270722309534, rel=1e-6)
     assert s["peak_force_N"]["chaser"]["axial"] == pytest.approx(1582.1610212718465, rel=1e-6)
     assert s["peak_force_N"]["chaser"]["shear"] == pytest.approx(3768.082123160086, rel=1e-6)
-    assert s["hil"]["restitution"]["hil"] == pytest.approx(
+    assert s["hil"]["restitution"]["hardware"] == pytest.approx(
         [0.9994167206587647, 0.9983233481015822, 0.9977026911942655, 0.9967440756952356], rel=1e-6
     )
     assert s["hil"]["measured_peak_force_N"]["lateral_S"] == pytest.approx(3874.985039178884, rel=1e-6)
@@ -49,23 +49,25 @@ def test_ideal_thesis_hil_numbers_are_those_before_compilation():
 
 def test_default_thesis_hil_numbers_are_those_before_compilation():
     """DefaultThesis (latency, a 100 Hz hexapod, a noisy quantised sensor: the loop
-    gains energy and the force interlock trips at the second impact) as before.  (The
-    logs are taken at the loop period since the sensor's 7 kHz stops stopped adding
-    rows: the first-contact time is interpolated between loop samples, the tracking
-    RMS and the loop-energy ledger are over loop samples; the dynamics are unchanged.)"""
+    gains energy and the force interlock trips at the second impact), pinned with the
+    loop's delays where docs/physics.md §6.6 puts them (before that fix every delay was a
+    sample short and the trip came at 1.5355 s, at 4609.5 N).  The logs are taken at the
+    loop period: the first-contact time is interpolated between loop samples, the
+    tracking RMS and the loop-energy ledger are over loop samples."""
     s = hil_summary("DefaultThesis")
     assert s["status"] == "interlock"
     trip = s["hil"]["interlock"]
     assert trip["reason"] == "contact_force"
-    assert trip["time_s"] == pytest.approx(1.5355, rel=1e-6)
-    assert trip["value"] == pytest.approx(4609.497952308927, rel=1e-6)
-    assert s["first_contact_time_s"] == pytest.approx(1.0907922473884837, rel=1e-6)
-    assert s["max_penetration_m"] == pytest.approx(0.00032206804858668156, rel=1e-6)
-    assert s["peak_force_N"]["chaser"]["axial"] == pytest.approx(2379.9370699764922, rel=1e-6)
-    assert s["peak_force_N"]["chaser"]["shear"] == pytest.approx(3947.577854240737, rel=1e-6)
-    assert s["hil"]["restitution"]["hil"][0] == pytest.approx(3.3392400707109795, rel=1e-6)
-    assert s["hil"]["tracking_error_m"]["rms"] == pytest.approx(0.0003667541909939923, rel=1e-6)
-    assert s["hil"]["loop_energy_J"]["final"] == pytest.approx(0.7577785178145536, rel=1e-6)
+    assert trip["time_s"] == pytest.approx(1.5205, rel=1e-6)
+    assert trip["value"] == pytest.approx(5039.140225901162, rel=1e-6)
+    assert s["first_contact_time_s"] == pytest.approx(1.0908922473884812, rel=1e-6)
+    assert s["max_penetration_m"] == pytest.approx(0.00034174430889044247, rel=1e-6)
+    assert s["peak_force_N"]["chaser"]["axial"] == pytest.approx(2603.816566082847, rel=1e-6)
+    assert s["peak_force_N"]["chaser"]["shear"] == pytest.approx(4314.287137695837, rel=1e-6)
+    assert s["hil"]["restitution"]["hardware"][0] == pytest.approx(3.4272810881429123, rel=1e-6)
+    assert s["hil"]["restitution"]["hil"][0] == pytest.approx(6.388886296757859, rel=1e-6)
+    assert s["hil"]["tracking_error_m"]["rms"] == pytest.approx(0.0003910914220831198, rel=1e-6)
+    assert s["hil"]["loop_energy_J"]["final"] == pytest.approx(0.8598435658941825, rel=1e-6)
 
 
 _THESIS_RUN = """
