@@ -432,9 +432,9 @@ def loop_energy(hil: HilRun) -> np.ndarray:
     return ke - ke[0] - work
 
 
-def simulated_probe_in_drogue(hil: HilRun) -> np.ndarray:
-    """p_DP_D (K, 3) of the simulated spacecraft at every step: what the rig is told to
-    realise (the probe_tip_in_drogue_cmd of timeseries.npz)."""
+def _simulated_tip(hil: HilRun):
+    """(body columns, R_WD (K,3,3), p_WP (K,3), p_WD (K,3)) of the simulated spacecraft at
+    every step: the tip centre P and the drogue frame D in W."""
     run, scenario = hil.run, hil.scenario
     series = body_columns(run.x_step, run.body_layout)
     K = len(run.t_step)
@@ -443,22 +443,22 @@ def simulated_probe_in_drogue(hil: HilRun) -> np.ndarray:
     p_WP = series["chaser_position_W"] + _rotate(R_WC, np.broadcast_to(X_CP(scenario).translation(), (K, 3)))
     X_TD_ = X_TD(scenario)
     p_WD = series["target_position_W"] + _rotate(R_WT, np.broadcast_to(X_TD_.translation(), (K, 3)))
-    R_WD = R_WT @ X_TD_.rotation().matrix()
+    return series, R_WT @ X_TD_.rotation().matrix(), p_WP, p_WD
+
+
+def simulated_probe_in_drogue(hil: HilRun) -> np.ndarray:
+    """p_DP_D (K, 3) of the simulated spacecraft at every step: what the rig is told to
+    realise (the probe_tip_in_drogue_cmd of timeseries.npz)."""
+    _, R_WD, p_WP, p_WD = _simulated_tip(hil)
     return np.einsum("nji,nj->ni", R_WD, p_WP - p_WD)
 
 
 def simulated_tip_velocity_in_drogue(hil: HilRun) -> np.ndarray:
     """v_DP_D (K, 3): the simulated tip centre's velocity as seen in the drogue frame D,
     from the plant's states (what the hardware is told to realise)."""
-    run, scenario = hil.run, hil.scenario
-    series = body_columns(run.x_step, run.body_layout)
-    K = len(run.t_step)
-    R_WC = rotation_matrices(series["chaser_quaternion_W"])
-    R_WT = rotation_matrices(series["target_quaternion_W"])
-    p_WP = series["chaser_position_W"] + _rotate(R_WC, np.broadcast_to(X_CP(scenario).translation(), (K, 3)))
+    series, R_WD, p_WP, _ = _simulated_tip(hil)
     v_WP = series["chaser_velocity_W"] + np.cross(series["chaser_angular_velocity_W"], p_WP - series["chaser_position_W"])
     v_WD_at_P = series["target_velocity_W"] + np.cross(series["target_angular_velocity_W"], p_WP - series["target_position_W"])
-    R_WD = R_WT @ X_TD(scenario).rotation().matrix()
     return np.einsum("nji,nj->ni", R_WD, v_WP - v_WD_at_P)
 
 
