@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from docksim_drake.events import contact_intervals
-from docksim_drake.hil_run import HilSim, loop_energy, reference_from_run, summarize_hil
+from docksim_drake.hil_run import HilSim, compare, loop_energy, reference_from_run, summarize_hil
 from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_part
 from docksim_drake.runner import simulate
 from docksim_drake.scenario import load_scenario
@@ -36,14 +36,23 @@ def thesis():
     out = {"reference": reference}
     for name in ("DefaultThesis", "CompensatedThesis"):
         hil = run(name)
-        out[name] = (hil, summarize_hil(hil, reference))
+        summary = summarize_hil(hil, reference)
+        out[name] = (hil, summary, compare(summary, hil, reference))
     return out
+
+
+def test_compensated_thesis_reproduces_the_reference_and_default_thesis_is_stopped(thesis):
+    """With the loop's real delays (docs/physics.md §6.6) CompensatedThesis's verdict is
+    `reproduced`; DefaultThesis's names the interlock that stopped it."""
+    assert thesis["CompensatedThesis"][2]["verdict"]["verdict"] == "reproduced"
+    stopped = thesis["DefaultThesis"][2]["verdict"]
+    assert stopped["verdict"] == "stopped" and stopped["interlock"]["reason"] == "contact_force"
 
 
 def test_compensated_thesis_restores_the_reference_closer_than_default_thesis(thesis):
     reference = thesis["reference"]
-    default, default_summary = thesis["DefaultThesis"]
-    compensated, compensated_summary = thesis["CompensatedThesis"]
+    default, default_summary, _ = thesis["DefaultThesis"]
+    compensated, compensated_summary, _ = thesis["CompensatedThesis"]
     assert default_summary["status"] == "interlock" and compensated_summary["status"] == "docked"
     e_ref = reference.restitution
     e_def = default_summary["hil"]["restitution"]["hil"]
