@@ -218,6 +218,7 @@ SWEEP_ROWS = [
     # A refused sweep leaves nothing (class 8) and a refused --db is unchanged (class 9).
     ("sweep", "scheduler-malformed", spec(SPEC_DRAWS, SPEC_HEAD, "--dask-scheduler", "nonsense://x"), "--dask-scheduler: cannot connect to nonsense://x"),
     ("sweep", "scheduler-malformed-with-db", with_db(made_db, "--dask-scheduler", "nonsense://x"), "--dask-scheduler: cannot connect"),
+    ("sweep", "scheduler-dead", spec(SPEC_DRAWS, SPEC_HEAD, "--dask-scheduler", "tcp://127.0.0.1:1"), "--dask-scheduler: cannot connect to tcp://127.0.0.1:1"),  # 20 s: dask's timeout.
     ("sweep", "db-foreign-sqlite", with_db(foreign_sqlite), "foreign.db: an SQLite file, but not a docksim sweep database"),
     ("sweep", "db-not-sqlite", with_db(lambda work, made: _text_file(work / "x.db", "hello")), "x.db: not an SQLite file"),
     ("sweep", "db-of-another-spec", lambda work, made: [*spec(SPEC_DRAWS.replace("samples: 2", "samples: 3"))(work, made), "--db", str(made_db(work, made))], "holds the sweep of another spec"),
