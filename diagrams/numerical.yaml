@@ -43,3 +43,36 @@ OffNominal:
     closing_speed: 0.08              # [m/s]
     lateral_velocity: [-0.002, 0.001]  # [m/s] (y, z) in D
     angular_velocity: [0.0, 0.002, -0.001]  # [rad/s] chaser body axes
+
+# The thesis worst case with a flexible probe (docs/physics.md §10), the thesis's named
+# future work: the 230 mm probe as an aluminium tube, 40 mm outer and 30 mm inner
+# diameter (docksim's choice: the thesis gives only the length and the 25 mm tip), in
+# 8 segments.  The first bending mode (663 Hz) is stiff for an explicit integrator:
+# radau3 (L-stable) at accuracy 1e-5 (peaks within 3e-5 of accuracy 1e-6).
+FlexibleThesis:
+  initial: !WorldPoses
+    chaser:
+      X_W:
+        translation: [-3.0651, -0.3331, 0.0]   # [m]
+        rotation: !Rpy { deg: [0.0, 0.0, 7.5] }
+      v_B: [0.1, 0.0, 0.0]                     # [m/s], chaser body axes
+      w_B: [0.0, 0.0, 0.0]                     # [rad/s]
+    target:
+      X_W:
+        translation: [0.0, 0.0, 0.0]           # [m]
+        rotation: !Rpy { deg: [0.0, 180.0, 0.0] }
+      v_B: [0.0, 0.0, 0.0]
+      w_B: [0.0, 0.0, 0.0]
+  probe:
+    flexible:
+      segments: 8                  # [-]
+      outer_diameter: 0.040        # [m]
+      inner_diameter: 0.030        # [m]
+      youngs_modulus: 68.0e+9      # [Pa], aluminium (thesis §3.4)
+      density: 2700.0              # [kg/m³], aluminium
+      damping_ratio: 0.02          # [-], structural, first bending mode
+  simulator_config:
+    integration_scheme: radau3
+    max_step_size: 0.02            # [s]
+    accuracy: 1.0e-5               # [-]
+    use_error_control: true

@@ -19,7 +19,17 @@ from typing import NamedTuple
 import numpy as np
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import FixedOffsetFrame, RigidBody, SpatialInertia, UnitInertia
+from pydrake.math import RigidTransform
+from pydrake.multibody.tree import (
+    FixedOffsetFrame,
+    ForceElementIndex,
+    RevoluteJoint,
+    RevoluteSpring,
+    RigidBody,
+    RotationalInertia,
+    SpatialInertia,
+    UnitInertia,
+)
 from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
 from pydrake.systems.primitives import LogVectorOutput, Multiplexer, Selector, SelectorParams
 
@@ -30,11 +40,17 @@ from docksim_drake.scenario import (
     Spacecraft,
     X_CP,
     X_CPb,
+    X_CPj,
     X_TD,
     contact_stiffness,
     drogue_profile,
     initial_state,
+    probe_chain_of,
 )
+from docksim_drake.flexible_probe import ProbeChain
+from docksim_drake.typed_yaml import ScenarioError
+from docksim_drake.systems.body_kinematics import BodyKinematics
+from docksim_drake.systems.spatial_wrench_applier import SpatialWrenchApplier
 from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.systems.physics_watchdog import PhysicsWatchdog
 from docksim_drake.vectors import FRAME_KINEMATICS
@@ -65,13 +81,16 @@ def contact_coefficients(scenario: NumericalScenario) -> ContactCoefficients:
 
 
 def docking_contact_parameters(scenario: NumericalScenario) -> DockingContactParameters:
-    """The contact unit's numbers for the spacecraft pair: the tip P in the chaser C,
-    the drogue D in the target T."""
+    """The contact unit's numbers for the spacecraft pair: the tip P in the chaser C
+    (in the flexible probe's tip segment, docs/physics.md §10), the drogue D in the
+    target T."""
+    chain = probe_chain_of(scenario)
+    p_AP = tuple(X_CP(scenario).translation()) if chain is None else (chain.tip_offset, 0.0, 0.0)
     return DockingContactParameters(
         profile=drogue_profile(scenario),
         tip_radius=scenario.probe.tip_radius,
         docking_tolerance=scenario.contact.docking_tolerance,
-        p_AP=tuple(X_CP(scenario).translation()),
+        p_AP=p_AP,
         X_BD=X_TD(scenario),
         coefficients=contact_coefficients(scenario),
     )
@@ -119,9 +138,81 @@ def add_spacecraft_pair(plant: MultibodyPlant, scenario: NumericalScenario) -> t
     return chaser, target
 
 
+# The flexible probe (docs/physics.md §10): piece i is body `probe_segment_i`, hung from
+# the joint pair `probe_bend_z_i` (about its parent's z) → massless `probe_gimbal_i` →
+# `probe_bend_y_i` (about y); joint 0 hangs from the chaser's frame `probe_joint_0`.
+PROBE_SEGMENT = "probe_segment_{}"
+PROBE_GIMBAL = "probe_gimbal_{}"
+PROBE_BEND_JOINTS = ("probe_bend_z_{}", "probe_bend_y_{}")
+PROBE_BEND_AXES = ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0))
+
+
+def segment_inertia(chain: ProbeChain, i: int) -> SpatialInertia:
+    """M_SSo_S of piece i: a tube from its joint (the body origin) along +x."""
+    p = chain.pieces[i]
+    return SpatialInertia.MakeFromCentralInertia(
+        p.mass, [0.5 * p.length, 0.0, 0.0], RotationalInertia(p.axial_inertia, p.transverse_inertia, p.transverse_inertia)
+    )
+
+
+def add_flexible_probe(
+    plant: MultibodyPlant, chaser: RigidBody, chain: ProbeChain, X_CJ0: RigidTransform, model_instance=None
+) -> RigidBody:
+    """Adds the flexible probe's chain to the chaser (in the chaser's model instance,
+    or `model_instance`):
+    N pieces, each hung from a pair of revolute joints with a RevoluteSpring (k) and the
+    joint's damping (c), the first at X_CJ0 in C.  Returns the tip piece, whose body
+    frame is the last joint and which carries the tip centre at (h/2, 0, 0)."""
+    instance = chaser.model_instance() if model_instance is None else model_instance
+    parent = plant.AddFrame(FixedOffsetFrame("probe_joint_0", chaser.body_frame(), X_CJ0))
+    for i in range(chain.segments):
+        gimbal = plant.AddRigidBody(PROBE_GIMBAL.format(i), instance, SpatialInertia.Zero())
+        segment = plant.AddRigidBody(PROBE_SEGMENT.format(i), instance, segment_inertia(chain, i))
+        for name, axis, (frame_on_parent, frame_on_child) in zip(
+            PROBE_BEND_JOINTS, PROBE_BEND_AXES, ((parent, gimbal.body_frame()), (gimbal.body_frame(), segment.body_frame()))
+        ):
+            joint = plant.AddJoint(RevoluteJoint(name.format(i), frame_on_parent, frame_on_child, axis, chain.damping))
+            plant.AddForceElement(RevoluteSpring(joint, 0.0, chain.stiffness))
+        if i < chain.segments - 1:
+            parent = plant.AddFrame(
+                FixedOffsetFrame(f"probe_joint_{i + 1}", segment.body_frame(), RigidTransform([chain.pieces[i].length, 0.0, 0.0]))
+            )
+    plant.AddFrame(FixedOffsetFrame("probe_tip_flexible", segment.body_frame(), RigidTransform([chain.tip_offset, 0.0, 0.0])))
+    return segment
+
+
+def set_flexible_probe(plant: MultibodyPlant, plant_context, chain: ProbeChain, X_CJ0: RigidTransform) -> None:
+    """Writes a chain's numbers into a plant Context built by `add_flexible_probe` with
+    the same number of segments, and puts the probe straight and at rest relative to
+    the chaser."""
+    plant.GetFrameByName("probe_joint_0").SetPoseInParentFrame(plant_context, X_CJ0)
+    springs = {}
+    for k in range(plant.num_force_elements()):
+        element = plant.get_force_element(ForceElementIndex(k))
+        if isinstance(element, RevoluteSpring):
+            springs[element.joint().name()] = element
+    for i in range(chain.segments):
+        segment = plant.GetBodyByName(PROBE_SEGMENT.format(i))
+        M = segment_inertia(chain, i)
+        segment.SetMass(plant_context, M.get_mass())
+        segment.SetSpatialInertiaInBodyFrame(plant_context, M)
+        if i < chain.segments - 1:
+            plant.GetFrameByName(f"probe_joint_{i + 1}").SetPoseInParentFrame(
+                plant_context, RigidTransform([chain.pieces[i].length, 0.0, 0.0])
+            )
+        for name in PROBE_BEND_JOINTS:
+            joint = plant.GetJointByName(name.format(i))
+            joint.SetDamping(plant_context, chain.damping)
+            joint.set_angle(plant_context, 0.0)
+            joint.set_angular_rate(plant_context, 0.0)
+            springs[joint.name()].SetStiffness(plant_context, chain.stiffness)
+    plant.GetFrameByName("probe_tip_flexible").SetPoseInParentFrame(plant_context, RigidTransform([chain.tip_offset, 0.0, 0.0]))
+
+
 def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScenario) -> None:
     """Writes a scenario's spacecraft into a plant Context built by `add_spacecraft_pair`:
-    masses, inertias, the fixed frames' offsets and the free bodies' initial states."""
+    masses, inertias, the fixed frames' offsets and the free bodies' initial states
+    (and the flexible probe's numbers, straight and at rest in the chaser)."""
     for name in BODIES:
         body = plant.GetBodyByName(name)
         M = spatial_inertia(getattr(scenario, name))
@@ -134,6 +225,11 @@ def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScen
         body = plant.GetBodyByName(name)
         plant.SetFreeBodyPose(plant_context, body, X_WB)
         plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(w=w, v=v))
+    chain = probe_chain_of(scenario)
+    if chain is not None:
+        if not plant.HasBodyNamed(PROBE_SEGMENT.format(0)):
+            raise ScenarioError("probe.flexible", "this diagram has a rigid probe; the flexible probe is in the numerical diagram only")
+        set_flexible_probe(plant, plant_context, chain, X_CPj(scenario))
 
 
 def body_properties_in(plant: MultibodyPlant, plant_context) -> tuple[dict, dict]:
@@ -144,6 +240,33 @@ def body_properties_in(plant: MultibodyPlant, plant_context) -> tuple[dict, dict
         mass[name] = body.get_mass(plant_context)
         inertia[name] = body.CalcSpatialInertiaInBodyFrame(plant_context).CalcRotationalInertia().get_moments()
     return mass, inertia
+
+
+def probe_segments(plant: MultibodyPlant) -> list[RigidBody]:
+    """The flexible probe's moving pieces in a plant (none for a rigid probe)."""
+    return [
+        plant.get_body(index)
+        for index in plant.GetBodyIndices(plant.GetModelInstanceByName("chaser"))
+        if plant.get_body(index).name().startswith("probe_segment_")
+    ]
+
+
+def probe_mechanics(plant: MultibodyPlant, plant_context) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """(linear momentum [N s], angular momentum about W's origin [N m s], kinetic
+    energy [J], spring potential energy [J]) of the flexible probe's pieces in a plant
+    Context: what the two spacecraft bodies' momenta and energy leave out
+    (docs/physics.md §10).  Zeros for a rigid probe."""
+    P, H, kinetic = np.zeros(3), np.zeros(3), 0.0
+    for body in probe_segments(plant):
+        X_WB = body.EvalPoseInWorld(plant_context)
+        V_WB = body.EvalSpatialVelocityInWorld(plant_context)
+        M_BBo_W = body.CalcSpatialInertiaInBodyFrame(plant_context).ReExpress(X_WB.rotation())
+        L_WBo_W = M_BBo_W * V_WB
+        L_WWo_W = L_WBo_W.Shift(-X_WB.translation())  # About W's origin.
+        P += L_WWo_W.translational()
+        H += L_WWo_W.rotational()
+        kinetic += 0.5 * L_WBo_W.dot(V_WB)
+    return P, H, kinetic, float(plant.EvalPotentialEnergy(plant_context)) if probe_segments(plant) else 0.0
 
 
 def body_layout(plant: MultibodyPlant) -> dict:
@@ -208,14 +331,36 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     builder = DiagramBuilder()
     plant = builder.AddNamedSystem("plant", MultibodyPlant(time_step=0.0))
     chaser, target = add_spacecraft_pair(plant, scenario)
+    chain = probe_chain_of(scenario)
+    tip_segment = add_flexible_probe(plant, chaser, chain, X_CPj(scenario)) if chain is not None else None
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     plant.Finalize()
 
     kinematics = builder.AddNamedSystem("frame_kinematics", frame_kinematics_selector(plant, (chaser, target)))
     contact = AddDockingContact(builder, contact_laws(scenario), docking_contact_parameters(scenario))
-    # The generalized forces of the two free bodies, in the plant's velocity order.
-    order = sorted(((chaser.floating_velocities_start_in_v(), "probe_wrench"), (target.floating_velocities_start_in_v(), "drogue_wrench")))
-    wrenches = builder.AddNamedSystem("applied_wrenches", Multiplexer([6, 6]))
+    if tip_segment is None:
+        # The generalized forces of the two free bodies, in the plant's velocity order.
+        order = sorted(((chaser.floating_velocities_start_in_v(), "probe_wrench"), (target.floating_velocities_start_in_v(), "drogue_wrench")))
+        wrenches = builder.AddNamedSystem("applied_wrenches", Multiplexer([6, 6]))
+        builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), contact.GetInputPort("probe_kinematics"))
+        for i, (_, port) in enumerate(order):
+            builder.Connect(contact.GetOutputPort(port), wrenches.get_input_port(i))
+        builder.Connect(wrenches.get_output_port(), plant.get_applied_generalized_force_input_port())
+    else:
+        # The flexible probe (docs/physics.md §10): the contact unit's probe carrier is
+        # the tip segment; both wrenches enter as spatial forces at the bodies' origins.
+        tip = builder.AddNamedSystem("probe_tip_kinematics", BodyKinematics(tip_segment.index()))
+        builder.Connect(plant.get_body_poses_output_port(), tip.get_body_poses_input_port())
+        builder.Connect(plant.get_body_spatial_velocities_output_port(), tip.get_body_spatial_velocities_input_port())
+        builder.Connect(tip.get_kinematics_output_port(), contact.GetInputPort("probe_kinematics"))
+        wrenches = builder.AddNamedSystem(
+            "applied_wrenches",
+            SpatialWrenchApplier((tip_segment.index(), target.index()), names=("probe_wrench", "drogue_wrench")),
+        )
+        for i, port in enumerate(("probe_wrench", "drogue_wrench")):
+            builder.Connect(contact.GetOutputPort(port), wrenches.get_input_port(i))
+        builder.Connect(wrenches.get_forces_output_port(), plant.get_applied_spatial_force_input_port())
+    builder.Connect(kinematics.GetOutputPort("target_kinematics"), contact.GetInputPort("drogue_kinematics"))
     monitor = builder.AddNamedSystem(
         "docking_monitor",
         DockingMonitor(
@@ -225,11 +370,6 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
         ),
     )
     builder.Connect(plant.get_state_output_port(), kinematics.get_input_port())
-    builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), contact.GetInputPort("probe_kinematics"))
-    builder.Connect(kinematics.GetOutputPort("target_kinematics"), contact.GetInputPort("drogue_kinematics"))
-    for i, (_, port) in enumerate(order):
-        builder.Connect(contact.GetOutputPort(port), wrenches.get_input_port(i))
-    builder.Connect(wrenches.get_output_port(), plant.get_applied_generalized_force_input_port())
     builder.Connect(contact.GetOutputPort("contact_geometry"), monitor.get_contact_geometry_input_port())
     watchdog = builder.AddNamedSystem("physics_watchdog", PhysicsWatchdog(watchdog_parameters(scenario)))
     builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), watchdog.get_chaser_kinematics_input_port())

@@ -47,6 +47,7 @@ class NumericalRun:
     capture_threshold: float  # Captured when x_D ≤ this: L_cyl [m].
     stiffness: float  # K_c in the contact law's Context [N/m^n].
     exponent: float  # n [-].
+    probe_ends: Optional[dict] = None  # Flexible probe: its pieces' {linear, angular, kinetic, potential} at the first and last step.
     loads_step: dict = dataclasses.field(default_factory=dict)  # body_axis_loads at the steps.
     samples: dict = dataclasses.field(default_factory=dict)  # The arrays of timeseries.npz.
 
@@ -73,7 +74,9 @@ def finish_run(run: NumericalRun, loads: Optional[dict] = None) -> NumericalRun:
             run.geometry_step, run.force_step = run.geometry_step[:keep], run.force_step[:keep]
     if run.status == "timeout" and np.any(run.geometry_step[:, G["docked"]] > 0.5):
         run.status = "docked"  # Docked but told to keep going (stop_on_docking: false).
-    run.loads_step = loads if loads is not None else body_axis_loads(run.x_step, run.force_step, run.body_layout)
+    if loads is None:
+        loads = body_axis_loads(run.x_step, run.force_step, run.body_layout, probe_on_chaser=run.probe_ends is None)
+    run.loads_step = loads
     run.samples = timeseries(run)
     return run
 
@@ -110,18 +113,25 @@ def rotation_matrices(quat_wxyz: np.ndarray) -> np.ndarray:
     )
 
 
-def body_axis_loads(x: np.ndarray, force: np.ndarray, layout) -> dict:
+def body_axis_loads(x: np.ndarray, force: np.ndarray, layout, probe_on_chaser: bool = True) -> dict:
     """The contact loads in each body's own axes, from plant states x (K, 26) and the
     contact unit's contact_force (K, CONTACT_FORCE.size): `F_C`, `tau_C` on the chaser
     (its torque about its CoM), `F_T`, `tau_T` on the target, (K, 3) each [N, N m].
 
     The unit's wrenches are about each carrier's origin in W; here the carriers are
-    the bodies, whose origins are their centres of mass."""
+    the bodies, whose origins are their centres of mass.  With a flexible probe
+    (`probe_on_chaser` False, docs/physics.md §10.1) the probe's carrier is its tip piece:
+    the chaser's torque is then the contact force's moment about the chaser's centre
+    of mass, (p_WC − p_WCcm) × F_W."""
     series = body_columns(x, layout)
     out = {}
     for body, key, wrench in (("chaser", "C", "probe_wrench"), ("target", "T", "drogue_wrench")):
         R = rotation_matrices(series[f"{body}_quaternion_W"])
         W = force[:, F[wrench]]
+        if body == "chaser" and not probe_on_chaser:
+            F_W = force[:, F["F_W"]]
+            arm = force[:, F["p_WC"]] - series["chaser_position_W"]
+            W = np.concatenate((np.cross(arm, F_W) * (np.linalg.norm(F_W, axis=1) > 0.0)[:, None], F_W), axis=1)
         out[f"F_{key}"] = np.einsum("nji,nj->ni", R, W[:, 3:6])
         out[f"tau_{key}"] = np.einsum("nji,nj->ni", R, W[:, 0:3])
     return out
@@ -261,6 +271,11 @@ def summarize(run: NumericalRun) -> dict:
     P, H = momentum(ends, run.mass, run.inertia)
     ke = total_kinetic_energy(ends, run.mass, run.inertia)
     final_potential = hertz_potential(float(pen[-1]), run.stiffness, run.exponent)
+    if run.probe_ends is not None:  # The flexible probe's pieces and springs (docs/physics.md §10).
+        P, H = P + run.probe_ends["linear"], H + run.probe_ends["angular"]
+        ke = ke + run.probe_ends["kinetic"]
+        spring = run.probe_ends["potential"]
+        final_potential += float(spring[1] - spring[0])
     sim_time = float(t[-1]) if len(t) else 0.0
     # Event times are interpolated between steps on the quantity that defines them,
     # so they do not depend on the step size (a free-flight step may be long).

@@ -31,6 +31,8 @@ from docksim_drake.numerical_diagram import (
     body_properties_in,
     contact_laws,
     docking_contact_parameters,
+    probe_mechanics,
+    probe_segments,
     set_spacecraft,
     watchdog_limits,
 )
@@ -62,25 +64,33 @@ class DockingSim:
         self.loggers = built.loggers
         self.watchdog = built.watchdog
         self.laws = contact_laws(scenario)
+        self.built_structure = self.structure(scenario)
         self.context = self.diagram.CreateDefaultContext()
         self.simulator = Simulator(self.diagram, self.context)
         self.body_layout = body_layout(self.plant)
+        self.flexible = bool(probe_segments(self.plant))
         self.scenario: Optional[NumericalScenario] = None
         self.scenario_name = ""
 
     @staticmethod
     def structure(scenario: NumericalScenario):
-        """What must agree for two scenarios to share one DockingSim."""
-        return contact_laws(scenario)
+        """What must agree for two scenarios to share one DockingSim: the contact laws,
+        and the flexible probe's number of segments (None: a rigid probe)."""
+        f = scenario.probe.flexible
+        return (contact_laws(scenario), None if f is None else f.segments)
 
     def accepts(self, scenario: NumericalScenario) -> bool:
-        return self.structure(scenario) == self.laws
+        return self.structure(scenario) == self.built_structure
 
     def reset(self, scenario: NumericalScenario, name: str = "") -> None:
         """Puts the Context, the integrator and the logs back for `scenario`."""
         if not self.accepts(scenario):
+            laws, segments = self.structure(scenario)
+            built_laws, built_segments = self.built_structure
+            if laws != built_laws:
+                raise StructureError(f"contact laws {tuple(laws)} differ from the built diagram's {tuple(built_laws)}")
             raise StructureError(
-                f"contact laws {tuple(self.structure(scenario))} differ from the built diagram's {tuple(self.laws)}"
+                f"probe.flexible.segments {segments} differs from the built diagram's {built_segments} (None: a rigid probe)"
             )
         context, plant = self.context, self.plant
         self.diagram.SetDefaultContext(context)
@@ -108,11 +118,18 @@ class DockingSim:
         mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(context))
         coefficients = self.contact.coefficients(context)
         tip_radius = self.contact.detector_parameters(context)[DETECTOR_PARAMETERS["tip_radius"]]
+        limits = watchdog_limits(self.scenario)
+        if self.flexible:
+            # The watchdog's energy is the two bodies' (and the Hertz potential); a flexible
+            # probe's pieces start with kinetic energy of their own that may flow into the
+            # bodies: the floor allows it (docs/physics.md §10).
+            _, _, kinetic, potential = probe_mechanics(self.plant, self.plant.GetMyContextFromRoot(context))
+            limits = limits._replace(energy_floor=limits.energy_floor + kinetic + potential)
         self.watchdog.SetParameters(
             self.watchdog.GetMyMutableContextFromRoot(context),
             PhysicsWatchdog.parameter_vector(
                 mass["chaser"], inertia["chaser"], mass["target"], inertia["target"],
-                coefficients.stiffness, coefficients.exponent, tip_radius, watchdog_limits(self.scenario),
+                coefficients.stiffness, coefficients.exponent, tip_radius, limits,
             ),
         )
 
@@ -170,8 +187,24 @@ class DockingSim:
             capture_threshold=scenario.drogue.cylinder_length,
             stiffness=self.contact.coefficients(self.context).stiffness,
             exponent=self.contact.coefficients(self.context).exponent,
+            probe_ends=self._probe_ends(x_step[[0, -1]]) if self.flexible else None,
         )
         return finish_run(run)
+
+
+    def _probe_ends(self, x_ends) -> dict:
+        """The flexible probe's `probe_mechanics` at the first and last logged states, in
+        a scratch plant Context."""
+        plant_context = self.plant.CreateDefaultContext()
+        self.plant.SetDefaultContext(plant_context)
+        # The numeric parameters (masses, springs, offsets) of the run, then each state.
+        plant_context.SetTimeStateAndParametersFrom(self.plant.GetMyContextFromRoot(self.context))
+        ends = {"linear": [], "angular": [], "kinetic": [], "potential": []}
+        for x in x_ends:
+            self.plant.SetPositionsAndVelocities(plant_context, x)
+            for key, value in zip(ends, probe_mechanics(self.plant, plant_context)):
+                ends[key].append(value)
+        return {key: np.array(value) for key, value in ends.items()}
 
 
 def advance(

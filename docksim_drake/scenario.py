@@ -21,6 +21,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from docksim_drake.contact_law import DAMPING_LAWS, FRICTION_LAWS, hertz_stiffness
+from docksim_drake.flexible_probe import probe_chain
 from docksim_drake.geometry import DrogueProfile, detect
 from docksim_drake.resources import data_path
 from docksim_drake.typed_yaml import ScenarioError, YamlText, load_node, read_document, set_paths
@@ -48,11 +49,26 @@ def _default_target() -> Spacecraft:
 
 
 @dataclass
+class FlexibleProbe:
+    """The probe as a bending tube, a chain of rigid segments (docs/physics.md §10).
+    The defaults are the `FlexibleThesis` probe: an aluminium tube (docksim's choice of
+    section; the thesis gives only the length and the tip)."""
+
+    segments: int = 8  # N, rigid segments, one bending joint each [-].
+    outer_diameter: float = 0.040  # D_o of the tube [m].
+    inner_diameter: float = 0.030  # D_i of the tube; 0 for a solid rod [m].
+    youngs_modulus: float = 68e9  # E [Pa]: aluminium, as the thesis's drogue.
+    density: float = 2700.0  # ρ [kg/m³]: aluminium.
+    damping_ratio: float = 0.02  # ζ, structural damping of the first bending mode [-].
+
+
+@dataclass
 class Probe:
     base_offset: float = 1.747  # F2, the probe base, along the chaser's +x from its CoM [m].
     length: float = 0.230  # F2 → F3, probe base to the tip-hemisphere centre [m].
     tip_radius: float = 0.025  # R_p, radius of the hemispherical tip [m].
     material: Material = field(default_factory=lambda: Material(3.275e9, 0.41))  # Vespel SP3.
+    flexible: typing.Optional[FlexibleProbe] = None  # None: a rigid probe; else the bending tube of docs/physics.md §10.
 
 
 @dataclass
@@ -186,6 +202,22 @@ def X_CPb(scenario: NumericalScenario) -> RigidTransform:
 def X_CP(scenario: NumericalScenario) -> RigidTransform:
     """Probe-tip frame P (F3) in the chaser frame C."""
     return RigidTransform([scenario.probe.base_offset + scenario.probe.length, 0.0, 0.0])
+
+
+def probe_chain_of(scenario: NumericalScenario):
+    """The flexible probe's chain (flexible_probe.ProbeChain), None for a rigid probe."""
+    f = scenario.probe.flexible
+    if f is None:
+        return None
+    return probe_chain(
+        scenario.probe.length, f.segments, f.outer_diameter, f.inner_diameter, f.youngs_modulus, f.density, f.damping_ratio
+    )
+
+
+def X_CPj(scenario: NumericalScenario) -> RigidTransform:
+    """The flexible probe's first joint frame (docs/physics.md §10) in the chaser frame C:
+    h/2 along the probe from its base, parallel to C."""
+    return RigidTransform([scenario.probe.base_offset + probe_chain_of(scenario).first_joint_offset, 0.0, 0.0])
 
 
 def X_TD(scenario: NumericalScenario) -> RigidTransform:
@@ -359,6 +391,26 @@ def _check_material(m: Material, path: str) -> None:
     _check(-1.0 < m.poisson_ratio < 0.5, f"{path}.poisson_ratio", f"must be in (−1, 0.5), got {m.poisson_ratio}")
 
 
+MAX_PROBE_SEGMENTS = 64  # probe.flexible.segments: each adds a body and two joints.
+
+
+def _check_flexible_probe(f: FlexibleProbe, path: str) -> None:
+    _check(
+        isinstance(f.segments, int) and not isinstance(f.segments, bool) and 1 <= f.segments <= MAX_PROBE_SEGMENTS,
+        f"{path}.segments",
+        f"must be a whole number in [1, {MAX_PROBE_SEGMENTS}], got {f.segments!r}",
+    )
+    _check(f.outer_diameter > 0, f"{path}.outer_diameter", f"must be positive, got {f.outer_diameter} m")
+    _check(
+        0 <= f.inner_diameter < f.outer_diameter,
+        f"{path}.inner_diameter",
+        f"must be in [0, outer_diameter = {f.outer_diameter} m), got {f.inner_diameter} m",
+    )
+    _check(f.youngs_modulus > 0, f"{path}.youngs_modulus", f"must be positive, got {f.youngs_modulus} Pa")
+    _check(f.density > 0, f"{path}.density", f"must be positive, got {f.density} kg/m³")
+    _check(f.damping_ratio >= 0, f"{path}.damping_ratio", f"must be non-negative, got {f.damping_ratio}")
+
+
 def _check_vector(v: list, n: int, path: str) -> None:
     _check(len(v) == n, path, f"needs {n} numbers, got {len(v)}")
 
@@ -466,6 +518,8 @@ def validate(s: NumericalScenario) -> None:
     _check(p.length > 0, "probe.length", f"must be positive, got {p.length} m")
     _check(p.tip_radius > 0, "probe.tip_radius", f"must be positive, got {p.tip_radius} m")
     _check_material(p.material, "probe.material")
+    if p.flexible is not None:
+        _check_flexible_probe(p.flexible, "probe.flexible")
     for name in ("cylinder_radius", "cylinder_length", "cone_length", "mouth_radius"):
         v = getattr(d, name)
         _check(v > 0, f"drogue.{name}", f"must be positive, got {v} m")

@@ -304,7 +304,7 @@ def record_run(meshcat: Meshcat, run, cameras: Optional[dict[str, CameraPose]] =
     scene = MakeDockingScene(run.scenario, meshcat, cameras)
     replay = SceneReplay(scene)
     t_step = run.t_step
-    nq = scene.plant.num_positions()
+    columns = scene_position_columns(scene.plant, run.body_layout)
     held = held_force_history(
         t_step,
         run.geometry_step[:, CONTACT_GEOMETRY["penetration"]] > 0.0,
@@ -315,7 +315,7 @@ def record_run(meshcat: Meshcat, run, cameras: Optional[dict[str, CameraPose]] =
     meshcat.DeleteRecording()  # A fresh recording, also when this Meshcat showed a run before.
     meshcat.StartRecording(frames_per_second=1.0 / scene.period, set_visualizations_while_recording=True)
     for t in frame_times(float(t_step[-1]), scene.period):
-        q = np.array([np.interp(t, t_step, col) for col in run.x_step[:, :nq].T])
+        q = np.array([np.interp(t, t_step, col) for col in run.x_step[:, columns].T])
         geometry = np.array([np.interp(t, t_step, col) for col in run.geometry_step.T])
         k = max(int(np.searchsorted(t_step, t, side="right")) - 1, 0)
         replay.show(t, q, geometry, held[k])
@@ -324,6 +324,20 @@ def record_run(meshcat: Meshcat, run, cameras: Optional[dict[str, CameraPose]] =
     meshcat.StopRecording()
     meshcat.PublishRecording()
     return scene
+
+
+def scene_position_columns(scene_plant, layout: dict) -> np.ndarray:
+    """The indices, in a physics plant's state laid out as `layout` (name -> (q start,
+    v start)), of the scene plant's positions: the two free bodies' poses.  The scene
+    draws the probe rigid; a flexible probe's joints (docs/physics.md §10) are not
+    drawn."""
+    from docksim_drake.numerical_diagram import body_layout
+
+    scene = body_layout(scene_plant)
+    columns = np.empty(scene_plant.num_positions(), dtype=int)
+    for name, (q0, _) in scene.items():
+        columns[q0 : q0 + 7] = np.arange(layout[name][0], layout[name][0] + 7)
+    return columns
 
 
 class LiveView:
@@ -337,7 +351,10 @@ class LiveView:
         self._state = physics_diagram.GetOutputPort("plant_state")
         self._geometry = physics_diagram.GetOutputPort("contact_geometry")
         self._force = physics_diagram.GetOutputPort("contact_force")
-        self._nq = self.replay.scene.plant.num_positions()
+        from docksim_drake.numerical_diagram import body_layout
+
+        physics_plant = physics_diagram.GetSubsystemByName("plant")
+        self._columns = scene_position_columns(self.replay.scene.plant, body_layout(physics_plant))
         self._held = no_held_force()
         self._next_frame = 0.0
 
@@ -348,7 +365,7 @@ class LiveView:
         F_W = self._force.Eval(root_context)[CONTACT_FORCE["F_W"]]
         self._held = update_held_force(self._held, t, in_contact, F_W, geometry[CONTACT_GEOMETRY["p_WC"]], self.replay.scene.period)
         if t + 1e-12 >= self._next_frame:
-            self.replay.show(t, self._state.Eval(root_context)[: self._nq], geometry, self._held)
+            self.replay.show(t, self._state.Eval(root_context)[self._columns], geometry, self._held)
             self._next_frame = (math.floor(t / self.replay.scene.period + 1e-9) + 1) * self.replay.scene.period
 
 

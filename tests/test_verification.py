@@ -46,8 +46,11 @@ def test_every_gated_row_passes(quick_report, runslow):
         assert ROW_KEYS <= r.keys()
         if r["passed"] is None:
             # Reported, not gated: only a restitution law against its nominal e, outside
-            # the range where the law is gated.
-            assert r["case"] == "restitution" and "nominal e" in r["quantity"]
+            # the range where the law is gated, and the flexible probe below N = 8 or
+            # in the limit N → ∞ (docs/physics.md §10.1).
+            assert (r["case"] == "restitution" and "nominal e" in r["quantity"]) or (
+                r["case"] == "flexible_probe" and ("N → ∞" in r["quantity"] or "gated for N ≥ 8" in r["note"])
+            )
             assert r["tolerance"] is None and r["note"]
             continue
         assert r["passed"] is True

@@ -1,7 +1,7 @@
 """`docksim verify`: the contact physics checked against analytic results and
 conservation laws (docs/physics.md §7).
 
-Seven cases, each run through the real systems (the numerical diagram through the
+Eight cases, each run through the real systems (the numerical diagram through the
 runner, or the detector and contact LeafSystems in a small diagram of their own), each
 compared with an *independent* reference: a closed-form result, the exact solution of
 the law's own equation, a brute-force computation, or the same run at tighter settings.
@@ -20,6 +20,8 @@ One module per case:
 6. ``geometry``      the ConeCollisionDetector LeafSystem against brute-force closest
                      points on a densely sampled surface, 10 000 tip positions.
 7. ``friction``      a driven slide along the docking-cylinder wall: μ(s) and work.
+8. ``flexible_probe`` the segmented probe's static tip deflection and first bending
+                     frequency against the Euler-Bernoulli cantilever, N = 1 … 32.
 
 Every result is a row (`rows.make_row`); a row with ``passed: null`` is reported, not
 gated.  `run_verification()` writes ``verification.json`` (the rows plus an overall
@@ -41,7 +43,16 @@ import numpy as np
 from docksim_drake import signals
 from docksim_drake.html_report import plot_style, sci, sig
 from docksim_drake.outputs import write_atomic, write_json, write_text
-from docksim_drake.verification import conservation, convergence, friction, geometry, hertz, passivity, restitution
+from docksim_drake.verification import (
+    conservation,
+    convergence,
+    flexible_probe,
+    friction,
+    geometry,
+    hertz,
+    passivity,
+    restitution,
+)
 from docksim_drake.verification.render import render_html
 from docksim_drake.verification.rows import CaseResult, failed_case, make_row, overall_passed, tolerance_text
 
@@ -57,6 +68,7 @@ CASES: tuple[tuple[str, str, Callable[[bool], CaseResult]], ...] = (
     (convergence.KEY, convergence.TITLE, convergence.case_convergence),
     (geometry.KEY, geometry.TITLE, geometry.case_geometry),
     (friction.KEY, friction.TITLE, friction.case_friction),
+    (flexible_probe.KEY, flexible_probe.TITLE, flexible_probe.case_flexible_probe),
 )
 
 
