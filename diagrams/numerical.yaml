@@ -76,3 +76,15 @@ FlexibleThesis:
     max_step_size: 0.02            # [s]
     accuracy: 1.0e-5               # [-]
     use_error_control: true
+
+# A yawed approach in which the probe shaft strikes the drogue's mouth lip while the
+# tip is inside the cone (docs/physics.md §10.2): the shaft, 20 mm in radius, is a contact.
+ShaftStrike:
+  probe:
+    shaft:
+      radius: 0.020                # [m]
+  initial: !Approach
+    axial_gap: 0.020                 # [m] in front of the mouth plane
+    lateral_offset: [0.060, 0.0]     # [m] (y, z) in D
+    misalignment_deg: [0.0, 0.0, -30.0]
+    closing_speed: 0.1               # [m/s]

@@ -14,7 +14,7 @@ contact of its own; the pictures are drawn by a separate scene diagram
 (docksim_drake.visualization) that replays the run and never touches the physics.
 """
 
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 import numpy as np
 from pydrake.multibody.math import SpatialVelocity
@@ -31,7 +31,7 @@ from pydrake.multibody.tree import (
     UnitInertia,
 )
 from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
-from pydrake.systems.primitives import LogVectorOutput, Multiplexer, Selector, SelectorParams
+from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain, Multiplexer, Selector, SelectorParams
 
 from docksim_drake.contact_law import ContactCoefficients, ContactLaws
 from docksim_drake.docking_contact import AddDockingContact, DockingContact, DockingContactParameters
@@ -49,7 +49,11 @@ from docksim_drake.scenario import (
 )
 from docksim_drake.flexible_probe import ProbeChain
 from docksim_drake.typed_yaml import ScenarioError
+from docksim_drake.shaft_geometry import SHAFT_PARAMETERS
 from docksim_drake.systems.body_kinematics import BodyKinematics
+from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, HuntCrossleyContact
+from docksim_drake.systems.shaft_collision_detector import ShaftCollisionDetector
+from docksim_drake.vectors import pose_vector
 from docksim_drake.systems.spatial_wrench_applier import SpatialWrenchApplier
 from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.systems.physics_watchdog import PhysicsWatchdog
@@ -94,6 +98,28 @@ def docking_contact_parameters(scenario: NumericalScenario) -> DockingContactPar
         X_BD=X_TD(scenario),
         coefficients=contact_coefficients(scenario),
     )
+
+
+def shaft_parameters(scenario: NumericalScenario) -> np.ndarray:
+    """The shaft detector's SHAFT_PARAMETERS (docs/physics.md §10.2): the shaft from the
+    probe base Pb to the back of the tip hemisphere, in the chaser C; the drogue D in
+    the target T."""
+    profile = drogue_profile(scenario)
+    p_CP = X_CP(scenario).translation()
+    vector = np.concatenate((
+        (profile.mouth_radius, profile.face_radius, profile.depth, scenario.probe.shaft.radius),
+        X_CPb(scenario).translation(),
+        p_CP - np.array([scenario.probe.tip_radius, 0.0, 0.0]),
+        pose_vector(X_TD(scenario)),
+    ))
+    assert vector.shape == (SHAFT_PARAMETERS.size,)
+    return vector
+
+
+def shaft_coefficients(scenario: NumericalScenario) -> ContactCoefficients:
+    """The shaft's contact law: the tip's coefficients (docs/physics.md §10.2), its
+    penetration bounded by the shaft radius."""
+    return contact_coefficients(scenario)._replace(max_penetration=scenario.probe.shaft.radius)
 
 
 def watchdog_limits(scenario: NumericalScenario) -> WatchdogLimits:
@@ -310,6 +336,15 @@ class NumericalLoggers(NamedTuple):
     contact_force: object  # VectorLogSink of the contact unit's contact_force, every step.
 
 
+class ShaftContactSystems(NamedTuple):
+    """The shaft contact of docs/physics.md §10.2, when the scenario has one."""
+
+    detector: ShaftCollisionDetector
+    contact: HuntCrossleyContact
+    geometry_logger: object  # VectorLogSink of the shaft's contact_geometry, every step.
+    force_logger: object  # VectorLogSink of the shaft's contact_force, every step.
+
+
 class NumericalDiagram(NamedTuple):
     diagram: Diagram
     plant: MultibodyPlant
@@ -317,6 +352,7 @@ class NumericalDiagram(NamedTuple):
     monitor: DockingMonitor
     loggers: NumericalLoggers
     watchdog: PhysicsWatchdog
+    shaft: Optional[ShaftContactSystems] = None
 
 
 def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
@@ -345,7 +381,10 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
         builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), contact.GetInputPort("probe_kinematics"))
         for i, (_, port) in enumerate(order):
             builder.Connect(contact.GetOutputPort(port), wrenches.get_input_port(i))
-        builder.Connect(wrenches.get_output_port(), plant.get_applied_generalized_force_input_port())
+        if scenario.probe.shaft is None:
+            builder.Connect(wrenches.get_output_port(), plant.get_applied_generalized_force_input_port())
+        else:
+            shaft_systems = add_shaft_contact(builder, scenario, kinematics, wrenches, plant, order)
     else:
         # The flexible probe (docs/physics.md §10): the contact unit's probe carrier is
         # the tip segment; both wrenches enter as spatial forces at the bodies' origins.
@@ -387,6 +426,40 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(contact.GetOutputPort("contact_geometry"), "contact_geometry")
     builder.ExportOutput(contact.GetOutputPort("contact_force"), "contact_force")
+    shaft = None
+    if scenario.probe.shaft is not None:
+        detector, shaft_contact = shaft_systems
+        shaft = ShaftContactSystems(
+            detector,
+            shaft_contact,
+            LogVectorOutput(detector.get_contact_geometry_output_port(), builder, publish_triggers=every_step),
+            LogVectorOutput(shaft_contact.get_contact_force_output_port(), builder, publish_triggers=every_step),
+        )
+        shaft.geometry_logger.set_name("shaft_geometry_logger")
+        shaft.force_logger.set_name("shaft_force_logger")
     diagram = builder.Build()
     diagram.set_name("numerical_docking")
-    return NumericalDiagram(diagram, plant, contact, monitor, loggers, watchdog)
+    return NumericalDiagram(diagram, plant, contact, monitor, loggers, watchdog, shaft)
+
+
+def add_shaft_contact(builder: DiagramBuilder, scenario: NumericalScenario, kinematics, tip_wrenches, plant, order):
+    """Adds the shaft detector and its contact law (docs/physics.md §10.2) on the chaser
+    and target kinematics, and feeds the plant the sum of the tip's generalized forces
+    (`tip_wrenches`, in `order`) and the shaft's.  Returns (detector, contact law)."""
+    detector = builder.AddNamedSystem("shaft_collision_detector", ShaftCollisionDetector(shaft_parameters(scenario)))
+    contact = builder.AddNamedSystem("shaft_contact", HuntCrossleyContact(contact_laws(scenario), shaft_coefficients(scenario)))
+    builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), detector.get_probe_kinematics_input_port())
+    builder.Connect(kinematics.GetOutputPort("target_kinematics"), detector.get_drogue_kinematics_input_port())
+    builder.Connect(detector.get_contact_geometry_output_port(), contact.get_contact_geometry_input_port())
+    # The shaft's two wrenches, picked from its contact_force into the plant's velocity order.
+    select = np.zeros((12, CONTACT_FORCE.size))
+    for i, (_, port) in enumerate(order):
+        start = CONTACT_FORCE[port].start
+        select[6 * i : 6 * i + 6, start : start + 6] = np.eye(6)
+    shaft_wrenches = builder.AddNamedSystem("shaft_wrenches", MatrixGain(select))
+    builder.Connect(contact.get_contact_force_output_port(), shaft_wrenches.get_input_port())
+    total = builder.AddNamedSystem("total_wrenches", Adder(2, 12))
+    builder.Connect(tip_wrenches.get_output_port(), total.get_input_port(0))
+    builder.Connect(shaft_wrenches.get_output_port(), total.get_input_port(1))
+    builder.Connect(total.get_output_port(), plant.get_applied_generalized_force_input_port())
+    return detector, contact

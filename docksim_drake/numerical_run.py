@@ -22,10 +22,12 @@ from docksim_drake.geometry import ZONE_NAMES, ZONE_NONE
 from docksim_drake.outputs import write_csv, write_json, write_npz, write_text
 from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.scenario import NumericalScenario, dump_scenario
+from docksim_drake.shaft_geometry import SHAFT_ZONE_NAMES
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
 
 STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged", "interlock")  # "interlock": HIL runs only.
 BODIES = ("chaser", "target")
+ALL_ZONE_NAMES = ZONE_NAMES + SHAFT_ZONE_NAMES  # The tip's zones, then the shaft's (docs/physics.md §10.2).
 
 
 @dataclasses.dataclass
@@ -47,6 +49,8 @@ class NumericalRun:
     capture_threshold: float  # Captured when x_D ≤ this: L_cyl [m].
     stiffness: float  # K_c in the contact law's Context [N/m^n].
     exponent: float  # n [-].
+    shaft_geometry_step: Optional[np.ndarray] = None  # (K, CONTACT_GEOMETRY.size) the shaft detector's, when the shaft is a contact.
+    shaft_force_step: Optional[np.ndarray] = None  # (K, CONTACT_FORCE.size) the shaft's contact law's.
     probe_ends: Optional[dict] = None  # Flexible probe: its pieces' {linear, angular, kinetic, potential} at the first and last step.
     loads_step: dict = dataclasses.field(default_factory=dict)  # body_axis_loads at the steps.
     samples: dict = dataclasses.field(default_factory=dict)  # The arrays of timeseries.npz.
@@ -72,10 +76,17 @@ def finish_run(run: NumericalRun, loads: Optional[dict] = None) -> NumericalRun:
             keep = max(first, 1)
             run.t_step, run.x_step = run.t_step[:keep], run.x_step[:keep]
             run.geometry_step, run.force_step = run.geometry_step[:keep], run.force_step[:keep]
+            if run.shaft_force_step is not None:
+                run.shaft_geometry_step, run.shaft_force_step = run.shaft_geometry_step[:keep], run.shaft_force_step[:keep]
     if run.status == "timeout" and np.any(run.geometry_step[:, G["docked"]] > 0.5):
         run.status = "docked"  # Docked but told to keep going (stop_on_docking: false).
     if loads is None:
-        loads = body_axis_loads(run.x_step, run.force_step, run.body_layout, probe_on_chaser=run.probe_ends is None)
+        force = run.force_step
+        if run.shaft_force_step is not None:  # Both contacts' wrenches on each body (docs/physics.md §10.2).
+            force = force.copy()
+            for wrench in ("probe_wrench", "drogue_wrench"):
+                force[:, F[wrench]] += run.shaft_force_step[: len(force), F[wrench]]
+        loads = body_axis_loads(run.x_step, force, run.body_layout, probe_on_chaser=run.probe_ends is None)
     run.loads_step = loads
     run.samples = timeseries(run)
     return run
@@ -263,14 +274,24 @@ def summarize(run: NumericalRun) -> dict:
     pen = g[:, G["penetration"]]
     in_contact = pen > 0.0
     zones = []
-    for code in f[in_contact, F["zone"]].astype(int):
-        name = ZONE_NAMES[code]
-        if name not in zones:
-            zones.append(name)
+    if run.shaft_geometry_step is None:
+        for code in f[in_contact, F["zone"]].astype(int):
+            name = ZONE_NAMES[code]
+            if name not in zones:
+                zones.append(name)
+    else:  # Both detectors' zones, in order of first touch (the tip's first at a tie).
+        shaft_pen = run.shaft_geometry_step[:, G["penetration"]]
+        for k in range(len(pen)):
+            for touching, code in ((pen[k] > 0.0, f[k, F["zone"]]), (shaft_pen[k] > 0.0, run.shaft_force_step[k, F["zone"]])):
+                name = ALL_ZONE_NAMES[int(code)]
+                if touching and name not in zones:
+                    zones.append(name)
     ends = body_columns(run.x_step[[0, -1]], run.body_layout)
     P, H = momentum(ends, run.mass, run.inertia)
     ke = total_kinetic_energy(ends, run.mass, run.inertia)
     final_potential = hertz_potential(float(pen[-1]), run.stiffness, run.exponent)
+    if run.shaft_geometry_step is not None:
+        final_potential += hertz_potential(float(run.shaft_geometry_step[-1, G["penetration"]]), run.stiffness, run.exponent)
     if run.probe_ends is not None:  # The flexible probe's pieces and springs (docs/physics.md §10).
         P, H = P + run.probe_ends["linear"], H + run.probe_ends["angular"]
         ke = ke + run.probe_ends["kinetic"]
@@ -289,7 +310,7 @@ def summarize(run: NumericalRun) -> dict:
         return crossing_time(t[: k + 1], x_D[: k + 1], threshold, rising=False)
 
     docking_time = first_time("docked", run.docking_threshold)
-    return {
+    summary = {
         "scenario": run.scenario_name,
         "status": run.status,
         "reason": run.message or None,
@@ -321,6 +342,21 @@ def summarize(run: NumericalRun) -> dict:
         "wall_time_s": run.wall_time_s,
         "realtime_factor": sim_time / run.wall_time_s if run.wall_time_s > 0 else math.inf,
         "steps": run.steps,
+    }
+    if run.shaft_geometry_step is not None:
+        summary["shaft_contacts"] = shaft_summary(t, run.shaft_geometry_step, run.shaft_force_step)
+    return summary
+
+
+def shaft_summary(t: np.ndarray, geometry: np.ndarray, force: np.ndarray) -> dict:
+    """summary.json's `shaft_contacts` (docs/physics.md §10.2): the shaft's contact
+    onsets, its first contact time, its largest normal force and penetration."""
+    pen = geometry[:, G["penetration"]]
+    return {
+        "impacts": contact_onsets(pen),
+        "first_contact_time_s": crossing_time(t, pen, 0.0, rising=True),
+        "peak_normal_force_N": float(force[:, F["normal_force"]].max()) if len(force) else 0.0,
+        "max_penetration_m": float(max(0.0, pen.max())) if len(pen) else 0.0,
     }
 
 
@@ -364,6 +400,11 @@ def result_table(summary: dict) -> str:
         ("impacts", str(summary["impacts"])),
         ("zones touched", ", ".join(summary["zones_touched"]) or "—"),
         ("max penetration", fmt(summary["max_penetration_m"], " mm", 1e3)),
+    ]
+    if summary.get("shaft_contacts") is not None:
+        sc = summary["shaft_contacts"]
+        rows.append(("shaft contacts / peak", f"{sc['impacts']} / {fmt(sc['peak_normal_force_N'], ' N')}"))
+    rows += [
         ("chaser peak axial / shear", f"{fmt(pf['chaser']['axial'], ' N')} / {fmt(pf['chaser']['shear'], ' N')}"),
         ("target peak axial / shear", f"{fmt(pf['target']['axial'], ' N')} / {fmt(pf['target']['shear'], ' N')}"),
         ("chaser / target peak torque", f"{fmt(pt['chaser']['norm'], ' N m')} / {fmt(pt['target']['norm'], ' N m')}"),

@@ -12,6 +12,7 @@ import numpy as np
 
 from docksim_drake.errors import UserError
 from docksim_drake.geometry import ZONE_NAMES
+from docksim_drake.shaft_geometry import SHAFT_ZONE_NAMES
 from docksim_drake.numerical_run import BODIES, STATUSES
 
 
@@ -56,7 +57,16 @@ SUMMARY_SCHEMA: dict[str, Any] = {
     "realtime_factor": _NUMBER,
     "steps": _COUNT,
 }
-OPTIONAL_SUMMARY_KEYS = {"reason": "text or null"}
+OPTIONAL_SUMMARY_KEYS = {
+    "reason": "text or null",
+    # Runs with the shaft as a contact (docs/physics.md §10.2).
+    "shaft_contacts": {
+        "impacts": _COUNT,
+        "first_contact_time_s": _OPTIONAL_NUMBER,
+        "peak_normal_force_N": _NUMBER,
+        "max_penetration_m": _NUMBER,
+    },
+}
 
 # timeseries.npz: array → (trailing shape, dtype kinds).  Per-sample arrays have N rows.
 _V3 = ((3,), "f")
@@ -115,8 +125,8 @@ def _check_value(value, spec, where: str, label: str) -> None:
         if value not in STATUSES:
             bad(f"one of {', '.join(STATUSES)}")
     elif spec == "zones":
-        if not isinstance(value, list) or not all(isinstance(z, str) and z in ZONE_NAMES for z in value):
-            bad(f"a list of zone names ({', '.join(ZONE_NAMES)})")
+        if not isinstance(value, list) or not all(isinstance(z, str) and z in ZONE_NAMES + SHAFT_ZONE_NAMES for z in value):
+            bad(f"a list of zone names ({', '.join(ZONE_NAMES + SHAFT_ZONE_NAMES)})")
 
 
 def check_summary(summary, label: str = "summary.json") -> None:

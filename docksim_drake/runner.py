@@ -34,6 +34,8 @@ from docksim_drake.numerical_diagram import (
     probe_mechanics,
     probe_segments,
     set_spacecraft,
+    shaft_coefficients,
+    shaft_parameters,
     watchdog_limits,
 )
 from docksim_drake.numerical_run import NumericalRun, finish_run
@@ -63,6 +65,7 @@ class DockingSim:
         self.monitor = built.monitor
         self.loggers = built.loggers
         self.watchdog = built.watchdog
+        self.shaft = built.shaft
         self.laws = contact_laws(scenario)
         self.built_structure = self.structure(scenario)
         self.context = self.diagram.CreateDefaultContext()
@@ -75,9 +78,10 @@ class DockingSim:
     @staticmethod
     def structure(scenario: NumericalScenario):
         """What must agree for two scenarios to share one DockingSim: the contact laws,
-        and the flexible probe's number of segments (None: a rigid probe)."""
+        the flexible probe's number of segments (None: a rigid probe) and whether the
+        shaft is a contact."""
         f = scenario.probe.flexible
-        return (contact_laws(scenario), None if f is None else f.segments)
+        return (contact_laws(scenario), None if f is None else f.segments, scenario.probe.shaft is not None)
 
     def accepts(self, scenario: NumericalScenario) -> bool:
         return self.structure(scenario) == self.built_structure
@@ -85,10 +89,12 @@ class DockingSim:
     def reset(self, scenario: NumericalScenario, name: str = "") -> None:
         """Puts the Context, the integrator and the logs back for `scenario`."""
         if not self.accepts(scenario):
-            laws, segments = self.structure(scenario)
-            built_laws, built_segments = self.built_structure
+            laws, segments, shaft = self.structure(scenario)
+            built_laws, built_segments, built_shaft = self.built_structure
             if laws != built_laws:
                 raise StructureError(f"contact laws {tuple(laws)} differ from the built diagram's {tuple(built_laws)}")
+            if shaft != built_shaft:
+                raise StructureError(f"probe.shaft {'set' if shaft else 'null'} differs from the built diagram's")
             raise StructureError(
                 f"probe.flexible.segments {segments} differs from the built diagram's {built_segments} (None: a rigid probe)"
             )
@@ -103,9 +109,12 @@ class DockingSim:
             scenario.escape_distance,
             scenario.stop_on_docking,
         )
+        if self.shaft is not None:
+            self.shaft.detector.SetParameters(self.shaft.detector.GetMyMutableContextFromRoot(context), shaft_parameters(scenario))
+            self.shaft.contact.SetCoefficients(self.shaft.contact.GetMyMutableContextFromRoot(context), shaft_coefficients(scenario))
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)  # A new integrator.
         self.simulator.ResetStatistics()
-        for logger in self.loggers:
+        for logger in self.loggers + ((self.shaft.geometry_logger, self.shaft.force_logger) if self.shaft is not None else ()):
             logger.FindMutableLog(context).Clear()
         self.scenario = scenario
         self.scenario_name = name
@@ -188,9 +197,21 @@ class DockingSim:
             stiffness=self.contact.coefficients(self.context).stiffness,
             exponent=self.contact.coefficients(self.context).exponent,
             probe_ends=self._probe_ends(x_step[[0, -1]]) if self.flexible else None,
+            shaft_geometry_step=self._shaft_log(self.shaft.geometry_logger, n) if self.shaft is not None else None,
+            shaft_force_step=self._shaft_log(self.shaft.force_logger, n) if self.shaft is not None else None,
         )
         return finish_run(run)
 
+
+    def _shaft_log(self, logger, n: int) -> np.ndarray:
+        """The first n steps of a shaft logger (the steps of the other logs); its
+        initial value when nothing was logged."""
+        log = logger.FindLog(self.context)
+        if n == 0 or log.num_samples() == 0:
+            system = self.shaft.detector if logger is self.shaft.geometry_logger else self.shaft.contact
+            port = system.get_output_port(0)
+            return port.Eval(system.GetMyContextFromRoot(self.context))[None, :].copy()
+        return log.data()[:, :n].T.copy()
 
     def _probe_ends(self, x_ends) -> dict:
         """The flexible probe's `probe_mechanics` at the first and last logged states, in

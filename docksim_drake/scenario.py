@@ -63,12 +63,20 @@ class FlexibleProbe:
 
 
 @dataclass
+class ShaftContact:
+    """The probe shaft against the drogue's mouth lip and face (docs/physics.md §10.2)."""
+
+    radius: float = 0.020  # r_s, the shaft's outer radius [m].
+
+
+@dataclass
 class Probe:
     base_offset: float = 1.747  # F2, the probe base, along the chaser's +x from its CoM [m].
     length: float = 0.230  # F2 → F3, probe base to the tip-hemisphere centre [m].
     tip_radius: float = 0.025  # R_p, radius of the hemispherical tip [m].
     material: Material = field(default_factory=lambda: Material(3.275e9, 0.41))  # Vespel SP3.
     flexible: typing.Optional[FlexibleProbe] = None  # None: a rigid probe; else the bending tube of docs/physics.md §10.
+    shaft: typing.Optional[ShaftContact] = None  # None: the tip is the only contact; else the shaft too (docs/physics.md §10.2).
 
 
 @dataclass
@@ -520,6 +528,20 @@ def validate(s: NumericalScenario) -> None:
     _check_material(p.material, "probe.material")
     if p.flexible is not None:
         _check_flexible_probe(p.flexible, "probe.flexible")
+    if p.shaft is not None:
+        r = p.shaft.radius
+        _check(r > 0, "probe.shaft.radius", f"must be positive, got {r} m")
+        _check(r <= p.tip_radius, "probe.shaft.radius", f"must be at most probe.tip_radius ({p.tip_radius} m), got {r} m")
+        _check(
+            p.length > p.tip_radius,
+            "probe.length",
+            f"must exceed probe.tip_radius ({p.tip_radius} m) for a shaft behind the tip, got {p.length} m",
+        )
+        _check(
+            p.flexible is None,
+            "probe.shaft",
+            "shaft contact is for the rigid probe only; set probe.flexible: null or probe.shaft: null",
+        )
     for name in ("cylinder_radius", "cylinder_length", "cone_length", "mouth_radius"):
         v = getattr(d, name)
         _check(v > 0, f"drogue.{name}", f"must be positive, got {v} m")

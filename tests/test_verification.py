@@ -47,9 +47,11 @@ def test_every_gated_row_passes(quick_report, runslow):
         if r["passed"] is None:
             # Reported, not gated: only a restitution law against its nominal e, outside
             # the range where the law is gated, and the flexible probe below N = 8 or
-            # in the limit N → ∞ (docs/physics.md §10.1).
-            assert (r["case"] == "restitution" and "nominal e" in r["quantity"]) or (
-                r["case"] == "flexible_probe" and ("N → ∞" in r["quantity"] or "gated for N ≥ 8" in r["note"])
+            # in the limit N → ∞ (docs/physics.md §10.1), and how many shaft poses touch.
+            assert (
+                (r["case"] == "restitution" and "nominal e" in r["quantity"])
+                or (r["case"] == "flexible_probe" and ("N → ∞" in r["quantity"] or "gated for N ≥ 8" in r["note"]))
+                or (r["case"] == "shaft" and r["quantity"] == "poses in contact (penetration > 0)")
             )
             assert r["tolerance"] is None and r["note"]
             continue

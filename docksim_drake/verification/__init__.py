@@ -1,7 +1,7 @@
 """`docksim verify`: the contact physics checked against analytic results and
 conservation laws (docs/physics.md §7).
 
-Eight cases, each run through the real systems (the numerical diagram through the
+Nine cases, each run through the real systems (the numerical diagram through the
 runner, or the detector and contact LeafSystems in a small diagram of their own), each
 compared with an *independent* reference: a closed-form result, the exact solution of
 the law's own equation, a brute-force computation, or the same run at tighter settings.
@@ -22,6 +22,8 @@ One module per case:
 7. ``friction``      a driven slide along the docking-cylinder wall: μ(s) and work.
 8. ``flexible_probe`` the segmented probe's static tip deflection and first bending
                      frequency against the Euler-Bernoulli cantilever, N = 1 … 32.
+9. ``shaft``         the ShaftCollisionDetector LeafSystem against brute-force closest
+                     points on densely sampled shafts, 10 000 shaft poses.
 
 Every result is a row (`rows.make_row`); a row with ``passed: null`` is reported, not
 gated.  `run_verification()` writes ``verification.json`` (the rows plus an overall
@@ -52,6 +54,7 @@ from docksim_drake.verification import (
     hertz,
     passivity,
     restitution,
+    shaft,
 )
 from docksim_drake.verification.render import render_html
 from docksim_drake.verification.rows import CaseResult, failed_case, make_row, overall_passed, tolerance_text
@@ -69,6 +72,7 @@ CASES: tuple[tuple[str, str, Callable[[bool], CaseResult]], ...] = (
     (geometry.KEY, geometry.TITLE, geometry.case_geometry),
     (friction.KEY, friction.TITLE, friction.case_friction),
     (flexible_probe.KEY, flexible_probe.TITLE, flexible_probe.case_flexible_probe),
+    (shaft.KEY, shaft.TITLE, shaft.case_shaft),
 )
 
 
