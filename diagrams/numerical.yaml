@@ -88,3 +88,13 @@ ShaftStrike:
     lateral_offset: [0.060, 0.0]     # [m] (y, z) in D
     misalignment_deg: [0.0, 0.0, -30.0]
     closing_speed: 0.1               # [m/s]
+
+# HeadOn with the soft-capture latches (docs/physics.md §10.3): the run ends `captured`
+# when the latches close behind the capture ring, not when the tip docks.
+HeadOnCapture:
+  capture: {}                        # The defaults: ring 0.5 mm above the tip on the base, 25.2 N to pass
+  initial: !Approach
+    axial_gap: 0.020                 # [m] in front of the mouth plane
+    lateral_offset: [0.0, 0.0]       # [m] (y, z) in D
+    misalignment_deg: [0.0, 0.0, 0.0]
+    closing_speed: 0.1               # [m/s]

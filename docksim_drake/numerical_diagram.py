@@ -14,6 +14,7 @@ contact of its own; the pictures are drawn by a separate scene diagram
 (docksim_drake.visualization) that replays the run and never touches the physics.
 """
 
+import math
 from typing import NamedTuple, Optional
 
 import numpy as np
@@ -49,7 +50,9 @@ from docksim_drake.scenario import (
 )
 from docksim_drake.flexible_probe import ProbeChain
 from docksim_drake.typed_yaml import ScenarioError
+from docksim_drake.latch import LATCH_OUTPUT, LATCH_PARAMETERS
 from docksim_drake.shaft_geometry import SHAFT_PARAMETERS
+from docksim_drake.systems.capture_latch import CaptureLatch
 from docksim_drake.systems.body_kinematics import BodyKinematics
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, HuntCrossleyContact
 from docksim_drake.systems.shaft_collision_detector import ShaftCollisionDetector
@@ -98,6 +101,12 @@ def docking_contact_parameters(scenario: NumericalScenario) -> DockingContactPar
         X_BD=X_TD(scenario),
         coefficients=contact_coefficients(scenario),
     )
+
+
+def monitor_stops_on_docking(scenario: NumericalScenario) -> bool:
+    """Whether docking ends the run: with latches, capture does instead (docs/physics.md
+    §10.3), so that a rebound before latching is seen."""
+    return scenario.stop_on_docking and scenario.capture is None
 
 
 def shaft_parameters(scenario: NumericalScenario) -> np.ndarray:
@@ -251,6 +260,10 @@ def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScen
         body = plant.GetBodyByName(name)
         plant.SetFreeBodyPose(plant_context, body, X_WB)
         plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(w=w, v=v))
+    if plant.time_step() > 0.0 and (scenario.probe.shaft is not None or scenario.capture is not None):
+        # The discrete plant is the HIL rig's, which has neither (docs/physics.md §10).
+        path = "probe.shaft" if scenario.probe.shaft is not None else "capture"
+        raise ScenarioError(path, "is in the numerical diagram only; the HIL rig has the tip contact alone")
     chain = probe_chain_of(scenario)
     if chain is not None:
         if not plant.HasBodyNamed(PROBE_SEGMENT.format(0)):
@@ -353,6 +366,7 @@ class NumericalDiagram(NamedTuple):
     loggers: NumericalLoggers
     watchdog: PhysicsWatchdog
     shaft: Optional[ShaftContactSystems] = None
+    latch: Optional[tuple] = None  # (CaptureLatch, its logger), with a `capture` section.
 
 
 def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
@@ -381,10 +395,20 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
         builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), contact.GetInputPort("probe_kinematics"))
         for i, (_, port) in enumerate(order):
             builder.Connect(contact.GetOutputPort(port), wrenches.get_input_port(i))
-        if scenario.probe.shaft is None:
+        extra = []  # Generalized forces of the shaft and the latches, beside the tip's.
+        if scenario.probe.shaft is not None:
+            shaft_systems = add_shaft_contact(builder, scenario, kinematics, order)
+            extra.append(shaft_systems[2])
+        if scenario.capture is not None:
+            latch = add_capture_latch(builder, scenario, kinematics, order)
+            extra.append(latch_wrenches_port(builder, latch, order))
+        if not extra:
             builder.Connect(wrenches.get_output_port(), plant.get_applied_generalized_force_input_port())
         else:
-            shaft_systems = add_shaft_contact(builder, scenario, kinematics, wrenches, plant, order)
+            total = builder.AddNamedSystem("total_wrenches", Adder(1 + len(extra), 12))
+            for i, port in enumerate([wrenches.get_output_port(), *extra]):
+                builder.Connect(port, total.get_input_port(i))
+            builder.Connect(total.get_output_port(), plant.get_applied_generalized_force_input_port())
     else:
         # The flexible probe (docs/physics.md §10): the contact unit's probe carrier is
         # the tip segment; both wrenches enter as spatial forces at the bodies' origins.
@@ -405,7 +429,7 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
         DockingMonitor(
             mouth_x=drogue_profile(scenario).depth,
             escape_distance=scenario.escape_distance,
-            stop_on_docking=scenario.stop_on_docking,
+            stop_on_docking=monitor_stops_on_docking(scenario),
         ),
     )
     builder.Connect(plant.get_state_output_port(), kinematics.get_input_port())
@@ -428,7 +452,7 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     builder.ExportOutput(contact.GetOutputPort("contact_force"), "contact_force")
     shaft = None
     if scenario.probe.shaft is not None:
-        detector, shaft_contact = shaft_systems
+        detector, shaft_contact, _ = shaft_systems
         shaft = ShaftContactSystems(
             detector,
             shaft_contact,
@@ -437,29 +461,64 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
         )
         shaft.geometry_logger.set_name("shaft_geometry_logger")
         shaft.force_logger.set_name("shaft_force_logger")
+    latch_systems = None
+    if scenario.capture is not None:
+        latch_logger = LogVectorOutput(latch.get_latch_output_port(), builder, publish_triggers=every_step)
+        latch_logger.set_name("latch_logger")
+        latch_systems = (latch, latch_logger)
     diagram = builder.Build()
     diagram.set_name("numerical_docking")
-    return NumericalDiagram(diagram, plant, contact, monitor, loggers, watchdog, shaft)
+    return NumericalDiagram(diagram, plant, contact, monitor, loggers, watchdog, shaft, latch_systems)
 
 
-def add_shaft_contact(builder: DiagramBuilder, scenario: NumericalScenario, kinematics, tip_wrenches, plant, order):
+def _wrench_selection(size: int, layout, order) -> np.ndarray:
+    """The matrix picking a vector's probe_wrench and drogue_wrench (in `layout`) into
+    the two free bodies' generalized forces, in the plant's velocity `order`."""
+    select = np.zeros((12, size))
+    for i, (_, port) in enumerate(order):
+        start = layout[port].start
+        select[6 * i : 6 * i + 6, start : start + 6] = np.eye(6)
+    return select
+
+
+def add_capture_latch(builder: DiagramBuilder, scenario: NumericalScenario, kinematics, order) -> CaptureLatch:
+    """Adds the CaptureLatch (docs/physics.md §10.3) on the chaser and target kinematics."""
+    latch = builder.AddNamedSystem("capture_latch", CaptureLatch(latch_parameters(scenario)))
+    builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), latch.get_probe_kinematics_input_port())
+    builder.Connect(kinematics.GetOutputPort("target_kinematics"), latch.get_drogue_kinematics_input_port())
+    return latch
+
+
+def latch_wrenches_port(builder: DiagramBuilder, latch: CaptureLatch, order):
+    gain = builder.AddNamedSystem("latch_wrenches", MatrixGain(_wrench_selection(LATCH_OUTPUT.size, LATCH_OUTPUT, order)))
+    builder.Connect(latch.get_latch_output_port(), gain.get_input_port())
+    return gain.get_output_port()
+
+
+def latch_parameters(scenario: NumericalScenario) -> np.ndarray:
+    """The CaptureLatch's LATCH_PARAMETERS from the scenario's `capture`: the tip P in
+    the chaser C, the drogue D in the target T."""
+    c = scenario.capture
+    vector = np.concatenate((
+        (c.ring_depth, c.ring_radius, c.latch_radius, math.radians(c.ramp_angle_deg), c.preload, c.stiffness, c.friction,
+         scenario.contact.transition_velocity, c.retention_stiffness, 1.0 if scenario.stop_on_docking else 0.0),
+        X_CP(scenario).translation(),
+        pose_vector(X_TD(scenario)),
+    ))
+    assert vector.shape == (LATCH_PARAMETERS.size,)
+    return vector
+
+
+def add_shaft_contact(builder: DiagramBuilder, scenario: NumericalScenario, kinematics, order):
     """Adds the shaft detector and its contact law (docs/physics.md §10.2) on the chaser
-    and target kinematics, and feeds the plant the sum of the tip's generalized forces
-    (`tip_wrenches`, in `order`) and the shaft's.  Returns (detector, contact law)."""
+    and target kinematics.  Returns (detector, contact law, the port of their
+    generalized forces in the plant's velocity `order`)."""
     detector = builder.AddNamedSystem("shaft_collision_detector", ShaftCollisionDetector(shaft_parameters(scenario)))
     contact = builder.AddNamedSystem("shaft_contact", HuntCrossleyContact(contact_laws(scenario), shaft_coefficients(scenario)))
     builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), detector.get_probe_kinematics_input_port())
     builder.Connect(kinematics.GetOutputPort("target_kinematics"), detector.get_drogue_kinematics_input_port())
     builder.Connect(detector.get_contact_geometry_output_port(), contact.get_contact_geometry_input_port())
     # The shaft's two wrenches, picked from its contact_force into the plant's velocity order.
-    select = np.zeros((12, CONTACT_FORCE.size))
-    for i, (_, port) in enumerate(order):
-        start = CONTACT_FORCE[port].start
-        select[6 * i : 6 * i + 6, start : start + 6] = np.eye(6)
-    shaft_wrenches = builder.AddNamedSystem("shaft_wrenches", MatrixGain(select))
+    shaft_wrenches = builder.AddNamedSystem("shaft_wrenches", MatrixGain(_wrench_selection(CONTACT_FORCE.size, CONTACT_FORCE, order)))
     builder.Connect(contact.get_contact_force_output_port(), shaft_wrenches.get_input_port())
-    total = builder.AddNamedSystem("total_wrenches", Adder(2, 12))
-    builder.Connect(tip_wrenches.get_output_port(), total.get_input_port(0))
-    builder.Connect(shaft_wrenches.get_output_port(), total.get_input_port(1))
-    builder.Connect(total.get_output_port(), plant.get_applied_generalized_force_input_port())
-    return detector, contact
+    return detector, contact, shaft_wrenches.get_output_port()

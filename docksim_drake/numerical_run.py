@@ -22,10 +22,11 @@ from docksim_drake.geometry import ZONE_NAMES, ZONE_NONE
 from docksim_drake.outputs import write_csv, write_json, write_npz, write_text
 from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.scenario import NumericalScenario, dump_scenario
+from docksim_drake.latch import LATCH_OUTPUT
 from docksim_drake.shaft_geometry import SHAFT_ZONE_NAMES
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
 
-STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged", "interlock")  # "interlock": HIL runs only.
+STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged", "interlock", "captured")  # "interlock": HIL runs only; "captured": with latches.
 BODIES = ("chaser", "target")
 ALL_ZONE_NAMES = ZONE_NAMES + SHAFT_ZONE_NAMES  # The tip's zones, then the shaft's (docs/physics.md §10.2).
 
@@ -51,6 +52,8 @@ class NumericalRun:
     exponent: float  # n [-].
     shaft_geometry_step: Optional[np.ndarray] = None  # (K, CONTACT_GEOMETRY.size) the shaft detector's, when the shaft is a contact.
     shaft_force_step: Optional[np.ndarray] = None  # (K, CONTACT_FORCE.size) the shaft's contact law's.
+    latch_step: Optional[np.ndarray] = None  # (K, LATCH_OUTPUT.size) the CaptureLatch's output, with a `capture` section.
+    capture_threshold_latch: Optional[float] = None  # The ring's x_r: latched once P's x_D is below it [m].
     probe_ends: Optional[dict] = None  # Flexible probe: its pieces' {linear, angular, kinetic, potential} at the first and last step.
     loads_step: dict = dataclasses.field(default_factory=dict)  # body_axis_loads at the steps.
     samples: dict = dataclasses.field(default_factory=dict)  # The arrays of timeseries.npz.
@@ -78,14 +81,21 @@ def finish_run(run: NumericalRun, loads: Optional[dict] = None) -> NumericalRun:
             run.geometry_step, run.force_step = run.geometry_step[:keep], run.force_step[:keep]
             if run.shaft_force_step is not None:
                 run.shaft_geometry_step, run.shaft_force_step = run.shaft_geometry_step[:keep], run.shaft_force_step[:keep]
+            if run.latch_step is not None:
+                run.latch_step = run.latch_step[:keep]
     if run.status == "timeout" and np.any(run.geometry_step[:, G["docked"]] > 0.5):
         run.status = "docked"  # Docked but told to keep going (stop_on_docking: false).
+    if run.latch_step is not None and run.status in ("docked", "timeout", "escaped") and latch_closed(run):
+        run.status = "captured"  # The latches closed (docs/physics.md §10.3).
     if loads is None:
         force = run.force_step
-        if run.shaft_force_step is not None:  # Both contacts' wrenches on each body (docs/physics.md §10.2).
+        if run.shaft_force_step is not None or run.latch_step is not None:  # Every wrench on each body (docs/physics.md §10).
             force = force.copy()
             for wrench in ("probe_wrench", "drogue_wrench"):
-                force[:, F[wrench]] += run.shaft_force_step[: len(force), F[wrench]]
+                if run.shaft_force_step is not None:
+                    force[:, F[wrench]] += run.shaft_force_step[: len(force), F[wrench]]
+                if run.latch_step is not None:
+                    force[:, F[wrench]] += run.latch_step[: len(force), LATCH_OUTPUT[wrench]]
         loads = body_axis_loads(run.x_step, force, run.body_layout, probe_on_chaser=run.probe_ends is None)
     run.loads_step = loads
     run.samples = timeseries(run)
@@ -345,7 +355,34 @@ def summarize(run: NumericalRun) -> dict:
     }
     if run.shaft_geometry_step is not None:
         summary["shaft_contacts"] = shaft_summary(t, run.shaft_geometry_step, run.shaft_force_step)
+    if run.latch_step is not None:
+        summary["capture"] = capture_summary(run, docking_time is not None)
     return summary
+
+
+def latch_closed(run: NumericalRun) -> bool:
+    """Whether the latches closed: the latched state, or the tip centre past the ring at
+    a logged step (the last step of a run stopped by the latch comes before its update)."""
+    L = run.latch_step
+    return bool(np.any(L[:, LATCH_OUTPUT["latched"]] > 0.5) or np.any(L[:, LATCH_OUTPUT["x_DP"]] < run.capture_threshold_latch))
+
+
+def capture_summary(run: NumericalRun, docked: bool) -> dict:
+    """summary.json's `capture` (docs/physics.md §10.3): whether and when the latches
+    closed, whether the tip docked without them, and the largest latch force."""
+    L, t = run.latch_step, run.t_step
+    x = L[:, LATCH_OUTPUT["x_DP"]]
+    captured = latch_closed(run)
+    time = None
+    if captured:
+        k = int(np.flatnonzero((x < run.capture_threshold_latch) | (L[:, LATCH_OUTPUT["latched"]] > 0.5))[0])
+        time = crossing_time(t[: k + 1], x[: k + 1], run.capture_threshold_latch, rising=False)
+    return {
+        "captured": captured,
+        "latch_time_s": time,
+        "docked_not_captured": bool(docked and not captured),
+        "peak_latch_force_N": float(np.abs(L[:, LATCH_OUTPUT["axial_force"]]).max()) if len(L) else 0.0,
+    }
 
 
 def shaft_summary(t: np.ndarray, geometry: np.ndarray, force: np.ndarray) -> dict:
@@ -404,6 +441,10 @@ def result_table(summary: dict) -> str:
     if summary.get("shaft_contacts") is not None:
         sc = summary["shaft_contacts"]
         rows.append(("shaft contacts / peak", f"{sc['impacts']} / {fmt(sc['peak_normal_force_N'], ' N')}"))
+    if summary.get("capture") is not None:
+        c = summary["capture"]
+        rows.append(("latches", f"closed at {fmt(c['latch_time_s'], ' s')}" if c["captured"] else
+                     ("not closed (docked, not captured)" if c["docked_not_captured"] else "not closed")))
     rows += [
         ("chaser peak axial / shear", f"{fmt(pf['chaser']['axial'], ' N')} / {fmt(pf['chaser']['shear'], ' N')}"),
         ("target peak axial / shear", f"{fmt(pf['target']['axial'], ' N')} / {fmt(pf['target']['shear'], ' N')}"),

@@ -66,6 +66,13 @@ OPTIONAL_SUMMARY_KEYS = {
         "peak_normal_force_N": _NUMBER,
         "max_penetration_m": _NUMBER,
     },
+    # Runs with latches (docs/physics.md §10.3).
+    "capture": {
+        "captured": "boolean",
+        "latch_time_s": _OPTIONAL_NUMBER,
+        "docked_not_captured": "boolean",
+        "peak_latch_force_N": _NUMBER,
+    },
 }
 
 # timeseries.npz: array → (trailing shape, dtype kinds).  Per-sample arrays have N rows.

@@ -31,6 +31,8 @@ from docksim_drake.numerical_diagram import (
     body_properties_in,
     contact_laws,
     docking_contact_parameters,
+    latch_parameters,
+    monitor_stops_on_docking,
     probe_mechanics,
     probe_segments,
     set_spacecraft,
@@ -66,6 +68,7 @@ class DockingSim:
         self.loggers = built.loggers
         self.watchdog = built.watchdog
         self.shaft = built.shaft
+        self.latch = built.latch
         self.laws = contact_laws(scenario)
         self.built_structure = self.structure(scenario)
         self.context = self.diagram.CreateDefaultContext()
@@ -81,7 +84,8 @@ class DockingSim:
         the flexible probe's number of segments (None: a rigid probe) and whether the
         shaft is a contact."""
         f = scenario.probe.flexible
-        return (contact_laws(scenario), None if f is None else f.segments, scenario.probe.shaft is not None)
+        return (contact_laws(scenario), None if f is None else f.segments, scenario.probe.shaft is not None,
+                scenario.capture is not None)
 
     def accepts(self, scenario: NumericalScenario) -> bool:
         return self.structure(scenario) == self.built_structure
@@ -89,10 +93,12 @@ class DockingSim:
     def reset(self, scenario: NumericalScenario, name: str = "") -> None:
         """Puts the Context, the integrator and the logs back for `scenario`."""
         if not self.accepts(scenario):
-            laws, segments, shaft = self.structure(scenario)
-            built_laws, built_segments, built_shaft = self.built_structure
+            laws, segments, shaft, capture = self.structure(scenario)
+            built_laws, built_segments, built_shaft, built_capture = self.built_structure
             if laws != built_laws:
                 raise StructureError(f"contact laws {tuple(laws)} differ from the built diagram's {tuple(built_laws)}")
+            if capture != built_capture:
+                raise StructureError(f"capture {'set' if capture else 'null'} differs from the built diagram's")
             if shaft != built_shaft:
                 raise StructureError(f"probe.shaft {'set' if shaft else 'null'} differs from the built diagram's")
             raise StructureError(
@@ -107,14 +113,18 @@ class DockingSim:
             self.monitor.GetMyMutableContextFromRoot(context),
             drogue_profile(scenario).depth,
             scenario.escape_distance,
-            scenario.stop_on_docking,
+            monitor_stops_on_docking(scenario),
         )
         if self.shaft is not None:
             self.shaft.detector.SetParameters(self.shaft.detector.GetMyMutableContextFromRoot(context), shaft_parameters(scenario))
             self.shaft.contact.SetCoefficients(self.shaft.contact.GetMyMutableContextFromRoot(context), shaft_coefficients(scenario))
+        if self.latch is not None:
+            self.latch[0].SetParameters(self.latch[0].GetMyMutableContextFromRoot(context), latch_parameters(scenario))
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)  # A new integrator.
         self.simulator.ResetStatistics()
-        for logger in self.loggers + ((self.shaft.geometry_logger, self.shaft.force_logger) if self.shaft is not None else ()):
+        extra_loggers = (self.shaft.geometry_logger, self.shaft.force_logger) if self.shaft is not None else ()
+        extra_loggers += (self.latch[1],) if self.latch is not None else ()
+        for logger in self.loggers + extra_loggers:
             logger.FindMutableLog(context).Clear()
         self.scenario = scenario
         self.scenario_name = name
@@ -199,8 +209,17 @@ class DockingSim:
             probe_ends=self._probe_ends(x_step[[0, -1]]) if self.flexible else None,
             shaft_geometry_step=self._shaft_log(self.shaft.geometry_logger, n) if self.shaft is not None else None,
             shaft_force_step=self._shaft_log(self.shaft.force_logger, n) if self.shaft is not None else None,
+            latch_step=self._latch_log(n) if self.latch is not None else None,
+            capture_threshold_latch=self.scenario.capture.ring_depth if self.latch is not None else None,
         )
         return finish_run(run)
+
+    def _latch_log(self, n: int) -> np.ndarray:
+        log = self.latch[1].FindLog(self.context)
+        if n == 0 or log.num_samples() == 0:
+            latch = self.latch[0]
+            return latch.get_latch_output_port().Eval(latch.GetMyContextFromRoot(self.context))[None, :].copy()
+        return log.data()[:, :n].T.copy()
 
 
     def _shaft_log(self, logger, n: int) -> np.ndarray:

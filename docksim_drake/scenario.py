@@ -159,6 +159,21 @@ class Watchdog:
 
 
 @dataclass
+class Capture:
+    """The soft-capture latches on the probe head and the capture ring in the docking
+    cylinder (docs/physics.md §10.3).  docksim's choices: the thesis has no latch."""
+
+    ring_depth: float = 0.0255  # x_r, the ring's back face from the drogue base, along x_D: 0.5 mm above the tip on the base [m].
+    ring_radius: float = 0.031  # R_r, the ring's bore [m].
+    latch_radius: float = 0.034  # R_l, the latches' reach from the probe axis, relaxed [m].
+    ramp_angle_deg: float = 30.0  # α, the ring's entry chamfer from the drogue axis [deg].
+    preload: float = 20.0  # F₀, the latch springs' preload, all latches together [N].
+    stiffness: float = 5000.0  # k, their radial stiffness, all latches together [N/m].
+    friction: float = 0.1  # μ between latch and chamfer [-].
+    retention_stiffness: float = 1.0e6  # k_r, the ring's back face holding the closed latches [N/m].
+
+
+@dataclass
 class NumericalScenario:
     chaser: Spacecraft = field(default_factory=Spacecraft)
     target: Spacecraft = field(default_factory=_default_target)
@@ -172,6 +187,7 @@ class NumericalScenario:
     escape_distance: float = 0.05  # Escaped when, after a contact, the tip centre is this far in front of the mouth plane [m].
     log_period: float = 1e-4  # Sample period of timeseries.npz [s].
     watchdog: Watchdog = field(default_factory=Watchdog)  # Limits of the physics watchdog.
+    capture: typing.Optional[Capture] = None  # None: no latches (a run ends docked); else soft capture (docs/physics.md §10.3).
 
 
 # ---------------------------------------------------------------------------
@@ -419,6 +435,35 @@ def _check_flexible_probe(f: FlexibleProbe, path: str) -> None:
     _check(f.damping_ratio >= 0, f"{path}.damping_ratio", f"must be non-negative, got {f.damping_ratio}")
 
 
+def _check_capture(s: NumericalScenario) -> None:
+    c, d, p = s.capture, s.drogue, s.probe
+    _check(
+        p.tip_radius < c.ring_depth <= d.cylinder_length,
+        "capture.ring_depth",
+        f"must be in (probe.tip_radius = {p.tip_radius} m, drogue.cylinder_length = {d.cylinder_length} m], got {c.ring_depth} m",
+    )
+    _check(
+        p.tip_radius < c.ring_radius < d.cylinder_radius,
+        "capture.ring_radius",
+        f"must be in (probe.tip_radius = {p.tip_radius} m, drogue.cylinder_radius = {d.cylinder_radius} m), got {c.ring_radius} m",
+    )
+    _check(
+        c.ring_radius < c.latch_radius <= d.cylinder_radius,
+        "capture.latch_radius",
+        f"must be in (capture.ring_radius = {c.ring_radius} m, drogue.cylinder_radius = {d.cylinder_radius} m], got {c.latch_radius} m",
+    )
+    for name in ("preload", "stiffness", "friction", "retention_stiffness"):
+        v = getattr(c, name)
+        _check(v >= 0, f"capture.{name}", f"must be non-negative, got {v}")
+    phi = math.degrees(math.atan(c.friction))
+    _check(
+        0 < c.ramp_angle_deg and c.ramp_angle_deg + phi < 90.0,
+        "capture.ramp_angle_deg",
+        f"must be in (0°, 90° − atan(capture.friction) = {90 - phi:.3g}°), got {c.ramp_angle_deg}°",
+    )
+    _check(p.flexible is None, "capture", "the latches are for the rigid probe only; set probe.flexible: null or capture: null")
+
+
 def _check_vector(v: list, n: int, path: str) -> None:
     _check(len(v) == n, path, f"needs {n} numbers, got {len(v)}")
 
@@ -588,6 +633,8 @@ def validate(s: NumericalScenario) -> None:
         "watchdog.max_penetration_fraction",
         f"must be in (0, 1], got {w.max_penetration_fraction}",
     )
+    if s.capture is not None:
+        _check_capture(s)
     _check_simulator_config(s)
     _check(s.duration > 0, "duration", f"must be positive, got {s.duration} s")
     _check(s.escape_distance > 0, "escape_distance", f"must be positive, got {s.escape_distance} m")

@@ -1,7 +1,7 @@
 """`docksim verify`: the contact physics checked against analytic results and
 conservation laws (docs/physics.md §7).
 
-Nine cases, each run through the real systems (the numerical diagram through the
+Ten cases, each run through the real systems (the numerical diagram through the
 runner, or the detector and contact LeafSystems in a small diagram of their own), each
 compared with an *independent* reference: a closed-form result, the exact solution of
 the law's own equation, a brute-force computation, or the same run at tighter settings.
@@ -24,6 +24,8 @@ One module per case:
                      frequency against the Euler-Bernoulli cantilever, N = 1 … 32.
 9. ``shaft``         the ShaftCollisionDetector LeafSystem against brute-force closest
                      points on densely sampled shafts, 10 000 shaft poses.
+10. ``capture``      the CaptureLatch's pass-through force against its closed form,
+                     and a head-on approach's capture threshold against the latches' work.
 
 Every result is a row (`rows.make_row`); a row with ``passed: null`` is reported, not
 gated.  `run_verification()` writes ``verification.json`` (the rows plus an overall
@@ -46,6 +48,7 @@ from docksim_drake import signals
 from docksim_drake.html_report import plot_style, sci, sig
 from docksim_drake.outputs import write_atomic, write_json, write_text
 from docksim_drake.verification import (
+    capture,
     conservation,
     convergence,
     flexible_probe,
@@ -73,6 +76,7 @@ CASES: tuple[tuple[str, str, Callable[[bool], CaseResult]], ...] = (
     (friction.KEY, friction.TITLE, friction.case_friction),
     (flexible_probe.KEY, flexible_probe.TITLE, flexible_probe.case_flexible_probe),
     (shaft.KEY, shaft.TITLE, shaft.case_shaft),
+    (capture.KEY, capture.TITLE, capture.case_capture),
 )
 
 
