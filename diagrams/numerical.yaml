@@ -98,3 +98,29 @@ HeadOnCapture:
     lateral_offset: [0.0, 0.0]       # [m] (y, z) in D
     misalignment_deg: [0.0, 0.0, 0.0]
     closing_speed: 0.1               # [m/s]
+
+# The thesis worst case with a compliant drogue mount (docs/physics.md §10.4): a 5 kg
+# drogue on a 50 Hz, 5 %-damped 6-DOF spring-damper at D (docksim's choice; the thesis's
+# remedy for a rig that cannot follow a stiff contact is compliance in the chain, §2).
+CompliantMountThesis:
+  initial: !WorldPoses
+    chaser:
+      X_W:
+        translation: [-3.0651, -0.3331, 0.0]   # [m]
+        rotation: !Rpy { deg: [0.0, 0.0, 7.5] }
+      v_B: [0.1, 0.0, 0.0]                     # [m/s], chaser body axes
+      w_B: [0.0, 0.0, 0.0]                     # [rad/s]
+    target:
+      X_W:
+        translation: [0.0, 0.0, 0.0]           # [m]
+        rotation: !Rpy { deg: [0.0, 180.0, 0.0] }
+      v_B: [0.0, 0.0, 0.0]
+      w_B: [0.0, 0.0, 0.0]
+  drogue:
+    mount:
+      mass: 5.0                                  # [kg]
+      inertia: [0.05, 0.05, 0.05]                # [kg m²] about D
+      stiffness: [4.935e+5, 4.935e+5, 4.935e+5]  # [N/m]: (2π 50 Hz)² · 5 kg
+      damping: [157.1, 157.1, 157.1]             # [N s/m]: 2 · 0.05 · √(k m)
+      torsional_stiffness: [4935.0, 4935.0, 4935.0]  # [N m/rad]: (2π 50 Hz)² · 0.05 kg m²
+      torsional_damping: [1.571, 1.571, 1.571]   # [N m s/rad]

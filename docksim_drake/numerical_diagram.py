@@ -20,10 +20,11 @@ from typing import NamedTuple, Optional
 import numpy as np
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.tree import (
     FixedOffsetFrame,
     ForceElementIndex,
+    LinearBushingRollPitchYaw,
     RevoluteJoint,
     RevoluteSpring,
     RigidBody,
@@ -32,7 +33,15 @@ from pydrake.multibody.tree import (
     UnitInertia,
 )
 from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
-from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain, Multiplexer, Selector, SelectorParams
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    LogVectorOutput,
+    MatrixGain,
+    Multiplexer,
+    Selector,
+    SelectorParams,
+)
 
 from docksim_drake.contact_law import ContactCoefficients, ContactLaws
 from docksim_drake.docking_contact import AddDockingContact, DockingContact, DockingContactParameters
@@ -98,7 +107,7 @@ def docking_contact_parameters(scenario: NumericalScenario) -> DockingContactPar
         tip_radius=scenario.probe.tip_radius,
         docking_tolerance=scenario.contact.docking_tolerance,
         p_AP=p_AP,
-        X_BD=X_TD(scenario),
+        X_BD=X_TD(scenario) if scenario.drogue.mount is None else RigidTransform(),
         coefficients=contact_coefficients(scenario),
     )
 
@@ -264,6 +273,10 @@ def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScen
         # The discrete plant is the HIL rig's, which has neither (docs/physics.md §10).
         path = "probe.shaft" if scenario.probe.shaft is not None else "capture"
         raise ScenarioError(path, "is in the numerical diagram only; the HIL rig has the tip contact alone")
+    if scenario.drogue.mount is not None:
+        if not plant.HasBodyNamed(DROGUE_BODY):
+            raise ScenarioError("drogue.mount", "this diagram has a rigid drogue; the compliant mount is in the numerical diagram only")
+        set_drogue_mount(plant, plant_context, scenario)
     chain = probe_chain_of(scenario)
     if chain is not None:
         if not plant.HasBodyNamed(PROBE_SEGMENT.format(0)):
@@ -290,13 +303,67 @@ def probe_segments(plant: MultibodyPlant) -> list[RigidBody]:
     ]
 
 
+def appendages(plant: MultibodyPlant) -> list[RigidBody]:
+    """The bodies beside the two spacecraft (docs/physics.md §10): the flexible probe's
+    pieces and the compliantly mounted drogue."""
+    mounted = [plant.GetBodyByName(DROGUE_BODY)] if plant.HasBodyNamed(DROGUE_BODY) else []
+    return probe_segments(plant) + mounted
+
+
+DROGUE_BODY = "drogue"
+DROGUE_MOUNT = "drogue_mount"
+
+
+def drogue_inertia(mount) -> SpatialInertia:
+    """M_DDo_D of the mounted drogue: its principal moments about D, its centre of mass."""
+    Ixx, Iyy, Izz = mount.inertia
+    return SpatialInertia(mass=mount.mass, p_PScm_E=np.zeros(3), G_SP_E=UnitInertia(Ixx / mount.mass, Iyy / mount.mass, Izz / mount.mass))
+
+
+def add_drogue_mount(plant: MultibodyPlant, target: RigidBody, mount) -> RigidBody:
+    """Adds the compliantly mounted drogue (docs/physics.md §10.4): a free body `drogue`
+    (its own model instance, its body frame the drogue frame D) and a
+    LinearBushingRollPitchYaw `drogue_mount` from the target's `drogue_base` frame to it."""
+    body = plant.AddRigidBody(DROGUE_BODY, plant.AddModelInstance(DROGUE_BODY), drogue_inertia(mount))
+    bushing = plant.AddForceElement(LinearBushingRollPitchYaw(
+        plant.GetFrameByName("drogue_base", target.model_instance()), body.body_frame(),
+        mount.torsional_stiffness, mount.torsional_damping, mount.stiffness, mount.damping,
+    ))
+    assert bushing.index() is not None
+    return body
+
+
+def set_drogue_mount(plant: MultibodyPlant, plant_context, scenario: NumericalScenario) -> None:
+    """Writes the mount's numbers into a plant Context built by `add_drogue_mount`, and
+    puts the drogue at rest on the target at D (the bushing relaxed)."""
+    mount = scenario.drogue.mount
+    body = plant.GetBodyByName(DROGUE_BODY)
+    M = drogue_inertia(mount)
+    body.SetMass(plant_context, M.get_mass())
+    body.SetSpatialInertiaInBodyFrame(plant_context, M)
+    for k in range(plant.num_force_elements()):
+        element = plant.get_force_element(ForceElementIndex(k))
+        if isinstance(element, LinearBushingRollPitchYaw):
+            element.SetTorqueStiffnessConstants(plant_context, mount.torsional_stiffness)
+            element.SetTorqueDampingConstants(plant_context, mount.torsional_damping)
+            element.SetForceStiffnessConstants(plant_context, mount.stiffness)
+            element.SetForceDampingConstants(plant_context, mount.damping)
+    target = plant.GetBodyByName("target")
+    X_WT = target.EvalPoseInWorld(plant_context)
+    V_WT = target.EvalSpatialVelocityInWorld(plant_context)
+    X_TD_ = X_TD(scenario)
+    plant.SetFreeBodyPose(plant_context, body, X_WT @ X_TD_)
+    plant.SetFreeBodySpatialVelocity(plant_context, body, V_WT.Shift(X_WT.rotation() @ X_TD_.translation()))
+
+
 def probe_mechanics(plant: MultibodyPlant, plant_context) -> tuple[np.ndarray, np.ndarray, float, float]:
     """(linear momentum [N s], angular momentum about W's origin [N m s], kinetic
-    energy [J], spring potential energy [J]) of the flexible probe's pieces in a plant
-    Context: what the two spacecraft bodies' momenta and energy leave out
-    (docs/physics.md §10).  Zeros for a rigid probe."""
+    energy [J], spring potential energy [J]) of the `appendages` (the flexible probe's
+    pieces, the mounted drogue) in a plant Context: what the two spacecraft bodies'
+    momenta and energy leave out (docs/physics.md §10).  Zeros when there are none."""
     P, H, kinetic = np.zeros(3), np.zeros(3), 0.0
-    for body in probe_segments(plant):
+    bodies = appendages(plant)
+    for body in bodies:
         X_WB = body.EvalPoseInWorld(plant_context)
         V_WB = body.EvalSpatialVelocityInWorld(plant_context)
         M_BBo_W = body.CalcSpatialInertiaInBodyFrame(plant_context).ReExpress(X_WB.rotation())
@@ -305,7 +372,28 @@ def probe_mechanics(plant: MultibodyPlant, plant_context) -> tuple[np.ndarray, n
         P += L_WWo_W.translational()
         H += L_WWo_W.rotational()
         kinetic += 0.5 * L_WBo_W.dot(V_WB)
-    return P, H, kinetic, float(plant.EvalPotentialEnergy(plant_context)) if probe_segments(plant) else 0.0
+    return P, H, kinetic, spring_potential(plant, plant_context) if bodies else 0.0
+
+
+def spring_potential(plant: MultibodyPlant, plant_context) -> float:
+    """The potential energy of the plant's springs [J]: ½ k (θ − θ₀)² of each
+    RevoluteSpring (the flexible probe), and ½ Σ k_i u_i² of the drogue mount's bushing
+    over its displacement p_AC_A and roll-pitch-yaw angles (Drake's bushing has no
+    potential of its own; its torque law is this one's gradient to second order in the
+    angles, docs/physics.md §10.4)."""
+    energy = 0.0
+    for k in range(plant.num_force_elements()):
+        element = plant.get_force_element(ForceElementIndex(k))
+        if isinstance(element, RevoluteSpring):
+            dq = element.joint().get_angle(plant_context) - element.GetNominalAngle(plant_context)
+            energy += 0.5 * element.GetStiffness(plant_context) * dq * dq
+        elif isinstance(element, LinearBushingRollPitchYaw):
+            X_AC = element.frameA().CalcPose(plant_context, element.frameC())
+            u = X_AC.translation()
+            rpy = RollPitchYaw(X_AC.rotation()).vector()
+            energy += 0.5 * float(np.dot(element.GetForceStiffnessConstants(plant_context), u * u))
+            energy += 0.5 * float(np.dot(element.GetTorqueStiffnessConstants(plant_context), rpy * rpy))
+    return energy
 
 
 def body_layout(plant: MultibodyPlant) -> dict:
@@ -383,12 +471,16 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     chaser, target = add_spacecraft_pair(plant, scenario)
     chain = probe_chain_of(scenario)
     tip_segment = add_flexible_probe(plant, chaser, chain, X_CPj(scenario)) if chain is not None else None
+    drogue = add_drogue_mount(plant, target, scenario.drogue.mount) if scenario.drogue.mount is not None else None
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     plant.Finalize()
 
-    kinematics = builder.AddNamedSystem("frame_kinematics", frame_kinematics_selector(plant, (chaser, target)))
+    carried = (chaser, target) if drogue is None else (chaser, target, drogue)
+    kinematics = builder.AddNamedSystem("frame_kinematics", frame_kinematics_selector(plant, carried))
     contact = AddDockingContact(builder, contact_laws(scenario), docking_contact_parameters(scenario))
-    if tip_segment is None:
+    if drogue is not None:
+        add_mounted_drogue_wrenches(builder, plant, contact, kinematics, chaser, target, drogue)
+    elif tip_segment is None:
         # The generalized forces of the two free bodies, in the plant's velocity order.
         order = sorted(((chaser.floating_velocities_start_in_v(), "probe_wrench"), (target.floating_velocities_start_in_v(), "drogue_wrench")))
         wrenches = builder.AddNamedSystem("applied_wrenches", Multiplexer([6, 6]))
@@ -423,7 +515,8 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
         for i, port in enumerate(("probe_wrench", "drogue_wrench")):
             builder.Connect(contact.GetOutputPort(port), wrenches.get_input_port(i))
         builder.Connect(wrenches.get_forces_output_port(), plant.get_applied_spatial_force_input_port())
-    builder.Connect(kinematics.GetOutputPort("target_kinematics"), contact.GetInputPort("drogue_kinematics"))
+    if drogue is None:
+        builder.Connect(kinematics.GetOutputPort("target_kinematics"), contact.GetInputPort("drogue_kinematics"))
     monitor = builder.AddNamedSystem(
         "docking_monitor",
         DockingMonitor(
@@ -469,6 +562,22 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     diagram = builder.Build()
     diagram.set_name("numerical_docking")
     return NumericalDiagram(diagram, plant, contact, monitor, loggers, watchdog, shaft, latch_systems)
+
+
+def add_mounted_drogue_wrenches(builder: DiagramBuilder, plant, contact, kinematics, chaser, target, drogue) -> None:
+    """With the compliant mount (docs/physics.md §10.4) the contact unit's drogue carrier
+    B is the mounted drogue body (X_BD the identity): the probe wrench goes to the
+    chaser's generalized forces, the drogue wrench to the drogue's, zero to the
+    target's (the bushing carries the load to it)."""
+    builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), contact.GetInputPort("probe_kinematics"))
+    builder.Connect(kinematics.GetOutputPort(f"{DROGUE_BODY}_kinematics"), contact.GetInputPort("drogue_kinematics"))
+    zero = builder.AddNamedSystem("target_no_wrench", ConstantVectorSource(np.zeros(6)))
+    sources = {chaser: contact.GetOutputPort("probe_wrench"), drogue: contact.GetOutputPort("drogue_wrench"), target: zero.get_output_port()}
+    order = sorted(sources, key=lambda body: body.floating_velocities_start_in_v())
+    wrenches = builder.AddNamedSystem("applied_wrenches", Multiplexer([6, 6, 6]))
+    for i, body in enumerate(order):
+        builder.Connect(sources[body], wrenches.get_input_port(i))
+    builder.Connect(wrenches.get_output_port(), plant.get_applied_generalized_force_input_port())
 
 
 def _wrench_selection(size: int, layout, order) -> np.ndarray:

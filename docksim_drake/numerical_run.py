@@ -54,6 +54,8 @@ class NumericalRun:
     shaft_force_step: Optional[np.ndarray] = None  # (K, CONTACT_FORCE.size) the shaft's contact law's.
     latch_step: Optional[np.ndarray] = None  # (K, LATCH_OUTPUT.size) the CaptureLatch's output, with a `capture` section.
     capture_threshold_latch: Optional[float] = None  # The ring's x_r: latched once P's x_D is below it [m].
+    probe_on_chaser: bool = True  # False: the probe's carrier is the flexible probe's tip piece (docs/physics.md §10.1).
+    drogue_on_target: bool = True  # False: the drogue's carrier is the mounted drogue body (docs/physics.md §10.4).
     probe_ends: Optional[dict] = None  # Flexible probe: its pieces' {linear, angular, kinetic, potential} at the first and last step.
     loads_step: dict = dataclasses.field(default_factory=dict)  # body_axis_loads at the steps.
     samples: dict = dataclasses.field(default_factory=dict)  # The arrays of timeseries.npz.
@@ -96,7 +98,8 @@ def finish_run(run: NumericalRun, loads: Optional[dict] = None) -> NumericalRun:
                     force[:, F[wrench]] += run.shaft_force_step[: len(force), F[wrench]]
                 if run.latch_step is not None:
                     force[:, F[wrench]] += run.latch_step[: len(force), LATCH_OUTPUT[wrench]]
-        loads = body_axis_loads(run.x_step, force, run.body_layout, probe_on_chaser=run.probe_ends is None)
+        loads = body_axis_loads(run.x_step, force, run.body_layout, probe_on_chaser=run.probe_on_chaser,
+                                drogue_on_target=run.drogue_on_target)
     run.loads_step = loads
     run.samples = timeseries(run)
     return run
@@ -134,7 +137,7 @@ def rotation_matrices(quat_wxyz: np.ndarray) -> np.ndarray:
     )
 
 
-def body_axis_loads(x: np.ndarray, force: np.ndarray, layout, probe_on_chaser: bool = True) -> dict:
+def body_axis_loads(x: np.ndarray, force: np.ndarray, layout, probe_on_chaser: bool = True, drogue_on_target: bool = True) -> dict:
     """The contact loads in each body's own axes, from plant states x (K, 26) and the
     contact unit's contact_force (K, CONTACT_FORCE.size): `F_C`, `tau_C` on the chaser
     (its torque about its CoM), `F_T`, `tau_T` on the target, (K, 3) each [N, N m].
@@ -143,15 +146,16 @@ def body_axis_loads(x: np.ndarray, force: np.ndarray, layout, probe_on_chaser: b
     the bodies, whose origins are their centres of mass.  With a flexible probe
     (`probe_on_chaser` False, docs/physics.md §10.1) the probe's carrier is its tip piece:
     the chaser's torque is then the contact force's moment about the chaser's centre
-    of mass, (p_WC − p_WCcm) × F_W."""
+    of mass, (p_WC − p_WCcm) × F_W.  With a compliant drogue mount (`drogue_on_target`
+    False, §10.4) the target's is the moment of −F_W about its centre of mass."""
     series = body_columns(x, layout)
     out = {}
     for body, key, wrench in (("chaser", "C", "probe_wrench"), ("target", "T", "drogue_wrench")):
         R = rotation_matrices(series[f"{body}_quaternion_W"])
         W = force[:, F[wrench]]
-        if body == "chaser" and not probe_on_chaser:
-            F_W = force[:, F["F_W"]]
-            arm = force[:, F["p_WC"]] - series["chaser_position_W"]
+        if (body == "chaser" and not probe_on_chaser) or (body == "target" and not drogue_on_target):
+            F_W = force[:, F["F_W"]] * (1.0 if body == "chaser" else -1.0)
+            arm = force[:, F["p_WC"]] - series[f"{body}_position_W"]
             W = np.concatenate((np.cross(arm, F_W) * (np.linalg.norm(F_W, axis=1) > 0.0)[:, None], F_W), axis=1)
         out[f"F_{key}"] = np.einsum("nji,nj->ni", R, W[:, 3:6])
         out[f"tau_{key}"] = np.einsum("nji,nj->ni", R, W[:, 0:3])

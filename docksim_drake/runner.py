@@ -33,6 +33,7 @@ from docksim_drake.numerical_diagram import (
     docking_contact_parameters,
     latch_parameters,
     monitor_stops_on_docking,
+    appendages,
     probe_mechanics,
     probe_segments,
     set_spacecraft,
@@ -75,6 +76,8 @@ class DockingSim:
         self.simulator = Simulator(self.diagram, self.context)
         self.body_layout = body_layout(self.plant)
         self.flexible = bool(probe_segments(self.plant))
+        self.mounted = self.plant.HasBodyNamed("drogue")
+        self.appendages = bool(appendages(self.plant))
         self.scenario: Optional[NumericalScenario] = None
         self.scenario_name = ""
 
@@ -85,7 +88,7 @@ class DockingSim:
         shaft is a contact."""
         f = scenario.probe.flexible
         return (contact_laws(scenario), None if f is None else f.segments, scenario.probe.shaft is not None,
-                scenario.capture is not None)
+                scenario.capture is not None, scenario.drogue.mount is not None)
 
     def accepts(self, scenario: NumericalScenario) -> bool:
         return self.structure(scenario) == self.built_structure
@@ -93,10 +96,12 @@ class DockingSim:
     def reset(self, scenario: NumericalScenario, name: str = "") -> None:
         """Puts the Context, the integrator and the logs back for `scenario`."""
         if not self.accepts(scenario):
-            laws, segments, shaft, capture = self.structure(scenario)
-            built_laws, built_segments, built_shaft, built_capture = self.built_structure
+            laws, segments, shaft, capture, mount = self.structure(scenario)
+            built_laws, built_segments, built_shaft, built_capture, built_mount = self.built_structure
             if laws != built_laws:
                 raise StructureError(f"contact laws {tuple(laws)} differ from the built diagram's {tuple(built_laws)}")
+            if mount != built_mount:
+                raise StructureError(f"drogue.mount {'set' if mount else 'null'} differs from the built diagram's")
             if capture != built_capture:
                 raise StructureError(f"capture {'set' if capture else 'null'} differs from the built diagram's")
             if shaft != built_shaft:
@@ -138,10 +143,10 @@ class DockingSim:
         coefficients = self.contact.coefficients(context)
         tip_radius = self.contact.detector_parameters(context)[DETECTOR_PARAMETERS["tip_radius"]]
         limits = watchdog_limits(self.scenario)
-        if self.flexible:
+        if self.appendages:
             # The watchdog's energy is the two bodies' (and the Hertz potential); a flexible
-            # probe's pieces start with kinetic energy of their own that may flow into the
-            # bodies: the floor allows it (docs/physics.md §10).
+            # probe's pieces and a mounted drogue start with energy of their own that may
+            # flow into the bodies: the floor allows it (docs/physics.md §10).
             _, _, kinetic, potential = probe_mechanics(self.plant, self.plant.GetMyContextFromRoot(context))
             limits = limits._replace(energy_floor=limits.energy_floor + kinetic + potential)
         self.watchdog.SetParameters(
@@ -206,7 +211,9 @@ class DockingSim:
             capture_threshold=scenario.drogue.cylinder_length,
             stiffness=self.contact.coefficients(self.context).stiffness,
             exponent=self.contact.coefficients(self.context).exponent,
-            probe_ends=self._probe_ends(x_step[[0, -1]]) if self.flexible else None,
+            probe_ends=self._probe_ends(x_step[[0, -1]]) if self.appendages else None,
+            probe_on_chaser=not self.flexible,
+            drogue_on_target=not self.mounted,
             shaft_geometry_step=self._shaft_log(self.shaft.geometry_logger, n) if self.shaft is not None else None,
             shaft_force_step=self._shaft_log(self.shaft.force_logger, n) if self.shaft is not None else None,
             latch_step=self._latch_log(n) if self.latch is not None else None,

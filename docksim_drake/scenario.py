@@ -80,6 +80,21 @@ class Probe:
 
 
 @dataclass
+class DrogueMount:
+    """A compliant drogue mount (docs/physics.md §10.4): the drogue a body of its own, its
+    centre of mass at D, on a 6-DOF spring-damper (Drake's LinearBushingRollPitchYaw)
+    to the target at D.  The defaults are `CompliantMountThesis`'s, docksim's choice: a
+    50 Hz mount, 5 % damped, for a 5 kg drogue."""
+
+    mass: float = 5.0  # m_d, the drogue's mass, added to the target's [kg].
+    inertia: list[float] = field(default_factory=lambda: [0.05, 0.05, 0.05])  # Principal moments about D, drogue axes [kg m²].
+    stiffness: list[float] = field(default_factory=lambda: [4.935e5, 4.935e5, 4.935e5])  # Along x_D, y_D, z_D [N/m].
+    damping: list[float] = field(default_factory=lambda: [157.1, 157.1, 157.1])  # Along x_D, y_D, z_D [N s/m].
+    torsional_stiffness: list[float] = field(default_factory=lambda: [4935.0, 4935.0, 4935.0])  # About x_D, y_D, z_D (roll-pitch-yaw) [N m/rad].
+    torsional_damping: list[float] = field(default_factory=lambda: [1.571, 1.571, 1.571])  # About x_D, y_D, z_D [N m s/rad].
+
+
+@dataclass
 class Drogue:
     base_offset: float = 0.860  # F5, the drogue base, along the target's +x from its CoM [m].
     cylinder_radius: float = 0.035  # R_cyl, docking-cylinder radius [m].
@@ -88,6 +103,7 @@ class Drogue:
     mouth_radius: float = 0.133  # R_mouth; the thesis code's atan(98/195) cone (docs/physics.md §2.1) [m].
     face_radius: typing.Optional[float] = None  # R_face, outer radius of the front face; None: the target's half side [m].
     material: Material = field(default_factory=Material)  # Aluminium.
+    mount: typing.Optional[DrogueMount] = None  # None: the drogue rigid on the target; else compliant (docs/physics.md §10.4).
 
 
 @dataclass
@@ -435,6 +451,24 @@ def _check_flexible_probe(f: FlexibleProbe, path: str) -> None:
     _check(f.damping_ratio >= 0, f"{path}.damping_ratio", f"must be non-negative, got {f.damping_ratio}")
 
 
+def _check_mount(s: NumericalScenario) -> None:
+    m, path = s.drogue.mount, "drogue.mount"
+    lo, hi = MASS_RANGE
+    _check(lo <= m.mass <= hi, f"{path}.mass", f"must be in [{lo:g}, {hi:g}] kg, got {m.mass:g} kg")
+    for name, unit, positive in (("inertia", "kg m²", True), ("stiffness", "N/m", True), ("damping", "N s/m", False),
+                                 ("torsional_stiffness", "N m/rad", True), ("torsional_damping", "N m s/rad", False)):
+        v = getattr(m, name)
+        _check(len(v) == 3, f"{path}.{name}", f"needs 3 numbers (x_D, y_D, z_D), got {len(v)}")
+        _check(all((x > 0) if positive else (x >= 0) for x in v), f"{path}.{name}",
+               f"must be {'positive' if positive else 'non-negative'}, got {list(v)} {unit}")
+    I = m.inertia
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        _check(I[j] + I[k] >= I[i], f"{path}.inertia", f"non-physical: violates the triangle inequality ({list(I)} kg m²)")
+    others = [name for name, v in (("probe.flexible", s.probe.flexible), ("probe.shaft", s.probe.shaft), ("capture", s.capture)) if v is not None]
+    _check(not others, path, f"the compliant mount is not combined with {', '.join(others)} yet; set one of them to null")
+
+
 def _check_capture(s: NumericalScenario) -> None:
     c, d, p = s.capture, s.drogue, s.probe
     _check(
@@ -635,6 +669,8 @@ def validate(s: NumericalScenario) -> None:
     )
     if s.capture is not None:
         _check_capture(s)
+    if d.mount is not None:
+        _check_mount(s)
     _check_simulator_config(s)
     _check(s.duration > 0, "duration", f"must be positive, got {s.duration} s")
     _check(s.escape_distance > 0, "escape_distance", f"must be positive, got {s.escape_distance} m")

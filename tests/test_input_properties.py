@@ -179,7 +179,7 @@ def test_every_field_path_is_settable_to_its_own_value(path):
     from docksim_drake.typed_yaml import split_path
 
     parts = split_path(path)
-    for name in ("ThesisWorstCase", "Defaults", "FlexibleThesis", "ShaftStrike", "HeadOnCapture"):  # Every optional section.
+    for name in ("ThesisWorstCase", "Defaults", "FlexibleThesis", "ShaftStrike", "HeadOnCapture", "CompliantMountThesis"):  # Every optional section.
         base = load_scenario(name=name)
         try:
             value = _value_at(base, parts)

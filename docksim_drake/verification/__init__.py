@@ -1,7 +1,7 @@
 """`docksim verify`: the contact physics checked against analytic results and
 conservation laws (docs/physics.md §7).
 
-Ten cases, each run through the real systems (the numerical diagram through the
+Eleven cases, each run through the real systems (the numerical diagram through the
 runner, or the detector and contact LeafSystems in a small diagram of their own), each
 compared with an *independent* reference: a closed-form result, the exact solution of
 the law's own equation, a brute-force computation, or the same run at tighter settings.
@@ -26,6 +26,8 @@ One module per case:
                      points on densely sampled shafts, 10 000 shaft poses.
 10. ``capture``      the CaptureLatch's pass-through force against its closed form,
                      and a head-on approach's capture threshold against the latches' work.
+11. ``mount``        the compliant drogue mount's axial and torsional natural
+                     frequencies through the numerical diagram against √(k/m).
 
 Every result is a row (`rows.make_row`); a row with ``passed: null`` is reported, not
 gated.  `run_verification()` writes ``verification.json`` (the rows plus an overall
@@ -55,6 +57,7 @@ from docksim_drake.verification import (
     friction,
     geometry,
     hertz,
+    mount,
     passivity,
     restitution,
     shaft,
@@ -77,6 +80,7 @@ CASES: tuple[tuple[str, str, Callable[[bool], CaseResult]], ...] = (
     (flexible_probe.KEY, flexible_probe.TITLE, flexible_probe.case_flexible_probe),
     (shaft.KEY, shaft.TITLE, shaft.case_shaft),
     (capture.KEY, capture.TITLE, capture.case_capture),
+    (mount.KEY, mount.TITLE, mount.case_mount),
 )
 
 
