@@ -12,15 +12,22 @@ frames C and T, and the wrenches about their origins (their centres of mass) are
 exactly their generalized forces.  The plant has no geometry at all, so it adds no
 contact of its own; the pictures are drawn by a separate scene diagram
 (docksim_drake.visualization) that replays the run and never touches the physics.
+
+Options, each off by default (docs/physics.md §10): a flexible probe (a chain of
+segments on the chaser; the probe's carrier is its tip piece, `BodyKinematics` and
+`SpatialWrenchApplier` on the loop), the shaft as a second contact
+(`ShaftCollisionDetector` and its own `HuntCrossleyContact`), the soft-capture latches
+(`CaptureLatch`), and a compliant drogue mount (the drogue a third free body on a
+`LinearBushingRollPitchYaw`).  With all of them off the diagram is the one above.
 """
 
 import math
 from typing import NamedTuple, Optional
 
 import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.tree import (
     FixedOffsetFrame,
     ForceElementIndex,
@@ -325,11 +332,10 @@ def add_drogue_mount(plant: MultibodyPlant, target: RigidBody, mount) -> RigidBo
     (its own model instance, its body frame the drogue frame D) and a
     LinearBushingRollPitchYaw `drogue_mount` from the target's `drogue_base` frame to it."""
     body = plant.AddRigidBody(DROGUE_BODY, plant.AddModelInstance(DROGUE_BODY), drogue_inertia(mount))
-    bushing = plant.AddForceElement(LinearBushingRollPitchYaw(
+    plant.AddForceElement(LinearBushingRollPitchYaw(
         plant.GetFrameByName("drogue_base", target.model_instance()), body.body_frame(),
         mount.torsional_stiffness, mount.torsional_damping, mount.stiffness, mount.damping,
     ))
-    assert bushing.index() is not None
     return body
 
 
