@@ -43,3 +43,84 @@ OffNominal:
     closing_speed: 0.08              # [m/s]
     lateral_velocity: [-0.002, 0.001]  # [m/s] (y, z) in D
     angular_velocity: [0.0, 0.002, -0.001]  # [rad/s] chaser body axes
+
+# The thesis worst case with a flexible probe (docs/physics.md §10), the thesis's named
+# future work: the 230 mm probe as an aluminium tube, 40 mm outer and 30 mm inner
+# diameter (docksim's choice: the thesis gives only the length and the 25 mm tip), in
+# 8 segments.  The first bending mode (663 Hz) is stiff for an explicit integrator:
+# radau3 (L-stable) at accuracy 1e-5 (peaks within 3e-5 of accuracy 1e-6).
+FlexibleThesis:
+  initial: !WorldPoses
+    chaser:
+      X_W:
+        translation: [-3.0651, -0.3331, 0.0]   # [m]
+        rotation: !Rpy { deg: [0.0, 0.0, 7.5] }
+      v_B: [0.1, 0.0, 0.0]                     # [m/s], chaser body axes
+      w_B: [0.0, 0.0, 0.0]                     # [rad/s]
+    target:
+      X_W:
+        translation: [0.0, 0.0, 0.0]           # [m]
+        rotation: !Rpy { deg: [0.0, 180.0, 0.0] }
+      v_B: [0.0, 0.0, 0.0]
+      w_B: [0.0, 0.0, 0.0]
+  probe:
+    flexible:
+      segments: 8                  # [-]
+      outer_diameter: 0.040        # [m]
+      inner_diameter: 0.030        # [m]
+      youngs_modulus: 68.0e+9      # [Pa], aluminium (thesis §3.4)
+      density: 2700.0              # [kg/m³], aluminium
+      damping_ratio: 0.02          # [-], structural, first bending mode
+  simulator_config:
+    integration_scheme: radau3
+    max_step_size: 0.02            # [s]
+    accuracy: 1.0e-5               # [-]
+    use_error_control: true
+
+# A yawed approach in which the probe shaft strikes the drogue's mouth lip while the
+# tip is inside the cone (docs/physics.md §10.2): the shaft, 20 mm in radius, is a contact.
+ShaftStrike:
+  probe:
+    shaft:
+      radius: 0.020                # [m]
+  initial: !Approach
+    axial_gap: 0.020                 # [m] in front of the mouth plane
+    lateral_offset: [0.060, 0.0]     # [m] (y, z) in D
+    misalignment_deg: [0.0, 0.0, -30.0]
+    closing_speed: 0.1               # [m/s]
+
+# HeadOn with the soft-capture latches (docs/physics.md §10.3): the run ends `captured`
+# when the latches close behind the capture ring, not when the tip docks.
+HeadOnCapture:
+  capture: {}                        # The defaults: ring 0.5 mm above the tip on the base, 25.2 N to pass
+  initial: !Approach
+    axial_gap: 0.020                 # [m] in front of the mouth plane
+    lateral_offset: [0.0, 0.0]       # [m] (y, z) in D
+    misalignment_deg: [0.0, 0.0, 0.0]
+    closing_speed: 0.1               # [m/s]
+
+# The thesis worst case with a compliant drogue mount (docs/physics.md §10.4): a 5 kg
+# drogue on a 50 Hz, 5 %-damped 6-DOF spring-damper at D (docksim's choice; the thesis's
+# remedy for a rig that cannot follow a stiff contact is compliance in the chain, §2).
+CompliantMountThesis:
+  initial: !WorldPoses
+    chaser:
+      X_W:
+        translation: [-3.0651, -0.3331, 0.0]   # [m]
+        rotation: !Rpy { deg: [0.0, 0.0, 7.5] }
+      v_B: [0.1, 0.0, 0.0]                     # [m/s], chaser body axes
+      w_B: [0.0, 0.0, 0.0]                     # [rad/s]
+    target:
+      X_W:
+        translation: [0.0, 0.0, 0.0]           # [m]
+        rotation: !Rpy { deg: [0.0, 180.0, 0.0] }
+      v_B: [0.0, 0.0, 0.0]
+      w_B: [0.0, 0.0, 0.0]
+  drogue:
+    mount:
+      mass: 5.0                                  # [kg]
+      inertia: [0.05, 0.05, 0.05]                # [kg m²] about D
+      stiffness: [4.935e+5, 4.935e+5, 4.935e+5]  # [N/m]: (2π 50 Hz)² · 5 kg
+      damping: [157.1, 157.1, 157.1]             # [N s/m]: 2 · 0.05 · √(k m)
+      torsional_stiffness: [4935.0, 4935.0, 4935.0]  # [N m/rad]: (2π 50 Hz)² · 0.05 kg m²
+      torsional_damping: [1.571, 1.571, 1.571]   # [N m s/rad]

@@ -22,10 +22,13 @@ from docksim_drake.geometry import ZONE_NAMES, ZONE_NONE
 from docksim_drake.outputs import write_csv, write_json, write_npz, write_text
 from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.scenario import NumericalScenario, dump_scenario
+from docksim_drake.latch import LATCH_OUTPUT
+from docksim_drake.shaft_geometry import SHAFT_ZONE_NAMES
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
 
-STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged", "interlock")  # "interlock": HIL runs only.
+STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged", "interlock", "captured")  # "interlock": HIL runs only; "captured": with latches.
 BODIES = ("chaser", "target")
+ALL_ZONE_NAMES = ZONE_NAMES + SHAFT_ZONE_NAMES  # The tip's zones, then the shaft's (docs/physics.md §10.2).
 
 
 @dataclasses.dataclass
@@ -47,6 +50,13 @@ class NumericalRun:
     capture_threshold: float  # Captured when x_D ≤ this: L_cyl [m].
     stiffness: float  # K_c in the contact law's Context [N/m^n].
     exponent: float  # n [-].
+    shaft_geometry_step: Optional[np.ndarray] = None  # (K, CONTACT_GEOMETRY.size) the shaft detector's, when the shaft is a contact.
+    shaft_force_step: Optional[np.ndarray] = None  # (K, CONTACT_FORCE.size) the shaft's contact law's.
+    latch_step: Optional[np.ndarray] = None  # (K, LATCH_OUTPUT.size) the CaptureLatch's output, with a `capture` section.
+    capture_threshold_latch: Optional[float] = None  # The ring's x_r: latched once P's x_D is below it [m].
+    probe_on_chaser: bool = True  # False: the probe's carrier is the flexible probe's tip piece (docs/physics.md §10.1).
+    drogue_on_target: bool = True  # False: the drogue's carrier is the mounted drogue body (docs/physics.md §10.4).
+    probe_ends: Optional[dict] = None  # Flexible probe: its pieces' {linear, angular, kinetic, potential} at the first and last step.
     loads_step: dict = dataclasses.field(default_factory=dict)  # body_axis_loads at the steps.
     samples: dict = dataclasses.field(default_factory=dict)  # The arrays of timeseries.npz.
 
@@ -71,9 +81,26 @@ def finish_run(run: NumericalRun, loads: Optional[dict] = None) -> NumericalRun:
             keep = max(first, 1)
             run.t_step, run.x_step = run.t_step[:keep], run.x_step[:keep]
             run.geometry_step, run.force_step = run.geometry_step[:keep], run.force_step[:keep]
+            if run.shaft_force_step is not None:
+                run.shaft_geometry_step, run.shaft_force_step = run.shaft_geometry_step[:keep], run.shaft_force_step[:keep]
+            if run.latch_step is not None:
+                run.latch_step = run.latch_step[:keep]
     if run.status == "timeout" and np.any(run.geometry_step[:, G["docked"]] > 0.5):
         run.status = "docked"  # Docked but told to keep going (stop_on_docking: false).
-    run.loads_step = loads if loads is not None else body_axis_loads(run.x_step, run.force_step, run.body_layout)
+    if run.latch_step is not None and run.status in ("docked", "timeout", "escaped") and latch_closed(run):
+        run.status = "captured"  # The latches closed (docs/physics.md §10.3).
+    if loads is None:
+        force = run.force_step
+        if run.shaft_force_step is not None or run.latch_step is not None:  # Every wrench on each body (docs/physics.md §10).
+            force = force.copy()
+            for wrench in ("probe_wrench", "drogue_wrench"):
+                if run.shaft_force_step is not None:
+                    force[:, F[wrench]] += run.shaft_force_step[: len(force), F[wrench]]
+                if run.latch_step is not None:
+                    force[:, F[wrench]] += run.latch_step[: len(force), LATCH_OUTPUT[wrench]]
+        loads = body_axis_loads(run.x_step, force, run.body_layout, probe_on_chaser=run.probe_on_chaser,
+                                drogue_on_target=run.drogue_on_target)
+    run.loads_step = loads
     run.samples = timeseries(run)
     return run
 
@@ -110,18 +137,26 @@ def rotation_matrices(quat_wxyz: np.ndarray) -> np.ndarray:
     )
 
 
-def body_axis_loads(x: np.ndarray, force: np.ndarray, layout) -> dict:
+def body_axis_loads(x: np.ndarray, force: np.ndarray, layout, probe_on_chaser: bool = True, drogue_on_target: bool = True) -> dict:
     """The contact loads in each body's own axes, from plant states x (K, 26) and the
     contact unit's contact_force (K, CONTACT_FORCE.size): `F_C`, `tau_C` on the chaser
     (its torque about its CoM), `F_T`, `tau_T` on the target, (K, 3) each [N, N m].
 
     The unit's wrenches are about each carrier's origin in W; here the carriers are
-    the bodies, whose origins are their centres of mass."""
+    the bodies, whose origins are their centres of mass.  With a flexible probe
+    (`probe_on_chaser` False, docs/physics.md §10.1) the probe's carrier is its tip piece:
+    the chaser's torque is then the contact force's moment about the chaser's centre
+    of mass, (p_WC − p_WCcm) × F_W.  With a compliant drogue mount (`drogue_on_target`
+    False, §10.4) the target's is the moment of −F_W about its centre of mass."""
     series = body_columns(x, layout)
     out = {}
     for body, key, wrench in (("chaser", "C", "probe_wrench"), ("target", "T", "drogue_wrench")):
         R = rotation_matrices(series[f"{body}_quaternion_W"])
         W = force[:, F[wrench]]
+        if (body == "chaser" and not probe_on_chaser) or (body == "target" and not drogue_on_target):
+            F_W = force[:, F["F_W"]] * (1.0 if body == "chaser" else -1.0)
+            arm = force[:, F["p_WC"]] - series[f"{body}_position_W"]
+            W = np.concatenate((np.cross(arm, F_W) * (np.linalg.norm(F_W, axis=1) > 0.0)[:, None], F_W), axis=1)
         out[f"F_{key}"] = np.einsum("nji,nj->ni", R, W[:, 3:6])
         out[f"tau_{key}"] = np.einsum("nji,nj->ni", R, W[:, 0:3])
     return out
@@ -253,14 +288,29 @@ def summarize(run: NumericalRun) -> dict:
     pen = g[:, G["penetration"]]
     in_contact = pen > 0.0
     zones = []
-    for code in f[in_contact, F["zone"]].astype(int):
-        name = ZONE_NAMES[code]
-        if name not in zones:
-            zones.append(name)
+    if run.shaft_geometry_step is None:
+        for code in f[in_contact, F["zone"]].astype(int):
+            name = ZONE_NAMES[code]
+            if name not in zones:
+                zones.append(name)
+    else:  # Both detectors' zones, in order of first touch (the tip's first at a tie).
+        shaft_pen = run.shaft_geometry_step[:, G["penetration"]]
+        for k in range(len(pen)):
+            for touching, code in ((pen[k] > 0.0, f[k, F["zone"]]), (shaft_pen[k] > 0.0, run.shaft_force_step[k, F["zone"]])):
+                name = ALL_ZONE_NAMES[int(code)]
+                if touching and name not in zones:
+                    zones.append(name)
     ends = body_columns(run.x_step[[0, -1]], run.body_layout)
     P, H = momentum(ends, run.mass, run.inertia)
     ke = total_kinetic_energy(ends, run.mass, run.inertia)
     final_potential = hertz_potential(float(pen[-1]), run.stiffness, run.exponent)
+    if run.shaft_geometry_step is not None:
+        final_potential += hertz_potential(float(run.shaft_geometry_step[-1, G["penetration"]]), run.stiffness, run.exponent)
+    if run.probe_ends is not None:  # The flexible probe's pieces and springs (docs/physics.md §10).
+        P, H = P + run.probe_ends["linear"], H + run.probe_ends["angular"]
+        ke = ke + run.probe_ends["kinetic"]
+        spring = run.probe_ends["potential"]
+        final_potential += float(spring[1] - spring[0])
     sim_time = float(t[-1]) if len(t) else 0.0
     # Event times are interpolated between steps on the quantity that defines them,
     # so they do not depend on the step size (a free-flight step may be long).
@@ -274,7 +324,7 @@ def summarize(run: NumericalRun) -> dict:
         return crossing_time(t[: k + 1], x_D[: k + 1], threshold, rising=False)
 
     docking_time = first_time("docked", run.docking_threshold)
-    return {
+    summary = {
         "scenario": run.scenario_name,
         "status": run.status,
         "reason": run.message or None,
@@ -306,6 +356,48 @@ def summarize(run: NumericalRun) -> dict:
         "wall_time_s": run.wall_time_s,
         "realtime_factor": sim_time / run.wall_time_s if run.wall_time_s > 0 else math.inf,
         "steps": run.steps,
+    }
+    if run.shaft_geometry_step is not None:
+        summary["shaft_contacts"] = shaft_summary(t, run.shaft_geometry_step, run.shaft_force_step)
+    if run.latch_step is not None:
+        summary["capture"] = capture_summary(run, docking_time is not None)
+    return summary
+
+
+def latch_closed(run: NumericalRun) -> bool:
+    """Whether the latches closed: the latched state, or the tip centre past the ring at
+    a logged step (the last step of a run stopped by the latch comes before its update)."""
+    L = run.latch_step
+    return bool(np.any(L[:, LATCH_OUTPUT["latched"]] > 0.5) or np.any(L[:, LATCH_OUTPUT["x_DP"]] < run.capture_threshold_latch))
+
+
+def capture_summary(run: NumericalRun, docked: bool) -> dict:
+    """summary.json's `capture` (docs/physics.md §10.3): whether and when the latches
+    closed, whether the tip docked without them, and the largest latch force."""
+    L, t = run.latch_step, run.t_step
+    x = L[:, LATCH_OUTPUT["x_DP"]]
+    captured = latch_closed(run)
+    time = None
+    if captured:
+        k = int(np.flatnonzero((x < run.capture_threshold_latch) | (L[:, LATCH_OUTPUT["latched"]] > 0.5))[0])
+        time = crossing_time(t[: k + 1], x[: k + 1], run.capture_threshold_latch, rising=False)
+    return {
+        "captured": captured,
+        "latch_time_s": time,
+        "docked_not_captured": bool(docked and not captured),
+        "peak_latch_force_N": float(np.abs(L[:, LATCH_OUTPUT["axial_force"]]).max()) if len(L) else 0.0,
+    }
+
+
+def shaft_summary(t: np.ndarray, geometry: np.ndarray, force: np.ndarray) -> dict:
+    """summary.json's `shaft_contacts` (docs/physics.md §10.2): the shaft's contact
+    onsets, its first contact time, its largest normal force and penetration."""
+    pen = geometry[:, G["penetration"]]
+    return {
+        "impacts": contact_onsets(pen),
+        "first_contact_time_s": crossing_time(t, pen, 0.0, rising=True),
+        "peak_normal_force_N": float(force[:, F["normal_force"]].max()) if len(force) else 0.0,
+        "max_penetration_m": float(max(0.0, pen.max())) if len(pen) else 0.0,
     }
 
 
@@ -349,6 +441,15 @@ def result_table(summary: dict) -> str:
         ("impacts", str(summary["impacts"])),
         ("zones touched", ", ".join(summary["zones_touched"]) or "—"),
         ("max penetration", fmt(summary["max_penetration_m"], " mm", 1e3)),
+    ]
+    if summary.get("shaft_contacts") is not None:
+        sc = summary["shaft_contacts"]
+        rows.append(("shaft contacts / peak", f"{sc['impacts']} / {fmt(sc['peak_normal_force_N'], ' N')}"))
+    if summary.get("capture") is not None:
+        c = summary["capture"]
+        rows.append(("latches", f"closed at {fmt(c['latch_time_s'], ' s')}" if c["captured"] else
+                     ("not closed (docked, not captured)" if c["docked_not_captured"] else "not closed")))
+    rows += [
         ("chaser peak axial / shear", f"{fmt(pf['chaser']['axial'], ' N')} / {fmt(pf['chaser']['shear'], ' N')}"),
         ("target peak axial / shear", f"{fmt(pf['target']['axial'], ' N')} / {fmt(pf['target']['shear'], ' N')}"),
         ("chaser / target peak torque", f"{fmt(pt['chaser']['norm'], ' N m')} / {fmt(pt['target']['norm'], ' N m')}"),

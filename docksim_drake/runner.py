@@ -31,7 +31,14 @@ from docksim_drake.numerical_diagram import (
     body_properties_in,
     contact_laws,
     docking_contact_parameters,
+    latch_parameters,
+    monitor_stops_on_docking,
+    appendages,
+    probe_mechanics,
+    probe_segments,
     set_spacecraft,
+    shaft_coefficients,
+    shaft_parameters,
     watchdog_limits,
 )
 from docksim_drake.numerical_run import NumericalRun, finish_run
@@ -61,26 +68,46 @@ class DockingSim:
         self.monitor = built.monitor
         self.loggers = built.loggers
         self.watchdog = built.watchdog
+        self.shaft = built.shaft
+        self.latch = built.latch
         self.laws = contact_laws(scenario)
+        self.built_structure = self.structure(scenario)
         self.context = self.diagram.CreateDefaultContext()
         self.simulator = Simulator(self.diagram, self.context)
         self.body_layout = body_layout(self.plant)
+        self.flexible = bool(probe_segments(self.plant))
+        self.mounted = self.plant.HasBodyNamed("drogue")
+        self.appendages = bool(appendages(self.plant))
         self.scenario: Optional[NumericalScenario] = None
         self.scenario_name = ""
 
     @staticmethod
     def structure(scenario: NumericalScenario):
-        """What must agree for two scenarios to share one DockingSim."""
-        return contact_laws(scenario)
+        """What must agree for two scenarios to share one DockingSim: the contact laws,
+        the flexible probe's number of segments (None: a rigid probe) and whether the
+        shaft is a contact."""
+        f = scenario.probe.flexible
+        return (contact_laws(scenario), None if f is None else f.segments, scenario.probe.shaft is not None,
+                scenario.capture is not None, scenario.drogue.mount is not None)
 
     def accepts(self, scenario: NumericalScenario) -> bool:
-        return self.structure(scenario) == self.laws
+        return self.structure(scenario) == self.built_structure
 
     def reset(self, scenario: NumericalScenario, name: str = "") -> None:
         """Puts the Context, the integrator and the logs back for `scenario`."""
         if not self.accepts(scenario):
+            laws, segments, shaft, capture, mount = self.structure(scenario)
+            built_laws, built_segments, built_shaft, built_capture, built_mount = self.built_structure
+            if laws != built_laws:
+                raise StructureError(f"contact laws {tuple(laws)} differ from the built diagram's {tuple(built_laws)}")
+            if mount != built_mount:
+                raise StructureError(f"drogue.mount {'set' if mount else 'null'} differs from the built diagram's")
+            if capture != built_capture:
+                raise StructureError(f"capture {'set' if capture else 'null'} differs from the built diagram's")
+            if shaft != built_shaft:
+                raise StructureError(f"probe.shaft {'set' if shaft else 'null'} differs from the built diagram's")
             raise StructureError(
-                f"contact laws {tuple(self.structure(scenario))} differ from the built diagram's {tuple(self.laws)}"
+                f"probe.flexible.segments {segments} differs from the built diagram's {built_segments} (None: a rigid probe)"
             )
         context, plant = self.context, self.plant
         self.diagram.SetDefaultContext(context)
@@ -91,11 +118,18 @@ class DockingSim:
             self.monitor.GetMyMutableContextFromRoot(context),
             drogue_profile(scenario).depth,
             scenario.escape_distance,
-            scenario.stop_on_docking,
+            monitor_stops_on_docking(scenario),
         )
+        if self.shaft is not None:
+            self.shaft.detector.SetParameters(self.shaft.detector.GetMyMutableContextFromRoot(context), shaft_parameters(scenario))
+            self.shaft.contact.SetCoefficients(self.shaft.contact.GetMyMutableContextFromRoot(context), shaft_coefficients(scenario))
+        if self.latch is not None:
+            self.latch[0].SetParameters(self.latch[0].GetMyMutableContextFromRoot(context), latch_parameters(scenario))
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)  # A new integrator.
         self.simulator.ResetStatistics()
-        for logger in self.loggers:
+        extra_loggers = (self.shaft.geometry_logger, self.shaft.force_logger) if self.shaft is not None else ()
+        extra_loggers += (self.latch[1],) if self.latch is not None else ()
+        for logger in self.loggers + extra_loggers:
             logger.FindMutableLog(context).Clear()
         self.scenario = scenario
         self.scenario_name = name
@@ -108,11 +142,18 @@ class DockingSim:
         mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(context))
         coefficients = self.contact.coefficients(context)
         tip_radius = self.contact.detector_parameters(context)[DETECTOR_PARAMETERS["tip_radius"]]
+        limits = watchdog_limits(self.scenario)
+        if self.appendages:
+            # The watchdog's energy is the two bodies' (and the Hertz potential); a flexible
+            # probe's pieces and a mounted drogue start with energy of their own that may
+            # flow into the bodies: the floor allows it (docs/physics.md §10).
+            _, _, kinetic, potential = probe_mechanics(self.plant, self.plant.GetMyContextFromRoot(context))
+            limits = limits._replace(energy_floor=limits.energy_floor + kinetic + potential)
         self.watchdog.SetParameters(
             self.watchdog.GetMyMutableContextFromRoot(context),
             PhysicsWatchdog.parameter_vector(
                 mass["chaser"], inertia["chaser"], mass["target"], inertia["target"],
-                coefficients.stiffness, coefficients.exponent, tip_radius, watchdog_limits(self.scenario),
+                coefficients.stiffness, coefficients.exponent, tip_radius, limits,
             ),
         )
 
@@ -170,8 +211,47 @@ class DockingSim:
             capture_threshold=scenario.drogue.cylinder_length,
             stiffness=self.contact.coefficients(self.context).stiffness,
             exponent=self.contact.coefficients(self.context).exponent,
+            probe_ends=self._probe_ends(x_step[[0, -1]]) if self.appendages else None,
+            probe_on_chaser=not self.flexible,
+            drogue_on_target=not self.mounted,
+            shaft_geometry_step=self._shaft_log(self.shaft.geometry_logger, n) if self.shaft is not None else None,
+            shaft_force_step=self._shaft_log(self.shaft.force_logger, n) if self.shaft is not None else None,
+            latch_step=self._latch_log(n) if self.latch is not None else None,
+            capture_threshold_latch=self.scenario.capture.ring_depth if self.latch is not None else None,
         )
         return finish_run(run)
+
+    def _latch_log(self, n: int) -> np.ndarray:
+        log = self.latch[1].FindLog(self.context)
+        if n == 0 or log.num_samples() == 0:
+            latch = self.latch[0]
+            return latch.get_latch_output_port().Eval(latch.GetMyContextFromRoot(self.context))[None, :].copy()
+        return log.data()[:, :n].T.copy()
+
+
+    def _shaft_log(self, logger, n: int) -> np.ndarray:
+        """The first n steps of a shaft logger (the steps of the other logs); its
+        initial value when nothing was logged."""
+        log = logger.FindLog(self.context)
+        if n == 0 or log.num_samples() == 0:
+            system = self.shaft.detector if logger is self.shaft.geometry_logger else self.shaft.contact
+            port = system.get_output_port(0)
+            return port.Eval(system.GetMyContextFromRoot(self.context))[None, :].copy()
+        return log.data()[:, :n].T.copy()
+
+    def _probe_ends(self, x_ends) -> dict:
+        """The flexible probe's `probe_mechanics` at the first and last logged states, in
+        a scratch plant Context."""
+        plant_context = self.plant.CreateDefaultContext()
+        self.plant.SetDefaultContext(plant_context)
+        # The numeric parameters (masses, springs, offsets) of the run, then each state.
+        plant_context.SetTimeStateAndParametersFrom(self.plant.GetMyContextFromRoot(self.context))
+        ends = {"linear": [], "angular": [], "kinetic": [], "potential": []}
+        for x in x_ends:
+            self.plant.SetPositionsAndVelocities(plant_context, x)
+            for key, value in zip(ends, probe_mechanics(self.plant, plant_context)):
+                ends[key].append(value)
+        return {key: np.array(value) for key, value in ends.items()}
 
 
 def advance(

@@ -21,6 +21,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from docksim_drake.contact_law import DAMPING_LAWS, FRICTION_LAWS, hertz_stiffness
+from docksim_drake.flexible_probe import probe_chain
 from docksim_drake.geometry import DrogueProfile, detect
 from docksim_drake.resources import data_path
 from docksim_drake.typed_yaml import ScenarioError, YamlText, load_node, read_document, set_paths
@@ -48,11 +49,49 @@ def _default_target() -> Spacecraft:
 
 
 @dataclass
+class FlexibleProbe:
+    """The probe as a bending tube, a chain of rigid segments (docs/physics.md §10).
+    The defaults are the `FlexibleThesis` probe: an aluminium tube (docksim's choice of
+    section; the thesis gives only the length and the tip)."""
+
+    segments: int = 8  # N, rigid segments, one bending joint each [-].
+    outer_diameter: float = 0.040  # D_o of the tube [m].
+    inner_diameter: float = 0.030  # D_i of the tube; 0 for a solid rod [m].
+    youngs_modulus: float = 68e9  # E [Pa]: aluminium, as the thesis's drogue.
+    density: float = 2700.0  # ρ [kg/m³]: aluminium.
+    damping_ratio: float = 0.02  # ζ, structural damping of the first bending mode [-].
+
+
+@dataclass
+class ShaftContact:
+    """The probe shaft against the drogue's mouth lip and face (docs/physics.md §10.2)."""
+
+    radius: float = 0.020  # r_s, the shaft's outer radius [m].
+
+
+@dataclass
 class Probe:
     base_offset: float = 1.747  # F2, the probe base, along the chaser's +x from its CoM [m].
     length: float = 0.230  # F2 → F3, probe base to the tip-hemisphere centre [m].
     tip_radius: float = 0.025  # R_p, radius of the hemispherical tip [m].
     material: Material = field(default_factory=lambda: Material(3.275e9, 0.41))  # Vespel SP3.
+    flexible: typing.Optional[FlexibleProbe] = None  # None: a rigid probe; else the bending tube of docs/physics.md §10.
+    shaft: typing.Optional[ShaftContact] = None  # None: the tip is the only contact; else the shaft too (docs/physics.md §10.2).
+
+
+@dataclass
+class DrogueMount:
+    """A compliant drogue mount (docs/physics.md §10.4): the drogue a body of its own, its
+    centre of mass at D, on a 6-DOF spring-damper (Drake's LinearBushingRollPitchYaw)
+    to the target at D.  The defaults are `CompliantMountThesis`'s, docksim's choice: a
+    50 Hz mount, 5 % damped, for a 5 kg drogue."""
+
+    mass: float = 5.0  # m_d, the drogue's mass, added to the target's [kg].
+    inertia: list[float] = field(default_factory=lambda: [0.05, 0.05, 0.05])  # Principal moments about D, drogue axes [kg m²].
+    stiffness: list[float] = field(default_factory=lambda: [4.935e5, 4.935e5, 4.935e5])  # Along x_D, y_D, z_D [N/m].
+    damping: list[float] = field(default_factory=lambda: [157.1, 157.1, 157.1])  # Along x_D, y_D, z_D [N s/m].
+    torsional_stiffness: list[float] = field(default_factory=lambda: [4935.0, 4935.0, 4935.0])  # About x_D, y_D, z_D (roll-pitch-yaw) [N m/rad].
+    torsional_damping: list[float] = field(default_factory=lambda: [1.571, 1.571, 1.571])  # About x_D, y_D, z_D [N m s/rad].
 
 
 @dataclass
@@ -64,6 +103,7 @@ class Drogue:
     mouth_radius: float = 0.133  # R_mouth; the thesis code's atan(98/195) cone (docs/physics.md §2.1) [m].
     face_radius: typing.Optional[float] = None  # R_face, outer radius of the front face; None: the target's half side [m].
     material: Material = field(default_factory=Material)  # Aluminium.
+    mount: typing.Optional[DrogueMount] = None  # None: the drogue rigid on the target; else compliant (docs/physics.md §10.4).
 
 
 @dataclass
@@ -135,6 +175,21 @@ class Watchdog:
 
 
 @dataclass
+class Capture:
+    """The soft-capture latches on the probe head and the capture ring in the docking
+    cylinder (docs/physics.md §10.3).  docksim's choices: the thesis has no latch."""
+
+    ring_depth: float = 0.0255  # x_r, the ring's back face from the drogue base, along x_D: 0.5 mm above the tip on the base [m].
+    ring_radius: float = 0.031  # R_r, the ring's bore [m].
+    latch_radius: float = 0.034  # R_l, the latches' reach from the probe axis, relaxed [m].
+    ramp_angle_deg: float = 30.0  # α, the ring's entry chamfer from the drogue axis [deg].
+    preload: float = 20.0  # F₀, the latch springs' preload, all latches together [N].
+    stiffness: float = 5000.0  # k, their radial stiffness, all latches together [N/m].
+    friction: float = 0.1  # μ between latch and chamfer [-].
+    retention_stiffness: float = 1.0e6  # k_r, the ring's back face holding the closed latches [N/m].
+
+
+@dataclass
 class NumericalScenario:
     chaser: Spacecraft = field(default_factory=Spacecraft)
     target: Spacecraft = field(default_factory=_default_target)
@@ -148,6 +203,7 @@ class NumericalScenario:
     escape_distance: float = 0.05  # Escaped when, after a contact, the tip centre is this far in front of the mouth plane [m].
     log_period: float = 1e-4  # Sample period of timeseries.npz [s].
     watchdog: Watchdog = field(default_factory=Watchdog)  # Limits of the physics watchdog.
+    capture: typing.Optional[Capture] = None  # None: no latches (a run ends docked); else soft capture (docs/physics.md §10.3).
 
 
 # ---------------------------------------------------------------------------
@@ -186,6 +242,22 @@ def X_CPb(scenario: NumericalScenario) -> RigidTransform:
 def X_CP(scenario: NumericalScenario) -> RigidTransform:
     """Probe-tip frame P (F3) in the chaser frame C."""
     return RigidTransform([scenario.probe.base_offset + scenario.probe.length, 0.0, 0.0])
+
+
+def probe_chain_of(scenario: NumericalScenario):
+    """The flexible probe's chain (flexible_probe.ProbeChain), None for a rigid probe."""
+    f = scenario.probe.flexible
+    if f is None:
+        return None
+    return probe_chain(
+        scenario.probe.length, f.segments, f.outer_diameter, f.inner_diameter, f.youngs_modulus, f.density, f.damping_ratio
+    )
+
+
+def X_CPj(scenario: NumericalScenario) -> RigidTransform:
+    """The flexible probe's first joint frame (docs/physics.md §10) in the chaser frame C:
+    h/2 along the probe from its base, parallel to C."""
+    return RigidTransform([scenario.probe.base_offset + probe_chain_of(scenario).first_joint_offset, 0.0, 0.0])
 
 
 def X_TD(scenario: NumericalScenario) -> RigidTransform:
@@ -403,6 +475,73 @@ def _check_material(m: Material, path: str) -> None:
     _check(-1.0 < m.poisson_ratio < 0.5, f"{path}.poisson_ratio", f"must be in (−1, 0.5), got {m.poisson_ratio}")
 
 
+MAX_PROBE_SEGMENTS = 64  # probe.flexible.segments: each adds a body and two joints.
+
+
+def _check_flexible_probe(f: FlexibleProbe, path: str) -> None:
+    _check(
+        isinstance(f.segments, int) and not isinstance(f.segments, bool) and 1 <= f.segments <= MAX_PROBE_SEGMENTS,
+        f"{path}.segments",
+        f"must be a whole number in [1, {MAX_PROBE_SEGMENTS}], got {f.segments!r}",
+    )
+    _check(f.outer_diameter > 0, f"{path}.outer_diameter", f"must be positive, got {f.outer_diameter} m")
+    _check(
+        0 <= f.inner_diameter < f.outer_diameter,
+        f"{path}.inner_diameter",
+        f"must be in [0, outer_diameter = {f.outer_diameter} m), got {f.inner_diameter} m",
+    )
+    _check(f.youngs_modulus > 0, f"{path}.youngs_modulus", f"must be positive, got {f.youngs_modulus} Pa")
+    _check(f.density > 0, f"{path}.density", f"must be positive, got {f.density} kg/m³")
+    _check(f.damping_ratio >= 0, f"{path}.damping_ratio", f"must be non-negative, got {f.damping_ratio}")
+
+
+def _check_mount(s: NumericalScenario) -> None:
+    m, path = s.drogue.mount, "drogue.mount"
+    lo, hi = MASS_RANGE
+    _check(lo <= m.mass <= hi, f"{path}.mass", f"must be in [{lo:g}, {hi:g}] kg, got {m.mass:g} kg")
+    for name, unit, positive in (("inertia", "kg m²", True), ("stiffness", "N/m", True), ("damping", "N s/m", False),
+                                 ("torsional_stiffness", "N m/rad", True), ("torsional_damping", "N m s/rad", False)):
+        v = getattr(m, name)
+        _check(len(v) == 3, f"{path}.{name}", f"needs 3 numbers (x_D, y_D, z_D), got {len(v)}")
+        _check(all((x > 0) if positive else (x >= 0) for x in v), f"{path}.{name}",
+               f"must be {'positive' if positive else 'non-negative'}, got {list(v)} {unit}")
+    I = m.inertia
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        _check(I[j] + I[k] >= I[i], f"{path}.inertia", f"non-physical: violates the triangle inequality ({list(I)} kg m²)")
+    others = [name for name, v in (("probe.flexible", s.probe.flexible), ("probe.shaft", s.probe.shaft), ("capture", s.capture)) if v is not None]
+    _check(not others, path, f"the compliant mount is not combined with {', '.join(others)} yet; set one of them to null")
+
+
+def _check_capture(s: NumericalScenario) -> None:
+    c, d, p = s.capture, s.drogue, s.probe
+    _check(
+        p.tip_radius < c.ring_depth <= d.cylinder_length,
+        "capture.ring_depth",
+        f"must be in (probe.tip_radius = {p.tip_radius} m, drogue.cylinder_length = {d.cylinder_length} m], got {c.ring_depth} m",
+    )
+    _check(
+        p.tip_radius < c.ring_radius < d.cylinder_radius,
+        "capture.ring_radius",
+        f"must be in (probe.tip_radius = {p.tip_radius} m, drogue.cylinder_radius = {d.cylinder_radius} m), got {c.ring_radius} m",
+    )
+    _check(
+        c.ring_radius < c.latch_radius <= d.cylinder_radius,
+        "capture.latch_radius",
+        f"must be in (capture.ring_radius = {c.ring_radius} m, drogue.cylinder_radius = {d.cylinder_radius} m], got {c.latch_radius} m",
+    )
+    for name in ("preload", "stiffness", "friction", "retention_stiffness"):
+        v = getattr(c, name)
+        _check(v >= 0, f"capture.{name}", f"must be non-negative, got {v}")
+    phi = math.degrees(math.atan(c.friction))
+    _check(
+        0 < c.ramp_angle_deg and c.ramp_angle_deg + phi < 90.0,
+        "capture.ramp_angle_deg",
+        f"must be in (0°, 90° − atan(capture.friction) = {90 - phi:.3g}°), got {c.ramp_angle_deg}°",
+    )
+    _check(p.flexible is None, "capture", "the latches are for the rigid probe only; set probe.flexible: null or capture: null")
+
+
 def _check_vector(v: list, n: int, path: str) -> None:
     _check(len(v) == n, path, f"needs {n} numbers, got {len(v)}")
 
@@ -542,6 +681,22 @@ def validate(s: NumericalScenario) -> None:
     _check(p.length > 0, "probe.length", f"must be positive, got {p.length} m")
     _check(p.tip_radius > 0, "probe.tip_radius", f"must be positive, got {p.tip_radius} m")
     _check_material(p.material, "probe.material")
+    if p.flexible is not None:
+        _check_flexible_probe(p.flexible, "probe.flexible")
+    if p.shaft is not None:
+        r = p.shaft.radius
+        _check(r > 0, "probe.shaft.radius", f"must be positive, got {r} m")
+        _check(r <= p.tip_radius, "probe.shaft.radius", f"must be at most probe.tip_radius ({p.tip_radius} m), got {r} m")
+        _check(
+            p.length > p.tip_radius,
+            "probe.length",
+            f"must exceed probe.tip_radius ({p.tip_radius} m) for a shaft behind the tip, got {p.length} m",
+        )
+        _check(
+            p.flexible is None,
+            "probe.shaft",
+            "shaft contact is for the rigid probe only; set probe.flexible: null or probe.shaft: null",
+        )
     for name in ("cylinder_radius", "cylinder_length", "cone_length", "mouth_radius"):
         v = getattr(d, name)
         _check(v > 0, f"drogue.{name}", f"must be positive, got {v} m")
@@ -594,6 +749,10 @@ def validate(s: NumericalScenario) -> None:
         "watchdog.max_penetration_fraction",
         f"must be in (0, 1], got {w.max_penetration_fraction}",
     )
+    if s.capture is not None:
+        _check_capture(s)
+    if d.mount is not None:
+        _check_mount(s)
     _check_simulator_config(s)
     _check(s.duration > 0, "duration", f"must be positive, got {s.duration} s")
     _check(s.escape_distance > 0, "escape_distance", f"must be positive, got {s.escape_distance} m")
