@@ -561,6 +561,9 @@ def validate_rig(s: HilScenario) -> None:
     """Raise ScenarioError naming the first rig field that makes the scenario unrunnable,
     including a commanded start outside the hexapod's workspace."""
     r = s.rig
+    for path, option in (("probe.flexible", s.probe.flexible), ("probe.shaft", s.probe.shaft), ("capture", s.capture), ("drogue.mount", s.drogue.mount)):
+        if option is not None:  # The rig's probe is rigid hardware with its tip contact alone, its drogue rigid on the sensor.
+            raise ScenarioError(path, "is an option of the numerical diagram (docs/physics.md §10); the HIL rig does not model it: set it to null")
     validate_lab(s)
     if not (math.isfinite(r.rate_hz) and r.rate_hz > 0):
         raise ScenarioError("rig.rate_hz", f"must be positive, got {r.rate_hz} Hz")

@@ -276,10 +276,6 @@ def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScen
         body = plant.GetBodyByName(name)
         plant.SetFreeBodyPose(plant_context, body, X_WB)
         plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(w=w, v=v))
-    if plant.time_step() > 0.0 and (scenario.probe.shaft is not None or scenario.capture is not None):
-        # The discrete plant is the HIL rig's, which has neither (docs/physics.md §10).
-        path = "probe.shaft" if scenario.probe.shaft is not None else "capture"
-        raise ScenarioError(path, "is in the numerical diagram only; the HIL rig has the tip contact alone")
     if scenario.drogue.mount is not None:
         if not plant.HasBodyNamed(DROGUE_BODY):
             raise ScenarioError("drogue.mount", "this diagram has a rigid drogue; the compliant mount is in the numerical diagram only")

@@ -1,9 +1,9 @@
 """The options of docs/physics.md §10 are the numerical diagram's: a HIL scenario with
-any of them is refused by name, not run as if it had none."""
+any of them is refused by name when it is loaded, not run as if it had none; and the
+HIL diagram itself refuses a scenario that slipped past (set_spacecraft's check)."""
 
 import pytest
 
-from docksim_drake.hil_run import HilSim
 from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, HilScenario
 from docksim_drake.scenario import load_scenario
 from docksim_drake.typed_yaml import ScenarioError
@@ -14,8 +14,6 @@ from docksim_drake.typed_yaml import ScenarioError
     [("probe.flexible", {}), ("probe.shaft", {"radius": 0.02}), ("capture", {}), ("drogue.mount", {})],
 )
 def test_hil_refuses(path, value):
-    scenario = load_scenario(DEFAULT_HIL_FILE, "IdealThesis", [(path, value), ("duration", 0.01)], schema=HilScenario)
-    sim = HilSim(scenario)
     with pytest.raises(ScenarioError) as error:
-        sim.reset(scenario, "IdealThesis")
-    assert str(error.value).startswith(path)
+        load_scenario(DEFAULT_HIL_FILE, "IdealThesis", [(path, value), ("duration", 0.01)], schema=HilScenario)
+    assert str(error.value).startswith(path) and "numerical diagram" in str(error.value)
