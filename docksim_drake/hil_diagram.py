@@ -306,6 +306,7 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
             with_legs=with_legs,
             with_link=link is not None,
             period=period,
+            bodies=(*layout["chaser"], *layout["target"]),
         ),
     )
     builder.Connect(contact.GetOutputPort("contact_force"), interlock.GetInputPort("contact_force"))

@@ -79,36 +79,23 @@ from docksim_drake.systems.stewart_platform import LEG_STATE, StewartParameters,
 from docksim_drake.vectors import pose_vector, rigid_transform
 
 
+# The loop-energy guard (README "When things go wrong"): the simulated pair is passive, so
+# kinetic energy above its initial value E0 can only be energy the loop injected.  A run
+# whose spacecraft's kinetic energy exceeds E0 + max(LOOP_ENERGY_FACTOR · E0,
+# LOOP_ENERGY_FLOOR_J) ends `diverged`, whatever the interlocks are.  Checked after every
+# loop step by the RigInterlock's compiled check (its LOOP_ENERGY_PARAMETERS), with no
+# callback of its own.
 LOOP_ENERGY_FACTOR = 100.0  # The loop may inject at most this multiple of the initial kinetic energy (a head-on restitution of 10) ...
 LOOP_ENERGY_FLOOR_J = 1.0  # ... or this much, whichever is larger, before the run ends `diverged` [J].
 
 
-class LoopEnergyDiverged(RuntimeError):
-    """The loop injected more energy than LOOP_ENERGY_FACTOR allows (runner.advance makes
-    the run `diverged` with this message)."""
-
-
-class LoopEnergyGuard:
-    """A step hook that ends a HIL run as `diverged` when the simulated spacecraft's
-    kinetic energy exceeds its initial value E0 by more than max(LOOP_ENERGY_FACTOR · E0,
-    LOOP_ENERGY_FLOOR_J), whatever the interlocks are: the simulated pair is passive, so
-    kinetic energy above E0 can only be energy the loop injected (the loop-energy
-    ledger, `loop_energy`, is at least that much).  The HIL's counterpart of the
-    numerical model's physics watchdog (README "When things go wrong")."""
-
-    def __init__(self, plant, plant_context):
-        self.plant, self.plant_context = plant, plant_context
-        self.initial = float(plant.EvalKineticEnergy(plant_context))
-        self.limit = self.initial + max(LOOP_ENERGY_FACTOR * self.initial, LOOP_ENERGY_FLOOR_J)
-
-    def __call__(self, root_context) -> None:
-        energy = self.plant.EvalKineticEnergy(self.plant_context)
-        if not energy <= self.limit:
-            raise LoopEnergyDiverged(
-                f"loop energy: the spacecraft's kinetic energy {energy:.4g} J at t = {root_context.get_time():.4f} s exceeds "
-                f"its initial {self.initial:.4g} J by more than the loop may inject (max({LOOP_ENERGY_FACTOR:g} × initial, "
-                f"{LOOP_ENERGY_FLOOR_J:g} J))"
-            )
+def loop_energy_parameters(plant, plant_context) -> np.ndarray:
+    """The RigInterlock's LOOP_ENERGY_PARAMETERS for the simulated pair in
+    `plant_context` (its state now is the run's start)."""
+    initial = float(plant.EvalKineticEnergy(plant_context))
+    mass, inertia = body_properties_in(plant, plant_context)
+    limit = initial + max(LOOP_ENERGY_FACTOR * initial, LOOP_ENERGY_FLOOR_J)
+    return np.array([limit, mass["chaser"], *inertia["chaser"], mass["target"], *inertia["target"]])
 
 
 class HilSim:
@@ -165,7 +152,9 @@ class HilSim:
         b.stewart.SetPlatformParameters(stewart_context, stewart_parameters(scenario))
         stuck = leg_stuck_fault(scenario)
         b.stewart.SetStuckLeg(stewart_context, *((stuck.leg, *fault_window(stuck, b.period)) if stuck is not None else (-1, 0, 0)))
-        b.interlock.SetParameters(b.interlock.GetMyMutableContextFromRoot(context), interlock_parameters(scenario))
+        interlock_context = b.interlock.GetMyMutableContextFromRoot(context)
+        b.interlock.SetParameters(interlock_context, interlock_parameters(scenario))
+        b.interlock.SetLoopEnergyParameters(interlock_context, loop_energy_parameters(self.plant, self.plant.GetMyContextFromRoot(context)))
         b.estimator.SetParameters(b.estimator.GetMyMutableContextFromRoot(context), contact_point_parameters(scenario))
         # The rig starts where the simulation starts, moving as it moves: the hexapod on
         # the initial command, the command delay full of it (no start-up transient).
@@ -218,14 +207,19 @@ class HilSim:
             lateness = self.lateness = LatenessMonitor(self.simulator, realtime_rate)
             hooks = [lateness, *hooks]
             self.simulator.set_target_realtime_rate(realtime_rate)
-        hooks = [LoopEnergyGuard(self.plant, self.plant.GetMyContextFromRoot(self.context)), *hooks]
         try:
             status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks)
         finally:
             self.simulator.set_target_realtime_rate(scenario.simulator_config.target_realtime_rate)
         reason, value, limit = b.interlock.status(b.interlock.GetMyContextFromRoot(self.context))
         interlock = None
-        if reason != "none" and status in ("timeout", "docked", "escaped", "diverged"):
+        if reason == "loop_energy" and status in ("timeout", "docked", "escaped"):
+            status, message = "diverged", (
+                f"loop energy: the spacecraft's kinetic energy {value:.4g} J at t = {self.context.get_time():.4f} s exceeds the "
+                f"{limit:.4g} J the loop may reach (its initial energy plus max({LOOP_ENERGY_FACTOR:g} × it, {LOOP_ENERGY_FLOOR_J:g} J))"
+            )
+            self._tripped = True
+        elif reason != "none" and status in ("timeout", "docked", "escaped", "diverged"):
             self._tripped = True
             value = value if math.isfinite(value) else None
             shown = "—" if value is None else f"{value:.6g}"

@@ -512,3 +512,26 @@ def test_the_report_of_a_sweep_whose_cases_all_failed_prints_no_warning(tmp_path
     assert main(["report", str(tmp_path / "out" / "sweep.sqlite")]) == 0
     err = capsys.readouterr().err
     assert err == "", err
+
+
+def test_the_loop_energy_guard_computes_the_plant_s_own_kinetic_energy():
+    """The RigInterlock's compiled kinetic energy of the simulated pair is the plant's
+    (MultibodyPlant.EvalKineticEnergy) on a tumbling, drifting off-nominal state."""
+    import numpy as np
+
+    from docksim_drake.hil_run import HilSim
+    from docksim_drake.hil_scenario import load_hil_scenario
+    from docksim_drake.systems.rig_interlock import free_body_kinetic_energy
+
+    scenario = load_hil_scenario(name="IdealOffNominal", overrides=[("duration", 0.01), ("initial.angular_velocity", [0.3, -0.2, 0.1])])
+    sim = HilSim(scenario)
+    sim.reset(scenario)
+    plant, plant_context = sim.plant, sim.plant.GetMyContextFromRoot(sim.context)
+    state = np.array(plant.GetPositionsAndVelocities(plant_context))
+    body = {}
+    for name in ("chaser", "target"):
+        b = plant.GetBodyByName(name)
+        body[name] = (b.floating_positions_start(), plant.num_positions() + b.floating_velocities_start_in_v(), b.get_mass(plant_context),
+                      *b.CalcSpatialInertiaInBodyFrame(plant_context).CalcRotationalInertia().get_moments())  # fmt: skip
+    total = sum(free_body_kinetic_energy(state, *body[name]) for name in ("chaser", "target"))
+    assert total == pytest.approx(plant.EvalKineticEnergy(plant_context), rel=1e-12)

@@ -8,9 +8,11 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, Nume
 
 from docksim_drake.jit import njit
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE
-from docksim_drake.vectors import VectorLayout, WRENCH_SIZE
+from docksim_drake.vectors import VectorLayout, WRENCH_SIZE, rotation_rows
 
-# Trip reasons, as the `interlock` output codes them (checked in this order).
+# Trip reasons, as the `interlock` output codes them (checked in this order, but
+# `loop_energy`, checked right after `non_finite`: the loop-energy guard, which holds
+# whatever the interlocks are, and ends the run `diverged`, not `interlock`).
 REASONS = (
     "none",
     "non_finite",
@@ -22,6 +24,7 @@ REASONS = (
     "stale_sensor",
     "following_error",
     "unexpected_force",
+    "loop_energy",
 )
 REASON_CODE = {name: code for code, name in enumerate(REASONS)}
 
@@ -40,6 +43,18 @@ INTERLOCK_PARAMETERS = VectorLayout(
         ("clearance", 1),  # Clear of the drogue: penetration δ below −clearance [m].
     ],
 )
+
+LOOP_ENERGY_PARAMETERS = VectorLayout(
+    "LoopEnergyParameters",
+    [
+        ("kinetic_energy_limit", 1),  # Largest kinetic energy of the simulated pair [J] (inf: not checked).
+        ("chaser_mass", 1),  # [kg].
+        ("chaser_inertia", 3),  # Principal moments about the CoM, in the body frame [kg m²].
+        ("target_mass", 1),
+        ("target_inertia", 3),
+    ],
+)
+NO_LOOP_ENERGY_CHECK = np.array([math.inf, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
 
 INTERLOCK = VectorLayout(
     "Interlock",
@@ -62,6 +77,7 @@ _PENETRATION = CONTACT_FORCE["penetration"]
     _STALE_SENSOR,
     _FOLLOWING_ERROR,
     _UNEXPECTED_FORCE,
+    _LOOP_ENERGY,
 ) = (REASON_CODE[name] for name in REASONS[1:])
 _NONE = np.zeros(0)
 
@@ -148,11 +164,32 @@ def all_finite(values) -> bool:
 
 
 @njit
-def interlock_step(parameters, contact_force, legs, with_legs, saturated, state, wrench, age, with_age):
+def free_body_kinetic_energy(state, q0, v0, mass, I0, I1, I2) -> float:
+    """½ m |v|² + ½ ω_B·I ω_B of a free body in a MultibodyPlant state: its quaternion at
+    q0, its spatial velocity [ω_W, v_W] at v0, principal moments I in its body frame."""
+    r = rotation_rows(state[q0], state[q0 + 1], state[q0 + 2], state[q0 + 3])  # R_WB, row by row (normalised there).
+    wx, wy, wz = state[v0], state[v0 + 1], state[v0 + 2]
+    bx = r[0] * wx + r[3] * wy + r[6] * wz  # ω_B = R_WBᵀ ω_W.
+    by = r[1] * wx + r[4] * wy + r[7] * wz
+    bz = r[2] * wx + r[5] * wy + r[8] * wz
+    vx, vy, vz = state[v0 + 3], state[v0 + 4], state[v0 + 5]
+    return 0.5 * mass * (vx * vx + vy * vy + vz * vz) + 0.5 * (I0 * bx * bx + I1 * by * by + I2 * bz * bz)
+
+
+@njit
+def interlock_step(parameters, contact_force, legs, with_legs, saturated, state, wrench, age, with_age, energy, bodies):
     """`interlock_check_arrays` with the non-finite check of the plant state, the measured
-    wrench, the contact force and the sample age done here: the per-step check in one
-    compiled call (`saturated` and `age` are 1-vectors)."""
+    wrench, the contact force and the sample age done here, and the loop-energy guard
+    (`energy`: LOOP_ENERGY_PARAMETERS; `bodies`: the chaser's and the target's (q0, v0)
+    in the state): the per-step check in one compiled call (`saturated` and `age` are
+    1-vectors)."""
     finite = all_finite(state) and all_finite(wrench) and all_finite(contact_force) and (not with_age or all_finite(age))
+    if finite and energy[0] < math.inf:
+        kinetic = free_body_kinetic_energy(state, bodies[0], bodies[1], energy[1], energy[2], energy[3], energy[4]) + free_body_kinetic_energy(
+            state, bodies[2], bodies[3], energy[5], energy[6], energy[7], energy[8]
+        )
+        if kinetic > energy[0]:
+            return _LOOP_ENERGY, kinetic, energy[0]
     return interlock_check_arrays(
         parameters, contact_force, legs, with_legs, saturated[0], wrench, age[0] if with_age else 0.0, with_age, finite
     )
@@ -204,11 +241,16 @@ class RigInterlock(LeafSystem):
         with_legs: bool = True,
         with_link: bool = False,
         period: float | None = None,
+        bodies: tuple[int, int, int, int] = (0, 0, 0, 0),
     ):
         super().__init__()
         if len(parameters) != INTERLOCK_PARAMETERS.size:
             raise ValueError(f"RigInterlock: {INTERLOCK_PARAMETERS.size} parameters expected, got {len(parameters)}")
         self._parameters_index = self.DeclareNumericParameter(BasicVector(np.asarray(parameters, dtype=float)))
+        # The loop-energy guard: off (inf) until SetLoopEnergyParameters; `bodies` are the
+        # chaser's and the target's (q0, v0) in the plant state.
+        self._energy_index = self.DeclareNumericParameter(BasicVector(NO_LOOP_ENERGY_CHECK.copy()))
+        self._bodies = np.asarray(bodies, dtype=np.int64)
         self._force_input = self.DeclareVectorInputPort("contact_force", CONTACT_FORCE.size)
         self._legs_input = self.DeclareVectorInputPort("leg_state", leg_state_size) if with_legs else None
         self._saturated_input = self.DeclareVectorInputPort("sensor_saturated", 1)
@@ -223,6 +265,7 @@ class RigInterlock(LeafSystem):
             if port is not None
         }
         prerequisites.add(self.numeric_parameter_ticket(NumericParameterIndex(self._parameters_index)))
+        prerequisites.add(self.numeric_parameter_ticket(NumericParameterIndex(self._energy_index)))
         self._output = self.DeclareVectorOutputPort("interlock", INTERLOCK.size, self._calc, prerequisites_of_calc=prerequisites)
         if period is None:
             self.DeclarePerStepPublishEvent(self._check)
@@ -235,6 +278,10 @@ class RigInterlock(LeafSystem):
     def SetParameters(self, context, parameters) -> None:
         """Writes an INTERLOCK_PARAMETERS vector into `context` (this system's)."""
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
+
+    def SetLoopEnergyParameters(self, context, parameters) -> None:
+        """Writes a LOOP_ENERGY_PARAMETERS vector into `context` (this system's)."""
+        context.get_mutable_numeric_parameter(self._energy_index).SetFromVector(np.asarray(parameters, dtype=float))
 
     def status(self, context) -> tuple[str, float, float]:
         """(reason name, value, limit) now."""
@@ -258,11 +305,13 @@ class RigInterlock(LeafSystem):
             self._wrench_input.Eval(context),
             age,
             self._age_input is not None,
+            context.get_numeric_parameter(self._energy_index).get_value(),
+            self._bodies,
         )
 
     def _check(self, context):
         # Checked here, not through the output port (one Python callback fewer per step).
         code = self._check_now(context)[0]
         if code > 0:
-            return EventStatus.ReachedTermination(self, "interlock: " + REASONS[code])
+            return EventStatus.ReachedTermination(self, ("" if code == _LOOP_ENERGY else "interlock: ") + REASONS[code])
         return EventStatus.Succeeded()
