@@ -19,7 +19,7 @@ from docksim_drake.numerical_run import summarize
 from docksim_drake.runner import simulate
 from docksim_drake.scenario import load_scenario
 from docksim_drake.sweep import load_sweep_spec, run_sweep
-from docksim_drake.sweep_models import MODELS, SweepModel, get_model, model_names, numerical_row, register_model
+from docksim_drake.sweep_models import MODELS, SweepModel, get_model, numerical_row, register_model
 from docksim_drake.sweep_spec import cell_corners, disagree, initial_cases
 from docksim_drake.sweep_store import SweepStore
 
@@ -272,7 +272,6 @@ def rig_fidelity_spec(tmp_path) -> Path:
     return path
 
 
-@pytest.mark.skipif("hil" not in model_names(), reason="the HIL model is not registered in docksim_drake/sweep_models.py yet")
 def test_rig_fidelity_runs_the_hil_model_against_the_numerical_reference(tmp_path):
     spec, _, text = load_sweep_spec(rig_fidelity_spec(tmp_path))
     db = tmp_path / "rig.sqlite"
