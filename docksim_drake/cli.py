@@ -474,6 +474,42 @@ def cmd_sweep(args) -> int:
     return signals.exit_code(EXIT_OK)
 
 
+def cmd_rig_design(args) -> int:
+    from docksim_drake.rig_design import load_rig_design_spec, run_rig_design
+    from docksim_drake.rig_design_report import make_rig_design_report, recommendation_table
+    from docksim_drake.run_folder import RunFolder, check_file, default_run_folder
+    from docksim_drake.sweep import SweepError
+
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers: must be at least 1, got {args.workers}")
+    spec = load_rig_design_spec(args.spec)
+    out = args.out or (args.db.parent if args.db else default_run_folder(spec.name))
+    db = args.db or out / "rig_design.sqlite"
+    if args.db is not None:
+        check_file(db, "--db")
+    with RunFolder(out, option="--out", reuse=out.is_dir()):
+        _stderr(f"docksim rig-design: {spec.name}: {len(spec.cases)} cases, {len(spec.dimensions)} dimensions, "
+                f"modes {', '.join(m.name for m in spec.modes)}; database {db}")
+        try:
+            result = run_rig_design(spec, db, workers=args.workers, scheduler=args.dask_scheduler, progress=not args.no_progress, log=_stderr)
+        except SweepError as e:
+            raise UsageError(str(e)) from None
+        _stdout(f"{spec.name}: {result.status}: {result.rigs_run} rigs evaluated now ({result.failures} failed to run) in "
+                f"{result.wall_time_s:.1f} s on {result.executor}; {result.rigs_total} in the database")
+        if result.status == "interrupted" or signals.received() is not None:
+            _stderr(f"docksim rig-design: interrupted; the evaluated rigs are in {db}; run again with --db {db} to finish")
+            return signals.exit_code(130)
+        if result.status == "failed":
+            _stderr(f"docksim rig-design: {result.message}")
+            return EXIT_FAILED
+        with signals.deferred():
+            report = make_rig_design_report(spec, db, out)
+    with signals.deferred():
+        _stdout(recommendation_table(report.requirements))
+        _stdout(f"results in {out}/ ({db.name}, rig_requirements.json, report.html, plots/)")
+    return signals.exit_code(EXIT_OK)
+
+
 def cmd_report(args) -> int:
     from docksim_drake.report import ReportError, make_report, requirements_table, verdict_line
     from docksim_drake.requirements import DEFAULT_ACCURACY_FRACTION, DEFAULT_RIG_FILE, DEFAULT_SAFETY_FACTOR, DEFAULT_SAMPLES_PER_CONTACT
@@ -640,6 +676,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
+    p = add_subcommand(
+        sub,
+        "rig-design",
+        help="find the least demanding HIL rig that reproduces a set of dockings (resumable)",
+        description="Search the rig space of a rig-design spec (diagrams/rig_design/*.yaml) for every compensation mode: "
+        "bisection along each dimension, then refinement where the verdicts change; every evaluated rig is a row of "
+        "the SQLite database, a rerun with the same --db evaluates only the missing rigs; then write "
+        "rig_requirements.json and report.html into --out.",
+    )
+    p.add_argument("spec", type=path_argument, metavar="SPEC.yaml", help="rig-design spec, e.g. diagrams/rig_design/thesis.yaml")
+    p.add_argument("--workers", type=int, help="local worker processes (default: the core count; 1 runs in this process)")
+    p.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on this dask.distributed scheduler, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--db", type=path_argument, metavar="FILE", help="SQLite database (default: OUT/rig_design.sqlite); an existing one is resumed")
+    p.add_argument("--out", type=path_argument, help="results folder (default: the database's folder, else runs/<spec>-<UTC timestamp>/)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_rig_design)
+
     p = add_subcommand(sub, "view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
     p.add_argument("run_dir", type=path_argument, metavar="RUN_DIR", help="run folder written by docksim numerical")
     p.add_argument("--port", type=int, default=0, help="port on localhost (default: any free port)")
@@ -671,6 +724,7 @@ PRELOAD = {
     "hil": ("docksim_drake.hil_run", "docksim_drake.hil_scenario", "docksim_drake.runner", "docksim_drake.progress",
             "docksim_drake.stewart", "docksim_drake.visualization", "docksim_drake.report"),
     "sweep": ("docksim_drake.sweep", "docksim_drake.sweep_report"),
+    "rig-design": ("docksim_drake.sweep", "docksim_drake.rig_design", "docksim_drake.rig_design_report"),
     "bench": ("docksim_drake.runner", "docksim_drake.numerical_run"),
     "verify": ("docksim_drake.verification",),
     "report": ("docksim_drake.report", "docksim_drake.sweep_report"),

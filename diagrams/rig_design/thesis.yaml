@@ -1,0 +1,39 @@
+# What rig to buy for the thesis dockings (docksim rig-design diagrams/rig_design/thesis.yaml;
+# docs/rig_design.md).  The cases are the HIL presets of diagrams/hil.yaml on the default
+# rig (DefaultThesis's hexapod, sensor and latencies), cheapest first: a rig is run case by
+# case and stops at the first it fails.  The force interlock and the sensor's force range
+# are raised to 1.5 × the head-on impact's 6.99 kN, so that the search is about the loop's
+# dynamics; the margins say what the loads ask of them.
+description: >
+  The least demanding leg bandwidth, sensor anti-alias cutoff and command latency that
+  reproduce a head-on impact through the base, an off-nominal docking and the thesis worst
+  case, for each compensation mode, with the default rig's other parts.
+cases:
+  - label: HeadOn                 # head on through the base: 6.99 kN for 12.6 ms, the hardest impact
+    file: ../hil.yaml
+    name: DefaultHeadOn
+    set: {duration: 0.13}         # [s] the impact at 0.100–0.113 s and 17 ms of rebound
+  - label: OffNominal             # offset, misaligned, drifting: a three-dimensional docking
+    file: ../hil.yaml
+    name: DefaultOffNominal
+  - label: Thesis                 # the thesis worst case (Tables 3.2/3.3)
+    file: ../hil.yaml
+    name: DefaultThesis
+rig:                              # fixed on every case's rig
+  rig.interlocks.contact_force_limit: 10500.0                                 # [N] 1.5 × 6.99 kN
+  rig.sensor.range: [500.0, 500.0, 500.0, 10500.0, 10500.0, 10500.0]          # [N m ×3, N ×3] full scale
+dimensions:                       # each a range; cheap: which end is cheaper to buy
+  rig.hexapod.servo.natural_frequency_hz: {min: 100.0, max: 1700.0, cheap: low, grid: 5}   # [Hz] leg bandwidth
+  rig.sensor.cutoff_hz: {min: 1000.0, max: 5000.0, cheap: low}                             # [Hz] anti-alias filter
+  rig.latency.command_samples: {min: 0, max: 2, cheap: high, grid: 2}                      # [10 kHz loop samples]
+modes:                            # compensation modes, each searched on its own
+  none: {}
+  passivity: {}
+  prediction: {}                  # horizon: the loop's pure delays (hil_scenario.prediction_horizon)
+search:
+  grid: 3                         # coarse points per dimension (a dimension's own `grid` wins)
+  refine: 1                       # rounds: finest steps 200 Hz, 1000 Hz, 1 sample
+compare:
+  rigs:
+    - {file: ../hil.yaml, name: DefaultThesis}
+  table: ../../models/rig_thesis_table_5_1.yaml
