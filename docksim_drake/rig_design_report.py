@@ -186,7 +186,7 @@ def _requirements(spec, recommended: dict, entries: list, budget) -> dict:
     for d in spec.dimensions:
         label, unit = _label(d.path)
         lim = recommended["one_step_cheaper"][d.path]
-        cheapest = min((e["values"][d.path] for e in entries), key=lambda v: v if d.cheap == "high" else -v)
+        cheapest = (min if d.cheap == "low" else max)(e["values"][d.path] for e in entries)
         out[d.path] = {"label": label, "value": recommended["values"][d.path], "unit": unit,
                        "least_over_the_boundary": cheapest,
                        "driving_case": lim.get("case"), "one_step_cheaper": lim}
@@ -271,9 +271,6 @@ def fig_boundary(spec: RigDesignSpec, mode: str, outcomes: Outcomes, a: int, b: 
     if run_fail:
         ax.plot(*zip(*run_fail), "x", color="tab:red", ms=7, mew=2, label="run: failed a case")
     on = [(xs[p[a]], ys[p[b]]) for p in boundary if all(p[k] == center[k] for k in range(len(p)) if k not in (a, b))]
-    off = [(xs[p[a]], ys[p[b]]) for p in boundary if p not in [tuple(q) for q in []]]
-    if off:
-        ax.plot(*zip(*off), "*", color="none", mec="k", ms=12, label="least demanding rigs (any slice)")
     if on:
         ax.plot(*zip(*on), "*", color="gold", mec="k", ms=14, label="least demanding rigs (this slice)")
     for k, (label, values) in enumerate(marks.items()):

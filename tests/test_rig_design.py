@@ -1,0 +1,194 @@
+"""`docksim rig-design` (docs/rig_design.md): on a small spec (two head-on cases, leg
+bandwidth × command latency, no compensation) the search finds the boundary a dense
+grid over the same lattice finds, within one step, with fewer rigs run; it resumes
+after SIGINT without duplicates; a rig on the reported boundary passes every case and
+one step cheaper fails one; a bad spec is one line, exit code 2, nothing created."""
+
+import itertools
+import json
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from docksim_drake.cli import main
+from docksim_drake.rig_design import (
+    BASE_NAME,
+    RigEvaluator,
+    RigStore,
+    evaluation_document,
+    load_evaluation,
+    load_rig_design_spec,
+    rig_id,
+    rig_params,
+    run_rig_design,
+    stored_outcomes,
+)
+from docksim_drake.rig_design_report import make_rig_design_report
+
+ROOT = Path(__file__).resolve().parent.parent
+HIL = ROOT / "diagrams" / "hil.yaml"
+
+# Head-on impacts through the drogue's base (diagrams/hil.yaml IdealHeadOn: the tip
+# 10 mm from the base), cut 17 ms after the impact: about half a second each.  The legs
+# are real (a second-order servo, docs/physics.md §6.3); the sensor ideal; the peak-force
+# tolerance 20 % so that the boundary lies inside the range (docs/hil_rig.md, "The verdict").
+SPEC = f"""
+description: two head-on impacts, leg bandwidth × command latency
+cases:
+  - label: HeadOnFast
+    file: {HIL}
+    name: IdealHeadOn
+    set: {{duration: 0.13, initial.closing_speed: 0.12}}
+    tolerances: {{peak_force_rel: 0.2}}
+  - label: HeadOn
+    file: {HIL}
+    name: IdealHeadOn
+    set: {{duration: 0.13}}
+    tolerances: {{peak_force_rel: 0.2}}
+rig:
+  rig.hexapod.ideal: false
+  rig.hexapod.acceleration_limit: 300.0
+dimensions:
+  rig.hexapod.servo.natural_frequency_hz: {{min: 200.0, max: 1800.0, cheap: low}}
+  rig.latency.command_samples: {{min: 0, max: 4, cheap: high}}
+modes: [none]
+search: {{grid: 3, refine: 1}}
+compare:
+  rigs: [{{file: {HIL}, name: DefaultThesis}}]
+  table: {ROOT / "models" / "rig_thesis_table_5_1.yaml"}
+"""
+
+
+def _evaluate(evaluator_box: list, spec, mode, point) -> bool:
+    """A fresh evaluation of one rig, in this process."""
+    from docksim_drake.outputs import write_text
+
+    doc = Path(evaluator_box[1]) / "evaluation.json"
+    write_text(doc, evaluation_document(spec))
+    evaluation = load_evaluation(doc, BASE_NAME, rig_params(spec, mode, point))
+    if evaluator_box[0] is None:
+        evaluator_box[0] = RigEvaluator(evaluation)
+    evaluator_box[0].reset(evaluation)
+    return evaluator_box[0].run().status == "passed"
+
+
+@pytest.fixture(scope="module")
+def searched(tmp_path_factory):
+    """The search, interrupted by SIGINT in a CLI process and resumed in this one."""
+    tmp = tmp_path_factory.mktemp("rig_design")
+    spec_file = tmp / "small.yaml"
+    spec_file.write_text(SPEC)
+    db = tmp / "out" / "rig_design.sqlite"
+    command = [sys.executable, "-m", "docksim_drake.cli", "rig-design", str(spec_file), "--workers", "1", "--db", str(db), "--no-progress"]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if db.exists():
+            try:
+                with sqlite3.connect(db) as con:
+                    if con.execute("SELECT COUNT(*) FROM rigs").fetchone()[0] >= 3:
+                        break
+            except sqlite3.OperationalError:
+                pass
+        time.sleep(0.05)
+    assert proc.poll() is None, "the search ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    with sqlite3.connect(db) as con:
+        first = [r[0] for r in con.execute("SELECT rig_id FROM rigs")]
+    spec = load_rig_design_spec(spec_file)
+    result = run_rig_design(spec, db, workers=1, progress=False)
+    report = make_rig_design_report(spec, db, db.parent)
+    return spec, db, first, result, report, tmp
+
+
+def test_the_search_resumes_after_sigint_without_duplicates(searched):
+    spec, db, first, result, report, _ = searched
+    assert result.status == "finished"
+    store = RigStore(db, spec.paths)
+    rows, sweeps = store.rows(), store.sweeps()
+    store.close()
+    ids = [r["rig_id"] for r in rows]
+    assert len(ids) == len(set(ids)) and set(first) < set(ids)
+    assert [s["status"] for s in sweeps] == ["interrupted", "finished"]
+    assert sweeps[1]["cases_run"] == len(ids) - len(first)  # The rerun ran only the missing rigs.
+    # A third run has nothing to do.
+    again = run_rig_design(spec, db, workers=1, progress=False)
+    assert again.rigs_run == 0 and again.rigs_total == len(ids)
+    assert report.json.is_file() and report.html.is_file() and report.plots
+
+
+def test_the_search_finds_the_dense_grids_boundary_within_one_step_with_fewer_rigs(searched):
+    spec, db, _, _, report, tmp = searched
+    mode = spec.modes[0]
+    store = RigStore(db, spec.paths)
+    rows = store.rows()
+    store.close()
+    outcomes = stored_outcomes(spec, rows)[mode.name]
+    by_id = {r["rig_id"]: bool(r["passed"]) for r in rows}
+    na, nb = spec.steps
+    box = [None, tmp]
+    dense = {}
+    for p in itertools.product(range(na + 1), range(nb + 1)):
+        rid = rig_id(rig_params(spec, mode, p))
+        dense[p] = by_id[rid] if rid in by_id else _evaluate(box, spec, mode, p)  # A rig the search ran is the same rig.
+    assert len(rows) < len(dense)
+    assert any(dense.values()) and not all(dense.values())
+    for i in range(na + 1):  # Along the latency axis at each bandwidth: the last passing index.
+        def last(passes):
+            ok = [j for j in range(nb + 1) if passes(j)]
+            return max(ok) if ok else -1
+
+        d = last(lambda j: dense[(i, j)])
+        s = last(lambda j: outcomes.outcome((i, j)) is True)
+        assert abs(d - s) <= 1, (i, d, s)
+    # Where the search's inference says pass or fail, the dense grid agrees.
+    known = {p: outcomes.outcome(p) for p in dense}
+    assert all(dense[p] == v for p, v in known.items() if v is not None)
+
+
+def test_a_rig_on_the_boundary_passes_and_one_step_cheaper_fails(searched):
+    spec, _, _, _, report, tmp = searched
+    mode = spec.modes[0]
+    recommended = report.requirements["modes"][mode.name]["recommended"]
+    point = tuple(recommended["point"])
+    box = [None, tmp]
+    assert _evaluate(box, spec, mode, point)
+    cheaper = []
+    for i, n in enumerate(spec.steps):
+        if point[i] < n:
+            q = list(point)
+            q[i] += 1
+            cheaper.append(_evaluate(box, spec, mode, tuple(q)))
+    assert cheaper and not all(cheaper)
+    req = report.requirements["modes"][mode.name]["requirements"]
+    assert req["rig.hexapod.servo.natural_frequency_hz"]["value"] == recommended["values"]["rig.hexapod.servo.natural_frequency_hz"]
+    assert req["leg_stroke_m"]["value"] > 0 and req["loop_delay_s"]["value"] > 0
+    assert json.loads(report.json.read_text())["modes"][mode.name]["recommended"]["rig_id"] == recommended["rig_id"]
+
+
+@pytest.mark.parametrize(
+    "edit, field",
+    [
+        (("cheap: low}", "cheap: lower}"), "dimensions.rig.hexapod.servo.natural_frequency_hz.cheap"),
+        (("modes: [none]", "modes: [none, brakes]"), "modes.brakes"),
+        (("search: {grid: 3", "search: {gird: 3"), "search.gird"),
+        (("rig.latency.command_samples: {min: 0, max: 4", "rig.latency.command_samples: {min: 0, max: 3"), "dimensions.rig.latency.command_samples"),
+        (("rig.latency.command_samples:", "rig.latency.command_sample:"), "dimensions.rig.latency.command_sample"),
+    ],
+)
+def test_a_bad_spec_names_its_field_exits_2_and_creates_nothing(tmp_path, capsys, edit, field):
+    spec_file = tmp_path / "bad.yaml"
+    assert edit[0] in SPEC
+    spec_file.write_text(SPEC.replace(*edit, 1))
+    out = tmp_path / "out"
+    assert main(["rig-design", str(spec_file), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"docksim: error: {field}:"), err
+    assert not out.exists()
