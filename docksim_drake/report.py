@@ -40,6 +40,7 @@ from docksim_drake.requirements import (
     check_options,
     check_rig,
     derive_requirements,
+    dynamic_requirements,
     find_contacts,
     load_rig,
     overall_pass,
@@ -800,6 +801,12 @@ def make_report(
         samples_per_contact=samples_per_contact,
         accuracy_fraction=accuracy_fraction,
     )
+    comparison = None
+    if run.hil_scenario is not None:
+        from docksim_drake.hil_report import read_comparison
+
+        comparison = read_comparison(run_dir)
+    reqs.update(dynamic_requirements(reqs, run.hil_scenario, run.summary, comparison, samples_per_contact=samples_per_contact))
     checked = check_rig(reqs, rig)
     requirements = {
         "scenario": run.scenario_name,

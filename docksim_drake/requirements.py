@@ -46,6 +46,10 @@ class RigSpec:
     acceleration: typing.Optional[float] = None  # Largest TCP acceleration [m/s²].
     positioning_accuracy: typing.Optional[float] = None  # TCP positioning accuracy in every axis [m].
     loop_rate: typing.Optional[float] = None  # Rate of the control and measurement loop [Hz].
+    # The rig's dynamics (a vendor's datasheet; docs/rig_design.md, "Checking a datasheet"):
+    leg_bandwidth_hz: typing.Optional[float] = None  # The legs' closed-loop natural frequency (servo bandwidth) [Hz].
+    loop_delay_s: typing.Optional[float] = None  # Total loop delay, pose command to the measured wrench in the simulation, servo lag included [s].
+    sensor_rate_hz: typing.Optional[float] = None  # The F/T sensor's output sample rate [Hz].
 
 
 def load_rig(filename: typing.Union[str, Path]) -> RigSpec:
@@ -90,7 +94,7 @@ def _validate_rig(rig: RigSpec, filename: Path) -> None:
             bad(name, f"needs 3 numbers (x, y, z), got {len(v)}")
         if not all(math.isfinite(a) and a > 0 for a in v):
             bad(name, f"every axis must be a positive number, got {v}")
-    for name in ("contact_force", "speed", "acceleration", "positioning_accuracy", "loop_rate"):
+    for name in ("contact_force", "speed", "acceleration", "positioning_accuracy", "loop_rate", "leg_bandwidth_hz", "loop_delay_s", "sensor_rate_hz"):
         v = getattr(rig, name)
         if v is not None and not (math.isfinite(v) and v > 0):
             bad(name, f"must be a positive number, got {v}")
@@ -386,6 +390,79 @@ def derive_requirements(
         accuracy_fraction=accuracy_fraction,
     )
     return reqs, table
+
+
+DEFAULT_RESTITUTION_TOLERANCE = 0.05  # The impact restitution error a loop delay may cause [-].
+SERVO_DAMPING_RATIO = 0.7  # ζ assumed for the leg bandwidth a delay budget implies [-] (the default rig's, diagrams/hil.yaml).
+LOOP_DELAY_RULE = 5.57  # e_HIL/e ≈ exp(5.57 τ/T_c) for a Hertz impact (docs/physics.md §6.2) [-].
+
+
+def dynamic_requirements(
+    reqs: dict,
+    hil_scenario=None,
+    hil_summary: typing.Optional[dict] = None,
+    comparison: typing.Optional[dict] = None,
+    samples_per_contact: int = DEFAULT_SAMPLES_PER_CONTACT,
+    restitution_tolerance: float = DEFAULT_RESTITUTION_TOLERANCE,
+) -> dict:
+    """The rig's dynamic requirements from one run (docs/rig_design.md, "Checking a
+    datasheet"): the leg bandwidth, the total loop delay and the sensor's sample rate.
+
+    A HIL run whose verdict is `reproduced` shows its own rig sufficient: the bandwidth of
+    its legs, the loop delay measured in its assembled loop (hil.loop_delay) and its
+    sensor's rate.  Otherwise (a numerical run, or a HIL run that did not reproduce) they
+    follow from the shortest complete contact T_c: the delay that changes an impact's
+    restitution by `restitution_tolerance`, τ = T_c·ln(1 + ε)/5.57 (docs/physics.md §6.2);
+    the legs whose servo lag 2ζ/ω_n alone is that delay (§6.3, ζ = 0.7); the sensor
+    rate giving `samples_per_contact` readings in the contact (as the loop rate)."""
+    out = {}
+    shortest = reqs.get("shortest_contact_duration", {}).get("value")  # [ms]
+    verdict = ((comparison or {}).get("verdict") or {}).get("verdict")
+    if hil_scenario is not None and verdict == "reproduced":
+        rig = hil_scenario.rig
+        h, s = rig.hexapod, rig.sensor
+        delay = (hil_summary or {}).get("hil", {}).get("loop_delay") or {}
+        f_n = None if h.ideal else h.servo.natural_frequency_hz
+        rate = rig.rate_hz if s.ideal or s.sample_rate_hz is None else s.sample_rate_hz
+        shown = f"this HIL run reproduced the reference (verdict `reproduced`) with"
+        out["leg_bandwidth"] = _req(
+            "Leg bandwidth (servo natural frequency)", f_n, "Hz",
+            f"{shown} legs of {f_n:g} Hz (ζ {h.servo.damping_ratio:g})" if f_n is not None else
+            "The run's hexapod is ideal (no servo): it shows no bandwidth sufficient; run `docksim rig-design`.",
+            "leg_bandwidth_hz")
+        total = delay.get("total_s")
+        out["loop_delay"] = _req(
+            "Total loop delay", None if total is None else total * 1e3, "ms",
+            f"{shown} a loop delay of {total * 1e3:.3f} ms, measured in its assembled loop on the first impact (hil.loop_delay)"
+            if total is not None else "Undefined: the run has no clean first impact to measure the loop delay on.",
+            "loop_delay_s", rig_scale=1e3, rig_is_max=False)
+        out["sensor_rate"] = _req("F/T sensor sample rate", rate, "Hz", f"{shown} a sensor sampling at {rate:g} Hz", "sensor_rate_hz")
+        return out
+    why = "" if verdict is None else f" (this HIL run's verdict is `{verdict}`: its rig is not shown sufficient)"
+    if shortest is None:
+        text = f"Undefined: no complete contact in the run{why}."
+        out["loop_delay"] = _req("Total loop delay", None, "ms", text, "loop_delay_s", rig_scale=1e3, rig_is_max=False)
+        out["leg_bandwidth"] = _req("Leg bandwidth (servo natural frequency)", None, "Hz", text, "leg_bandwidth_hz")
+        out["sensor_rate"] = _req("F/T sensor sample rate", None, "Hz", text, "sensor_rate_hz")
+        return out
+    T_c = shortest * 1e-3
+    tau = T_c * math.log(1.0 + restitution_tolerance) / LOOP_DELAY_RULE
+    f_n = 2.0 * SERVO_DAMPING_RATIO / (2.0 * math.pi * tau)
+    out["loop_delay"] = _req(
+        "Total loop delay", tau * 1e3, "ms",
+        f"The delay τ that changes the shortest contact's ({shortest:.2f} ms) restitution by {100 * restitution_tolerance:g} %: "
+        f"e_HIL/e ≈ exp(5.57 τ/T_c) (docs/physics.md §6.2), τ = T_c·ln(1 + {restitution_tolerance:g})/5.57{why}.",
+        "loop_delay_s", rig_scale=1e3, rig_is_max=False)
+    out["leg_bandwidth"] = _req(
+        "Leg bandwidth (servo natural frequency)", f_n, "Hz",
+        f"Legs whose servo lag 2ζ/ω_n (ζ = {SERVO_DAMPING_RATIO:g}, docs/physics.md §6.3) is the whole delay budget "
+        f"{tau * 1e3:.3f} ms, without compensation{why}.",
+        "leg_bandwidth_hz")
+    out["sensor_rate"] = _req(
+        "F/T sensor sample rate", samples_per_contact / T_c, "Hz",
+        f"{samples_per_contact} readings within the shortest contact ({shortest:.2f} ms), as the loop rate{why}.",
+        "sensor_rate_hz")
+    return out
 
 
 def check_options(safety_factor: float, samples_per_contact: int, accuracy_fraction: float) -> None:

@@ -5,6 +5,7 @@ one line and writes nothing, and the thesis run shows the thesis's Chapter 6 fin
 
 import base64
 import json
+import math
 import re
 import shutil
 
@@ -22,6 +23,7 @@ from docksim_drake.requirements import (
     RigSpec,
     check_rig,
     derive_requirements,
+    dynamic_requirements,
     load_rig,
     overall_pass,
 )
@@ -33,6 +35,7 @@ REQUIREMENT_KEYS = {
     "peak_contact_force", "peak_probe_speed", "peak_probe_acceleration",
     "shortest_contact_duration", "loop_rate", "positioning_accuracy",
 }
+DYNAMIC_KEYS = {"leg_bandwidth", "loop_delay", "sensor_rate"}  # requirements.dynamic_requirements, written by docksim report.
 REQUIREMENT_FIELDS = {"label", "value", "unit", "rig_value", "criterion", "pass", "derivation"}
 RUN_FILES = ("summary.json", "timeseries.npz", "scenario.yaml")
 TABLE_5_1 = {  # Thesis Table 5.1 in the units of requirements.json.
@@ -107,7 +110,7 @@ def test_every_figure_and_key_is_written(thesis):
     # Self-contained: nothing loaded from elsewhere.
     assert not re.search(r'(src|href)="(?!data:|#)', html)
     req = thesis["requirements"]
-    assert set(req["requirements"]) == REQUIREMENT_KEYS
+    assert set(req["requirements"]) == REQUIREMENT_KEYS | DYNAMIC_KEYS
     for key, r in req["requirements"].items():
         assert REQUIREMENT_FIELDS <= set(r), key
         assert r["unit"] and len(r["derivation"]) > 40, key
@@ -393,6 +396,23 @@ def test_lateral_coordinate_is_signed_radius_in_the_motion_plane():
     s, _, planar = lateral_coordinate(p)
     assert not planar
     np.testing.assert_allclose(np.abs(s), np.hypot(p[:, 1], p[:, 2]))
+
+
+def test_the_dynamic_requirements_follow_from_the_shortest_contact_and_check_a_datasheet(thesis, tmp_path):
+    # docs/physics.md §6.2: e_HIL/e ≈ exp(5.57 τ/T_c); §6.3: a servo lags 2ζ/ω_n.
+    reqs, _ = derive_requirements(thesis["series"], thesis["scenario"])
+    dyn = dynamic_requirements(reqs, restitution_tolerance=0.05)
+    T_c = reqs["shortest_contact_duration"]["value"] * 1e-3
+    tau = dyn["loop_delay"]["value"] * 1e-3
+    assert math.exp(5.57 * tau / T_c) == pytest.approx(1.05, rel=1e-12)
+    assert 2 * 0.7 / (2 * math.pi * dyn["leg_bandwidth"]["value"]) == pytest.approx(tau, rel=1e-12)
+    assert dyn["sensor_rate"]["value"] == pytest.approx(reqs["loop_rate"]["value"], rel=1e-12)
+    assert thesis["requirements"]["requirements"]["loop_delay"]["value"] == pytest.approx(dyn["loop_delay"]["value"], rel=1e-12)
+    good = load_rig(_write_rig(tmp_path / "vendor.yaml", leg_bandwidth_hz=2.0 * dyn["leg_bandwidth"]["value"],
+                               loop_delay_s=0.5 * tau, sensor_rate_hz=2.0 * dyn["sensor_rate"]["value"]))
+    assert all(r["pass"] is True for r in check_rig(dyn, good).values())
+    slow = load_rig(_write_rig(tmp_path / "slow.yaml", leg_bandwidth_hz=100.0, loop_delay_s=2.8e-3, sensor_rate_hz=1000.0))
+    assert [k for k, r in check_rig(dyn, slow).items() if r["pass"] is False] == ["loop_delay", "leg_bandwidth", "sensor_rate"]
 
 
 def test_rig_example_file_loads_with_the_table_values():
