@@ -192,3 +192,27 @@ def test_a_bad_spec_names_its_field_exits_2_and_creates_nothing(tmp_path, capsys
     err = capsys.readouterr().err
     assert err.startswith(f"docksim: error: {field}:"), err
     assert not out.exists()
+
+
+def test_report_checks_a_datasheets_dynamic_fields_against_a_reproduced_hil_run(tmp_path, capsys):
+    # A reproduced HIL run shows its own rig's leg bandwidth, measured loop delay and
+    # sensor rate sufficient (requirements.dynamic_requirements).
+    run = tmp_path / "run"
+    sets = ["duration=0.13", "rig.hexapod.ideal=false", "rig.hexapod.servo.natural_frequency_hz=1800.0",
+            "rig.hexapod.acceleration_limit=300.0", "rig.tolerances.peak_force_rel=0.2"]
+    args = ["hil", "--scenario", "IdealHeadOn", "--out", str(run), "--no-report", "--no-recording", "--no-preview", "--no-progress"]
+    assert main(args + [a for s in sets for a in ("--set", s)]) == 0
+    assert json.loads((run / "comparison.json").read_text())["verdict"]["verdict"] == "reproduced"
+    delay = json.loads((run / "summary.json").read_text())["hil"]["loop_delay"]["total_s"]
+    vendor = tmp_path / "vendor.yaml"
+    vendor.write_text(f"name: vendor\nleg_bandwidth_hz: 2000.0\nloop_delay_s: {0.9 * delay}\nsensor_rate_hz: 10000.0\n")
+    assert main(["report", str(run), "--rig", str(vendor)]) == 0
+    req = json.loads((run / "requirements.json").read_text())["requirements"]
+    assert req["leg_bandwidth"]["value"] == 1800.0 and req["leg_bandwidth"]["pass"] is True
+    assert req["loop_delay"]["value"] == pytest.approx(delay * 1e3) and req["loop_delay"]["pass"] is True
+    assert req["sensor_rate"]["value"] == 10000.0 and req["sensor_rate"]["pass"] is True
+    slow = tmp_path / "slow.yaml"
+    slow.write_text(f"leg_bandwidth_hz: 1000.0\nloop_delay_s: {1.5 * delay}\n")
+    assert main(["report", str(run), "--rig", str(slow)]) == 0
+    req = json.loads((run / "requirements.json").read_text())["requirements"]
+    assert req["leg_bandwidth"]["pass"] is False and req["loop_delay"]["pass"] is False and req["sensor_rate"]["pass"] is None

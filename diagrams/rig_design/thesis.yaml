@@ -5,14 +5,18 @@
 # are raised to 1.5 × the head-on impact's 6.99 kN, so that the search is about the loop's
 # dynamics; the margins say what the loads ask of them.
 description: >
-  The least demanding leg bandwidth, sensor anti-alias cutoff and command latency that
+  The least demanding leg bandwidth, leg encoder step and command latency that
   reproduce a head-on impact through the base, an off-nominal docking and the thesis worst
   case, for each compensation mode, with the default rig's other parts.
 cases:
   - label: HeadOn                 # head on through the base: 6.99 kN for 12.6 ms, the hardest impact
     file: ../hil.yaml
     name: DefaultHeadOn
-    set: {duration: 0.13}         # [s] the impact at 0.100–0.113 s and 17 ms of rebound
+    # [s] the impact at 0.100–0.113 s and 17 ms of rebound; frictionless: the reference
+    # does not slip on the base, and real legs slip it a little, which Coulomb friction
+    # turns into μ·F_n ≈ 0.7 kN of shear and 0.3 kN of chatter at any rig of the range
+    # (docs/physics.md §6.7, docs/rig_design.md).  This case tests the normal impact.
+    set: {duration: 0.13, contact.mu_static: 0.0, contact.mu_dynamic: 0.0}
   - label: OffNominal             # offset, misaligned, drifting: a three-dimensional docking
     file: ../hil.yaml
     name: DefaultOffNominal
@@ -24,7 +28,7 @@ rig:                              # fixed on every case's rig
   rig.sensor.range: [500.0, 500.0, 500.0, 10500.0, 10500.0, 10500.0]          # [N m ×3, N ×3] full scale
 dimensions:                       # each a range; cheap: which end is cheaper to buy
   rig.hexapod.servo.natural_frequency_hz: {min: 100.0, max: 1700.0, cheap: low, grid: 5}   # [Hz] leg bandwidth
-  rig.sensor.cutoff_hz: {min: 1000.0, max: 5000.0, cheap: low}                             # [Hz] anti-alias filter
+  rig.hexapod.encoder_resolution: {min: 0.0, max: 1.0e-6, cheap: high}                     # [m] leg encoder step
   rig.latency.command_samples: {min: 0, max: 2, cheap: high, grid: 2}                      # [10 kHz loop samples]
 modes:                            # compensation modes, each searched on its own
   none: {}
@@ -32,7 +36,7 @@ modes:                            # compensation modes, each searched on its own
   prediction: {}                  # horizon: the loop's pure delays (hil_scenario.prediction_horizon)
 search:
   grid: 3                         # coarse points per dimension (a dimension's own `grid` wins)
-  refine: 1                       # rounds: finest steps 200 Hz, 1000 Hz, 1 sample
+  refine: 1                       # rounds: finest steps 200 Hz, 0.25 µm, 1 sample
 compare:
   rigs:
     - {file: ../hil.yaml, name: DefaultThesis}
