@@ -1,13 +1,14 @@
 # What rig to buy for the thesis dockings (docksim rig-design diagrams/rig_design/thesis.yaml;
 # docs/rig_design.md).  The cases are the HIL presets of diagrams/hil.yaml on the default
-# rig (DefaultThesis's hexapod, sensor and latencies), cheapest first: a rig is run case by
-# case and stops at the first it fails.  The force interlock and the sensor's force range
+# rig (DefaultThesis's hexapod, sensor and latencies), the cheapest to run first: a rig is
+# run case by case and stops at the first it fails.  The force interlock and the sensor's force range
 # are raised to 1.5 × the head-on impact's 6.99 kN, so that the search is about the loop's
 # dynamics; the margins say what the loads ask of them.
 description: >
-  The least demanding leg bandwidth, leg encoder step and command latency that
-  reproduce a head-on impact through the base, an off-nominal docking and the thesis worst
-  case, for each compensation mode, with the default rig's other parts.
+  The least demanding leg bandwidth and leg encoder step that reproduce a head-on impact
+  through the base, the thesis worst case and an off-nominal docking, for each
+  compensation mode, with the default rig's other parts (1 + 1 samples of latency, a
+  7 kHz sensor behind a 1 kHz anti-alias filter).
 cases:
   - label: HeadOn                 # head on through the base: 6.99 kN for 12.6 ms, the hardest impact
     file: ../hil.yaml
@@ -17,26 +18,27 @@ cases:
     # turns into μ·F_n ≈ 0.7 kN of shear and 0.3 kN of chatter at any rig of the range
     # (docs/physics.md §6.7, docs/rig_design.md).  This case tests the normal impact.
     set: {duration: 0.13, contact.mu_static: 0.0, contact.mu_dynamic: 0.0}
-  - label: OffNominal             # offset, misaligned, drifting: a three-dimensional docking
-    file: ../hil.yaml
-    name: DefaultOffNominal
   - label: Thesis                 # the thesis worst case (Tables 3.2/3.3)
     file: ../hil.yaml
     name: DefaultThesis
+  - label: OffNominal             # offset, misaligned, drifting: a three-dimensional docking
+    file: ../hil.yaml
+    name: DefaultOffNominal
 rig:                              # fixed on every case's rig
   rig.interlocks.contact_force_limit: 10500.0                                 # [N] 1.5 × 6.99 kN
   rig.sensor.range: [500.0, 500.0, 500.0, 10500.0, 10500.0, 10500.0]          # [N m ×3, N ×3] full scale
 dimensions:                       # each a range; cheap: which end is cheaper to buy
   rig.hexapod.servo.natural_frequency_hz: {min: 100.0, max: 1700.0, cheap: low, grid: 5}   # [Hz] leg bandwidth
   rig.hexapod.encoder_resolution: {min: 0.0, max: 1.0e-6, cheap: high}                     # [m] leg encoder step
-  rig.latency.command_samples: {min: 0, max: 2, cheap: high, grid: 2}                      # [10 kHz loop samples]
 modes:                            # compensation modes, each searched on its own
   none: {}
   passivity: {}
-  prediction: {}                  # horizon: the loop's pure delays (hil_scenario.prediction_horizon)
+  prediction:                     # CompensatedThesis's tuning (diagrams/hil.yaml): the pure delays of the
+    set:                          # default rig's latencies, filter and hold (0.46 ms) and half a loop period
+      rig.compensation_tuning.prediction_horizon_s: 0.00052    # [s]
 search:
   grid: 3                         # coarse points per dimension (a dimension's own `grid` wins)
-  refine: 1                       # rounds: finest steps 200 Hz, 0.25 µm, 1 sample
+  refine: 1                       # rounds: finest steps 200 Hz and 0.25 µm
 compare:
   rigs:
     - {file: ../hil.yaml, name: DefaultThesis}
