@@ -421,6 +421,13 @@ class Outcomes:
             return passes
         return None  # Unknown, or contradicting evidence: run it.
 
+    def violations(self) -> list[tuple]:
+        """(failing, passing) pairs of evaluated points where the passing one is at least
+        as cheap as the failing one in every dimension: where monotonicity fails."""
+        good = [p for p, v in self.evaluated.items() if v]
+        bad = [p for p, v in self.evaluated.items() if not v]
+        return [(f, g) for f in bad for g in good if all(a >= b for a, b in zip(g, f))]
+
     def least_demanding(self) -> list[tuple]:
         """The evaluated passing points no other passing point is cheaper than (in every
         dimension at least as cheap, in one cheaper): the fidelity boundary."""
@@ -449,8 +456,17 @@ def search(spec: RigDesignSpec):
 
     zero, top = (0,) * D, tuple(Ns)
     feed((yield "corners", 0, ask([zero, top])))
-    if not out.outcome(zero) or out.outcome(top):
+    first, last = out.evaluated[zero], out.evaluated[top]
+    if first == last:
         return out  # Nothing passes, or everything does.
+    if not first:
+        # The cheapest rig passes and the most demanding fails: passing is not monotone
+        # here (e.g. a compensation tuned for a slow rig), so no axis has a passing
+        # corner to bisect from.  The grid and its refinement run every point whose
+        # known neighbours contradict each other.
+        lo_hi_skip = True
+    else:
+        lo_hi_skip = False
     # Bisection along each dimension from the passing corner, all dimensions at once:
     # lo[i] the cheapest index known to pass on axis i, hi[i] the first known to fail
     # (Ns[i] + 1 when the axis's cheapest end passes; None before its end is known).
@@ -459,7 +475,7 @@ def search(spec: RigDesignSpec):
 
     lo, hi = [0] * D, [None] * D
     r = 0
-    while True:
+    while not lo_hi_skip:
         for i in range(D):
             if hi[i] is None:
                 o = out.outcome(axis(i, Ns[i]))

@@ -158,6 +158,11 @@ def mode_results(spec: RigDesignSpec, rows: list[dict]) -> dict:
             "gains": dict(m.set),
             "evaluated": len(mine),
             "passed": len(passing),
+            # Pairs (failing rig, a passing rig at least as cheap in every dimension): where
+            # passing is not monotone in the demand order, and the inference may be wrong.
+            "monotonicity_violations": [[dict(zip(spec.paths, (dimension_value(spec, i, k) for i, k in enumerate(f)))),
+                                         dict(zip(spec.paths, (dimension_value(spec, i, k) for i, k in enumerate(g))))]
+                                        for f, g in o.violations()],
             "least_demanding": entries,
             "recommended": recommended,
             "requirements": _requirements(spec, recommended, entries, budget) if recommended else None,
@@ -360,6 +365,10 @@ def render_html(summary: dict, spec: RigDesignSpec, figures: list) -> str:
     parts.append("<h2>5. The least demanding rigs and their margins</h2>")
     for mode, m in summary["modes"].items():
         parts.append(f"<h3>{esc(mode)}: {m['passed']} of {m['evaluated']} rigs run pass</h3>")
+        if m["monotonicity_violations"]:
+            parts.append(f"<p><b>Not monotone</b>: {len(m['monotonicity_violations'])} failing rigs have a cheaper rig that passes "
+                         f"(e.g. {esc(m['monotonicity_violations'][0][0])} fails, {esc(m['monotonicity_violations'][0][1])} passes); "
+                         "where the map infers an outcome near them it may be wrong.</p>")
         rows = []
         for e in m["least_demanding"]:
             margins = "; ".join(f"{esc(k)} {num(v['used'])}/{num(v['available'])}" + (f" ({100 * v['margin']:.0f} %)" if v.get("margin") is not None else "")

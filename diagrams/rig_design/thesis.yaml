@@ -5,10 +5,14 @@
 # are raised to 1.5 × the head-on impact's 6.99 kN, so that the search is about the loop's
 # dynamics; the margins say what the loads ask of them.
 description: >
-  The least demanding leg bandwidth and leg encoder step that reproduce a head-on impact
-  through the base, the thesis worst case and an off-nominal docking, for each
-  compensation mode, with the default rig's other parts (1 + 1 samples of latency, a
-  7 kHz sensor behind a 1 kHz anti-alias filter).
+  The least demanding leg acceleration limit and leg encoder step that reproduce a head-on
+  impact through the base, the thesis worst case and an off-nominal docking, for each
+  compensation mode, with the default rig's other parts (100 Hz legs, 1 + 1 samples of
+  latency, a 7 kHz sensor behind a 1 kHz anti-alias filter).  The leg bandwidth is not
+  searched: `prediction` carries the command over a fixed horizon tuned for these
+  delays, and a first run of this spec over 20–1700 Hz legs found passing not monotone
+  in the bandwidth (100 Hz passes, 420 Hz and 1700 Hz legs fail the thesis case's shear
+  by 8 %): the tuning belongs to the rig (docs/rig_design.md, "Monotonicity").
 cases:
   - label: HeadOn                 # head on through the base: 6.99 kN for 12.6 ms, the hardest impact
     file: ../hil.yaml
@@ -28,8 +32,8 @@ rig:                              # fixed on every case's rig
   rig.interlocks.contact_force_limit: 10500.0                                 # [N] 1.5 × 6.99 kN
   rig.sensor.range: [500.0, 500.0, 500.0, 10500.0, 10500.0, 10500.0]          # [N m ×3, N ×3] full scale
 dimensions:                       # each a range; cheap: which end is cheaper to buy
-  rig.hexapod.servo.natural_frequency_hz: {min: 100.0, max: 1700.0, cheap: low, grid: 5}   # [Hz] leg bandwidth
-  rig.hexapod.encoder_resolution: {min: 0.0, max: 1.0e-6, cheap: high}                     # [m] leg encoder step
+  rig.hexapod.acceleration_limit: {min: 50.0, max: 450.0, cheap: low, grid: 5}            # [m/s²] leg acceleration
+  rig.hexapod.encoder_resolution: {min: 0.0, max: 4.0e-6, cheap: high}                    # [m] leg encoder step
 modes:                            # compensation modes, each searched on its own
   none: {}
   passivity: {}
@@ -38,7 +42,7 @@ modes:                            # compensation modes, each searched on its own
       rig.compensation_tuning.prediction_horizon_s: 0.00052    # [s]
 search:
   grid: 3                         # coarse points per dimension (a dimension's own `grid` wins)
-  refine: 1                       # rounds: finest steps 200 Hz and 0.25 µm
+  refine: 1                       # rounds: finest steps 50 m/s² and 1 µm
 compare:
   rigs:
     - {file: ../hil.yaml, name: DefaultThesis}
