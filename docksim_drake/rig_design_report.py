@@ -30,6 +30,10 @@ LABELS = {
     "rig.sensor.sample_rate_hz": ("minimum sensor sample rate", "Hz"),
     "rig.sensor.cutoff_hz": ("minimum sensor anti-alias cutoff", "Hz"),
     "rig.rate_hz": ("minimum loop rate", "Hz"),
+    "rig.hexapod.acceleration_limit": ("minimum leg acceleration limit", "m/s²"),
+    "rig.hexapod.velocity_limit": ("minimum leg speed limit", "m/s"),
+    "rig.hexapod.stroke": ("minimum leg stroke", "m"),
+    "rig.hexapod.encoder_resolution": ("maximum leg encoder step", "m"),
 }
 MARGINS = (
     ("leg_stroke_m", "leg stroke", "m"),
@@ -101,11 +105,24 @@ def _limits(spec: RigDesignSpec, mode, point, by_id: dict, outcomes: Outcomes) -
             continue
         row = by_id.get(rig_id(rig_params(spec, mode, tuple(nxt))))
         value = dimension_value(spec, i, nxt[i])
+        inferred = False
         if row is None:
             o = outcomes.outcome(tuple(nxt))
             out[d.path] = {"value": value, "outcome": {True: "passes (inferred)", False: "fails (inferred)", None: "unknown"}[o]}
-            continue
+            if o is not False:
+                continue
+            # The failing rig run that implies it (as demanding or more in every
+            # dimension), the nearest: its failing case drives this requirement too.
+            below = [f for f, v in outcomes.evaluated.items() if not v and all(a <= b for a, b in zip(f, nxt))]
+            f = max(below, key=lambda q: sum(q))
+            row = by_id.get(rig_id(rig_params(spec, mode, f)))
+            if row is None:
+                continue
+            inferred = True
         entry = {"value": value, "outcome": "passes" if row["passed"] else "fails"}
+        if inferred:
+            entry["outcome"] = "fails (inferred)"
+            entry["inferred_from"] = {p: row[p] for p in spec.paths}
         if not row["passed"]:
             cases = json.loads(row["cases"]) if row["cases"] else []
             bad = next((c for c in cases if c.get("verdict") not in ("reproduced", "skipped")), None)
@@ -123,9 +140,9 @@ def _limits(spec: RigDesignSpec, mode, point, by_id: dict, outcomes: Outcomes) -
 
 def _rig_entry(spec, mode, point, row, by_id, outcomes, budget) -> dict:
     margins = json.loads(row["margins"]) if row["margins"] else {}
-    delay = row["loop_delay_s"]
-    margins["loop_delay_s"] = {"used": delay, "available": budget, "margin": None if delay is None or not budget else 1.0 - delay / budget,
-                               "case": (margins.get("loop_delay_s") or {}).get("case")}
+    delay = _hardware_delay(row)
+    margins["hardware_loop_delay_s"] = {"used": delay, "available": budget,
+                                        "margin": None if delay is None or not budget else 1.0 - delay / budget}
     return {
         "rig_id": row["rig_id"],
         "point": list(point),
@@ -133,11 +150,22 @@ def _rig_entry(spec, mode, point, row, by_id, outcomes, budget) -> dict:
         "cheapness": _cheapness(spec, point),
         "worst_relative_error": row["worst_relative_error"],
         "loop_energy_J": row["loop_energy_J"],
-        "loop_delay_s": delay,
+        "loop_delay_s": row["loop_delay_s"],
+        "hardware_loop_delay_s": delay,
         "verdicts": json.loads(row["verdicts"]),
         "margins": margins,
         "one_step_cheaper": _limits(spec, mode, point, by_id, outcomes),
     }
+
+
+def _hardware_delay(row: dict) -> typing.Optional[float]:
+    """The rig's hardware loop delay [s] (hil_scenario.loop_delay's total over its cases:
+    latencies, servo lag, the sensor's filter and hold), what a datasheet states; the
+    delay measured in the loop (`loop_delay_s`) is what remains of it after a
+    compensation's lead."""
+    cases = json.loads(row["cases"]) if row["cases"] else []
+    values = [c["configured_loop_delay_s"] for c in cases if c.get("configured_loop_delay_s") is not None]
+    return max(values) if values else None
 
 
 def mode_results(spec: RigDesignSpec, rows: list[dict]) -> dict:
@@ -148,7 +176,7 @@ def mode_results(spec: RigDesignSpec, rows: list[dict]) -> dict:
         o = outcomes[m.name]
         mine = [r for r in rows if r["mode"] == m.name]
         passing = [r for r in mine if r["passed"]]
-        delays = [(r["loop_delay_s"], r) for r in passing if r["loop_delay_s"] is not None]
+        delays = [(_hardware_delay(r), r) for r in passing if _hardware_delay(r) is not None]
         budget = max(delays, key=lambda x: x[0]) if delays else None
         boundary = o.least_demanding()
         entries = [_rig_entry(spec, m, p, by_id[rig_id(rig_params(spec, m, p))], by_id, o, budget[0] if budget else None) for p in boundary]
@@ -168,8 +196,8 @@ def mode_results(spec: RigDesignSpec, rows: list[dict]) -> dict:
             "requirements": _requirements(spec, recommended, entries, budget) if recommended else None,
             "passing_rigs": [
                 {"rig_id": r["rig_id"], "values": {d.path: r[d.path] for d in spec.dimensions}, "margins": json.loads(r["margins"]),
-                 "loop_delay_s": r["loop_delay_s"],
-                 "loop_delay_margin_s": None if budget is None or r["loop_delay_s"] is None else budget[0] - r["loop_delay_s"]}
+                 "loop_delay_s": r["loop_delay_s"], "hardware_loop_delay_s": _hardware_delay(r),
+                 "loop_delay_margin_s": None if budget is None or _hardware_delay(r) is None else budget[0] - _hardware_delay(r)}
                 for r in passing
             ],
         }
@@ -192,15 +220,14 @@ def _requirements(spec, recommended: dict, entries: list, budget) -> dict:
         label, unit = _label(d.path)
         lim = recommended["one_step_cheaper"][d.path]
         cheapest = (min if d.cheap == "low" else max)(e["values"][d.path] for e in entries)
-        out[d.path] = {"label": label, "value": recommended["values"][d.path], "unit": unit,
+        out[d.path] = {"label": label, "value": recommended["values"][d.path], "unit": unit if unit else "",
                        "least_over_the_boundary": cheapest,
                        "driving_case": lim.get("case"), "one_step_cheaper": lim}
     if budget is not None:
         row = budget[1]
-        cases = json.loads(row["cases"])
-        case = max((c for c in cases if c.get("loop_delay_s") is not None), key=lambda c: c["loop_delay_s"], default=None)
-        out["loop_delay_s"] = {"label": "maximum total loop delay (measured in the assembled loop)", "value": budget[0], "unit": "s",
-                               "driving_case": case["case"] if case else None, "rig_id": row["rig_id"]}
+        out["loop_delay_s"] = {"label": "maximum total hardware loop delay (the largest of a passing rig)", "value": budget[0], "unit": "s",
+                               "driving_case": None, "measured_in_the_loop_s": row["loop_delay_s"], "rig_id": row["rig_id"],
+                               "values": {d.path: row[d.path] for d in spec.dimensions}}
     for key, label, unit in MARGINS:
         m = recommended["margins"].get(key)
         if m is None:
@@ -333,7 +360,7 @@ def render_html(summary: dict, spec: RigDesignSpec, figures: list) -> str:
                     f"<td>{esc(c['tolerances'] or 'the HIL comparison’s')}</td></tr>" for c in summary["cases"]])
     parts.append("<h2>2. Recommended rigs</h2><p>Per compensation mode, the least demanding rig that reproduces every case "
                  "(of the boundary's rigs, the cheapest on average over the dimensions), beside the comparison rigs.</p>")
-    header = ["mode", *(d.path for d in spec.dimensions), "worst rel. error", "loop delay [ms]", "limited by (one step cheaper fails)"]
+    header = ["mode", *(d.path for d in spec.dimensions), "worst rel. error", "hardware loop delay [ms]", "limited by (one step cheaper fails)"]
     rows = []
     for mode, m in summary["modes"].items():
         r = m["recommended"]
@@ -343,7 +370,7 @@ def render_html(summary: dict, spec: RigDesignSpec, figures: list) -> str:
         lim = "; ".join(f"{esc(p.split('.')[-1])}: {esc(v.get('case', v['outcome']))}" + (f" {esc(v.get('verdict'))}" if v.get("verdict") else "")
                         for p, v in r["one_step_cheaper"].items())
         rows.append(f"<tr><td>{esc(mode)}</td>" + "".join(f"<td class='num'>{num(r['values'][d.path])}</td>" for d in spec.dimensions)
-                    + f"<td class='num'>{num(r['worst_relative_error'])}</td><td class='num'>{num(None if r['loop_delay_s'] is None else r['loop_delay_s'] * 1e3)}</td>"
+                    + f"<td class='num'>{num(r['worst_relative_error'])}</td><td class='num'>{num(None if r['hardware_loop_delay_s'] is None else r['hardware_loop_delay_s'] * 1e3)}</td>"
                     f"<td>{lim}</td></tr>")
     for label, c in summary["compare"].items():
         rows.append(f"<tr><td><i>{esc(label)}</i> ({esc(c['compensation'])})</td>" + "".join(f"<td class='num'>{num(c['values'][d.path])}</td>" for d in spec.dimensions)

@@ -5,7 +5,7 @@
 # are raised to 1.5 × the head-on impact's 6.99 kN, so that the search is about the loop's
 # dynamics; the margins say what the loads ask of them.
 description: >
-  The least demanding leg acceleration limit and leg encoder step that reproduce a head-on
+  The least demanding leg acceleration and speed limits and leg encoder step that reproduce a head-on
   impact through the base, the thesis worst case and an off-nominal docking, for each
   compensation mode, with the default rig's other parts (100 Hz legs, 1 + 1 samples of
   latency, a 7 kHz sensor behind a 1 kHz anti-alias filter).  The leg bandwidth is not
@@ -34,6 +34,7 @@ rig:                              # fixed on every case's rig
 dimensions:                       # each a range; cheap: which end is cheaper to buy
   rig.hexapod.acceleration_limit: {min: 50.0, max: 450.0, cheap: low, grid: 5}            # [m/s²] leg acceleration
   rig.hexapod.encoder_resolution: {min: 0.0, max: 4.0e-6, cheap: high}                    # [m] leg encoder step
+  rig.hexapod.velocity_limit: {min: 0.1, max: 0.5, cheap: low}                            # [m/s] leg speed
 modes:                            # compensation modes, each searched on its own
   none: {}
   passivity: {}
@@ -42,7 +43,7 @@ modes:                            # compensation modes, each searched on its own
       rig.compensation_tuning.prediction_horizon_s: 0.00052    # [s]
 search:
   grid: 3                         # coarse points per dimension (a dimension's own `grid` wins)
-  refine: 1                       # rounds: finest steps 50 m/s² and 1 µm
+  refine: 1                       # rounds: finest steps 50 m/s², 1 µm and 0.1 m/s
 compare:
   rigs:
     - {file: ../hil.yaml, name: DefaultThesis}
