@@ -372,7 +372,8 @@ def load_rig_design_spec(path) -> RigDesignSpec:
 def dimension_value(spec: RigDesignSpec, i: int, k: int):
     d = spec.dimensions[i]
     v = d.demanding + (d.cheapest - d.demanding) * (k / spec.steps[i])
-    return int(round(v)) if d.kind is int else float(v)
+    # 12 significant digits: 0.2, not 0.19999999999999996 (the value is also the rig's id).
+    return int(round(v)) if d.kind is int else float(f"{v:.12g}")
 
 
 def rig_params(spec: RigDesignSpec, mode: ModeSpec, point: tuple) -> tuple:
@@ -439,7 +440,7 @@ class Outcomes:
         return sorted(out)
 
 
-def search(spec: RigDesignSpec):
+def search(spec: RigDesignSpec, wave: int = 0):
     """The search of one mode, as a generator: it yields (phase, round, [points]) batches
     of finest-index points to evaluate and receives each batch's {point: passed}; it
     returns the Outcomes.  Points whose outcome the monotone inference knows are not
@@ -500,10 +501,30 @@ def search(spec: RigDesignSpec):
     # The coarse grid, then refinement of the cells whose corners disagree.
     shape = [d.grid for d in spec.dimensions]
     grid = [fine((0, idx), spec) for idx in itertools.product(*(range(n) for n in shape))]
-    feed((yield "grid", 0, ask(grid)))
+    def waves(phase, rnd, points):
+        """The points in waves of `wave` (0: all at once), the cheapest and the most
+        demanding unknown points first, asking again after each wave: a passing cheap
+        rig and a failing demanding one decide the most other points."""
+        while True:
+            todo = ask(points)
+            if not todo:
+                return
+            if wave:
+                todo.sort(key=lambda p: sum(k / n for k, n in zip(p, Ns)))
+                ends = []
+                while todo and len(ends) < wave:
+                    ends.append(todo.pop())
+                    if todo and len(ends) < wave:
+                        ends.append(todo.pop(0))
+                todo = ends
+            feed((yield phase, rnd, todo))
+            if not wave:
+                return
+
+    yield from waves("grid", 0, grid)
     gen = refinement(shape, spec.refine, lambda p: out.outcome(fine(p, spec)))
     for rnd, level, split, points in gen:
-        feed((yield "refine", rnd, ask(fine(p, spec) for p in points)))
+        yield from waves("refine", rnd, [fine(p, spec) for p in points])
     return out
 
 
@@ -870,7 +891,8 @@ def run_rig_design(spec: RigDesignSpec, db, *, workers: typing.Optional[int] = N
     executor = None
     run_now = failures = 0
     status, message = "finished", ""
-    searches = {m.name: search(spec) for m in spec.modes}
+    # Refinement in waves of the workers' number (a dask cluster: all at once).
+    searches = {m.name: search(spec, 0 if scheduler else (workers or default_workers())) for m in spec.modes}
     modes = {m.name: m for m in spec.modes}
     outcomes: dict[str, Outcomes] = {}
 
