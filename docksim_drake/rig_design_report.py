@@ -272,7 +272,7 @@ def fig_boundary(spec: RigDesignSpec, mode: str, outcomes: Outcomes, a: int, b: 
     on this slice marked, the least demanding rigs starred, the comparison rigs marked."""
     from matplotlib.colors import ListedColormap
 
-    fig, axes = new_figure(6.4, 4.8, margins=(0.95, 1.9, 0.6, 0.45))
+    fig, axes = new_figure(7.4, 4.9, margins=(0.95, 2.3, 0.6, 0.7))
     ax = axes[0]
     da, db = spec.dimensions[a], spec.dimensions[b]
     na, nb = spec.steps[a], spec.steps[b]
@@ -299,12 +299,12 @@ def fig_boundary(spec: RigDesignSpec, mode: str, outcomes: Outcomes, a: int, b: 
         if all(p[k] == center[k] for k in range(len(p)) if k not in (a, b)):
             (run_pass if v else run_fail).append((xs[p[a]], ys[p[b]]))
     if run_pass:
-        ax.plot(*zip(*run_pass), "o", color="tab:green", ms=6, label="run: reproduced every case")
+        ax.plot(*zip(*run_pass), "o", color="tab:green", ms=6, label="run: passes")
     if run_fail:
-        ax.plot(*zip(*run_fail), "x", color="tab:red", ms=7, mew=2, label="run: failed a case")
+        ax.plot(*zip(*run_fail), "x", color="tab:red", ms=7, mew=2, label="run: fails a case")
     on = [(xs[p[a]], ys[p[b]]) for p in boundary if all(p[k] == center[k] for k in range(len(p)) if k not in (a, b))]
     if on:
-        ax.plot(*zip(*on), "*", color="gold", mec="k", ms=14, label="least demanding rigs (this slice)")
+        ax.plot(*zip(*on), "*", color="gold", mec="k", ms=14, label="least demanding")
     for k, (label, values) in enumerate(marks.items()):
         x, y = values.get(da.path), values.get(db.path)
         if x is None or y is None:
