@@ -503,13 +503,27 @@ def cmd_rig_design(args) -> int:
     from docksim_drake.run_folder import RunFolder, check_file, default_run_folder
     from docksim_drake.sweep import SweepError
 
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers: must be at least 1, got {args.workers}")
+    from docksim_drake.rig_design import inspect_rig_database
+    from docksim_drake.sweep import DaskExecutor, check_workers
+
+    try:
+        check_workers(args.workers)
+    except SweepError as e:
+        raise UsageError(str(e)) from None
     spec = load_rig_design_spec(args.spec)
     out = args.out or (args.db.parent if args.db else default_run_folder(spec.name))
     db = args.db or out / "rig_design.sqlite"
     if args.db is not None:
         check_file(db, "--db")
+    try:  # Everything checked, and the cluster reached, before anything is created.
+        inspect_rig_database(db)
+    except ValueError as e:
+        raise UsageError(f"--db: {e}") from None
+    if args.dask_scheduler:
+        try:
+            DaskExecutor(args.dask_scheduler).close()
+        except SweepError as e:
+            raise UsageError(str(e)) from None
     with RunFolder(out, option="--out", reuse=out.is_dir()):
         _stderr(f"docksim rig-design: {spec.name}: {len(spec.cases)} cases, {len(spec.dimensions)} dimensions, "
                 f"modes {', '.join(m.name for m in spec.modes)}; database {db}")

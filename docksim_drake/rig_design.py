@@ -777,6 +777,32 @@ _TEXT = {"rig_id", "mode", "phase", "point", "params", "status", "verdicts", "in
 _INT = {"round", "passed", "built", "sweep_run"}
 
 
+def inspect_rig_database(path: Path) -> None:
+    """Refuses (ValueError) an existing file that is not a docksim rig-design database,
+    read in SQLite's immutable read-only mode so that nothing is written to it or
+    beside it; a missing or empty file is a new database."""
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    try:
+        with open(path, "rb") as f:
+            head = f.read(16)
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read: {e.strerror or e}") from None
+    if head != b"SQLite format 3\x00":
+        raise ValueError(f"{path}: not an SQLite file, so not a rig-design database")
+    uri = path.resolve().as_uri() + ("?mode=ro" if Path(str(path) + "-wal").exists() else "?mode=ro&immutable=1")
+    try:
+        db = sqlite3.connect(uri, uri=True, timeout=30.0)
+        try:
+            tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        finally:
+            db.close()
+    except sqlite3.DatabaseError as e:
+        raise ValueError(f"{path}: not a rig-design database ({e})") from None
+    if tables and not {"rigs", "sweeps"} <= tables:
+        raise ValueError(f"{path}: an SQLite file, but not a docksim rig-design database")
+
+
 class RigStore:
     """A rig-design database (docs/rig_design.md, "The database"), written by the main
     process only, one committed row per evaluated rig."""
@@ -784,6 +810,7 @@ class RigStore:
     def __init__(self, path, dimensions: typing.Sequence[str]):
         self.path = Path(path)
         self.dimensions = list(dimensions)
+        inspect_rig_database(self.path)  # A file it refuses is left byte for byte as it was.
         try:
             self.db = sqlite3.connect(str(self.path), timeout=30.0)
             self.db.execute("PRAGMA journal_mode=WAL")
@@ -876,9 +903,14 @@ def run_rig_design(spec: RigDesignSpec, db, *, workers: typing.Optional[int] = N
     `interrupted`, every finished rig kept.  Raises sweep.SweepError naming the option."""
     from docksim_drake.sweep import DaskExecutor, LocalExecutor, SerialExecutor, SweepError, SweepProgress, Task, WorkerLost, code_version, default_workers
 
-    if workers is not None and workers < 1:
-        raise SweepError("--workers", f"must be at least 1, got {workers}")
+    from docksim_drake.sweep import check_workers
+
+    check_workers(workers)
     db = Path(db)
+    try:
+        inspect_rig_database(db)  # Before anything is created.
+    except ValueError as e:
+        raise SweepError("--db", str(e)) from None
     db.parent.mkdir(parents=True, exist_ok=True)
     base_text = evaluation_document(spec)
     try:

@@ -216,3 +216,27 @@ def test_report_checks_a_datasheets_dynamic_fields_against_a_reproduced_hil_run(
     assert main(["report", str(run), "--rig", str(slow)]) == 0
     req = json.loads((run / "requirements.json").read_text())["requirements"]
     assert req["leg_bandwidth"]["pass"] is False and req["loop_delay"]["pass"] is False and req["sensor_rate"]["pass"] is None
+
+
+@pytest.mark.parametrize("case", ["foreign-db", "workers-overflow"])
+def test_a_refused_db_or_worker_count_leaves_everything_as_it_was(tmp_path, capsys, case):
+    """As docksim sweep (README "When things go wrong"): one line, exit 2, no folder
+    created, and a refused --db byte for byte unchanged (it is read in SQLite's immutable
+    mode, never switched to WAL)."""
+    import hashlib
+
+    spec = Path(__file__).resolve().parent.parent / "diagrams" / "rig_design" / "thesis.yaml"
+    db = tmp_path / "foreign.sqlite"
+    connection = sqlite3.connect(str(db))
+    connection.execute("CREATE TABLE x (a)")
+    connection.commit()
+    connection.close()
+    before = hashlib.sha256(db.read_bytes()).hexdigest()
+    out = tmp_path / "out"
+    args = ["rig-design", str(spec), "--out", str(out), "--no-progress"]
+    args += ["--db", str(db)] if case == "foreign-db" else ["--workers", "100000000000"]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("docksim: error: ") and ("--db" in err[0] if case == "foreign-db" else "--workers" in err[0])
+    assert not out.exists()
+    assert hashlib.sha256(db.read_bytes()).hexdigest() == before and sorted(p.name for p in tmp_path.iterdir()) == ["foreign.sqlite"]
