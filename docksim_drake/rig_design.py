@@ -1005,17 +1005,7 @@ def run_rig_design(spec: RigDesignSpec, db, *, workers: typing.Optional[int] = N
     finally:
         bar.close()
         if executor is not None:
-            # The pool forgets its processes on shutdown (Python 3.11 sets _processes to
-            # None), so a cancelled pool's workers would finish their rig (a minute of HIL
-            # runs) before the process can exit: take them first, and end them after.
-            pool = getattr(executor, "pool", None)
-            processes = list((getattr(pool, "_processes", None) or {}).values()) if status != "finished" else []
-            executor.close(cancel=status != "finished")
-            for proc in processes:
-                if proc.is_alive():
-                    proc.terminate()
-            for proc in processes:
-                proc.join(timeout=10)
+            executor.close(cancel=status != "finished")  # A cancelled pool's workers are ended, not waited for.
         description = executor.description if executor else "nothing to run"
         store.end(run_id, status, run_now, failures, description)
         total = len(store.outcomes())

@@ -258,14 +258,18 @@ class LocalExecutor:
         if not cancel:
             self.pool.shutdown(wait=True)
             return
-        self.pool.shutdown(wait=False, cancel_futures=True)
         terminate = getattr(self.pool, "terminate_workers", None)  # Python ≥ 3.14.
         if terminate is not None:
+            self.pool.shutdown(wait=False, cancel_futures=True)
             terminate()
             return
+        # Taken before shutdown: it forgets them (Python 3.11 sets _processes to None), and
+        # a cancelled pool's workers would finish their case before the process can exit.
         processes = list((getattr(self.pool, "_processes", None) or {}).values())
+        self.pool.shutdown(wait=False, cancel_futures=True)
         for p in processes:
-            p.terminate()
+            if p.is_alive():
+                p.terminate()
         for p in processes:
             p.join(timeout=10)
 
