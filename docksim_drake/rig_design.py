@@ -779,24 +779,20 @@ _INT = {"round", "passed", "built", "sweep_run"}
 
 def inspect_rig_database(path: Path) -> None:
     """Refuses (ValueError) an existing file that is not a docksim rig-design database,
-    read in SQLite's immutable read-only mode so that nothing is written to it or
-    beside it; a missing or empty file is a new database."""
-    if not path.exists() or path.stat().st_size == 0:
-        return
+    read untouched (sweep_store.open_untouched): a file it refuses is left byte for byte
+    as it was; a missing or empty file is a new database."""
+    from docksim_drake.sweep_store import StoreError, open_untouched
+
     try:
-        with open(path, "rb") as f:
-            head = f.read(16)
-    except OSError as e:
-        raise ValueError(f"{path}: cannot read: {e.strerror or e}") from None
-    if head != b"SQLite format 3\x00":
-        raise ValueError(f"{path}: not an SQLite file, so not a rig-design database")
-    uri = path.resolve().as_uri() + ("?mode=ro" if Path(str(path) + "-wal").exists() else "?mode=ro&immutable=1")
-    try:
-        db = sqlite3.connect(uri, uri=True, timeout=30.0)
+        db = open_untouched(Path(path), "rig-design database")
+        if db is None:
+            return
         try:
             tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
         finally:
             db.close()
+    except StoreError as e:
+        raise ValueError(str(e)) from None
     except sqlite3.DatabaseError as e:
         raise ValueError(f"{path}: not a rig-design database ({e})") from None
     if tables and not {"rigs", "sweeps"} <= tables:

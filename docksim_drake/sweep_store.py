@@ -76,14 +76,11 @@ def foreign_problem(first: typing.Optional[dict], existing_swept: typing.Sequenc
     return None
 
 
-def inspect_database(path: typing.Union[str, Path]) -> typing.Optional[dict]:
-    """What an existing database file holds, read without writing to it or creating
-    anything beside it (SQLite's immutable read-only mode; a database left with its
-    -wal file by a killed sweep is opened normally, it is in WAL mode already):
-    {"first": the first sweep's spec_hash, spec_name, model and started_utc (or None),
-    "swept": the cases table's swept columns}.  None for a missing or empty file.
-    Raises StoreError for a file that is not a docksim sweep database."""
-    path = Path(path)
+def open_untouched(path: Path, what: str):
+    """An existing SQLite file opened without writing to it or creating anything beside
+    it (SQLite's immutable read-only mode; one left with its -wal file by a killed run
+    is opened read-only, it is in WAL mode already), or None for a missing or empty file.
+    Raises StoreError naming `what` (e.g. "sweep database") for a file that is not SQLite."""
     if not path.exists() or path.stat().st_size == 0:
         return None
     try:
@@ -92,10 +89,24 @@ def inspect_database(path: typing.Union[str, Path]) -> typing.Optional[dict]:
     except OSError as e:
         raise StoreError(f"{path}: cannot read: {e.strerror or e}") from None
     if head[:16] != SQLITE_MAGIC:
-        raise StoreError(f"{path}: not an SQLite file, so not a sweep database")
+        raise StoreError(f"{path}: not an SQLite file, so not a {what}")
     uri = path.resolve().as_uri() + ("?mode=ro" if Path(str(path) + "-wal").exists() else "?mode=ro&immutable=1")
     try:
-        db = sqlite3.connect(uri, uri=True, timeout=30.0)
+        return sqlite3.connect(uri, uri=True, timeout=30.0)
+    except sqlite3.DatabaseError as e:
+        raise StoreError(f"{path}: not a {what} ({e})") from None
+
+
+def inspect_database(path: typing.Union[str, Path]) -> typing.Optional[dict]:
+    """What an existing database file holds, read untouched (`open_untouched`):
+    {"first": the first sweep's spec_hash, spec_name, model and started_utc (or None),
+    "swept": the cases table's swept columns}.  None for a missing or empty file.
+    Raises StoreError for a file that is not a docksim sweep database."""
+    path = Path(path)
+    db = open_untouched(path, "sweep database")
+    if db is None:
+        return None
+    try:
         try:
             tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
             if not tables:
