@@ -382,7 +382,7 @@ def cmd_hil(args) -> int:
 
 def hil_table(summary: dict, comparison: dict) -> str:
     """The HIL block of the result table, and the comparison's verdict."""
-    from docksim_drake.hil_run import verdict_text
+    from docksim_drake.hil_report import verdict_text
 
     h, d = summary["hil"], comparison["deltas"]
 

@@ -30,6 +30,7 @@ from typing import Optional
 import numpy as np
 
 from docksim_drake.events import contact_intervals
+from docksim_drake.hil_scenario import LabFrames
 from docksim_drake.numerical_run import body_columns, rotation_matrices
 from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.vectors import FRAME_KINEMATICS
@@ -129,8 +130,6 @@ def measure_loop_delay(hil, simulated_tip_velocity_D: np.ndarray, configured: di
 
     # Motion: the simulated tip's velocity (carried from D into L), the command's, what
     # the hexapod receives, the achieved motion.
-    from docksim_drake.hil_scenario import LabFrames
-
     frames = LabFrames(hil.scenario)
     p_PlP = frames.X_PlP.translation()
     simulated_L = simulated_tip_velocity_D @ frames.X_LD.rotation().matrix().T

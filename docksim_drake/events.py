@@ -74,3 +74,16 @@ def find_contacts(t: np.ndarray, penetration: np.ndarray) -> list[Contact]:
         t_off = interpolated_crossing(t, penetration, b) if b < n - 1 else float(t[b])
         out.append(Contact(int(a), int(b), t_on, t_off, bool(a > 0 and b < n - 1)))
     return out
+
+
+def impact_restitutions(t: np.ndarray, penetration: np.ndarray, penetration_rate: np.ndarray) -> list[Optional[float]]:
+    """e = −δ̇_out / δ̇_in of every impact of a sampled run: the normal closing speed at
+    the last sample before the onset and the opening speed at the first sample after
+    the release (None for an impact cut by the run's start or end)."""
+    out = []
+    for a, b in contact_intervals(penetration):
+        if a == 0 or b >= len(t) - 1 or not penetration_rate[a - 1] > 0.0:
+            out.append(None)
+            continue
+        out.append(float(-penetration_rate[b + 1] / penetration_rate[a - 1]))
+    return out

@@ -343,6 +343,28 @@ def captions(run) -> dict[str, str]:
     }
 
 
+def verdict_text(comparison: dict) -> str:
+    """The verdict in one line, as the console prints it."""
+    v = comparison["verdict"]
+    if v["verdict"] == "stopped":
+        i = v["interlock"]
+        value = "—" if i["value"] is None else f"{i['value']:.6g}"
+        ref = "" if i["reference_value"] is None else f"; the reference then: {i['reference_value']:.6g}"
+        if i.get("reference_impact_peak") is not None:
+            ref += f", its peak in the same impact: {i['reference_impact_peak']:.6g}"
+        return f"stopped: {i['reason']} interlock at {i['time_s']:.4f} s ({value}, limit {i['limit']:.6g}{ref})"
+    if v["verdict"] == "reproduced":
+        return "reproduced: every check within its tolerance"
+
+    def what(f):
+        if f.get("relative") is not None:
+            return f"{f['check']} {f['relative'] * 100:+.1f} %"
+        numbers = all(isinstance(f[k], (int, float)) and not isinstance(f[k], bool) for k in ("hil", "reference"))
+        return f"{f['check']} {f['hil']:.4g} vs {f['reference']:.4g}" if numbers else f"{f['check']} ({f['hil']} vs {f['reference']})"
+
+    return "distorted: " + ", ".join(what(f) for f in v["failed"])
+
+
 def _row(k, v) -> str:
     return f"<tr><th>{esc(k)}</th><td>{v}</td></tr>"
 
@@ -381,8 +403,6 @@ def html_section(run, pngs: dict[str, bytes], caps: dict[str, str], comparison: 
         body.append(_row("lateness p50 / p99 / max", f"{num(timing['p50_us'])} / {num(timing['p99_us'])} / {num(timing['max_us'])} µs; "
                          f"{timing['overruns']} overruns in {timing['steps']} steps"))
     if comparison is not None and "verdict" in comparison:
-        from docksim_drake.hil_run import verdict_text
-
         word = comparison["verdict"]["verdict"]
         body.append(_row("comparison with the numerical reference (section 1)",
                          f"<span class='verdict {'pass' if word == 'reproduced' else 'fail'}'>{esc(word.upper())}</span> "
@@ -540,8 +560,6 @@ def verdict_section(run, comparison: Optional[dict], impacts_png: Optional[bytes
     """Section `number` of a HIL run's report, which it leads with: the verdict, each
     check, the loop's measured delays, the restitution per impact, what the run asked of
     the simulated rig, and each impact over its milliseconds."""
-    from docksim_drake.hil_run import verdict_text
-
     h = run.summary["hil"]
     body = [f"<h2>{number}. HIL verdict</h2>"]
     if comparison is None or "verdict" not in comparison:

@@ -27,7 +27,7 @@ from pydrake.common import RandomGenerator
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from docksim_drake.events import contact_intervals
+from docksim_drake.events import contact_intervals, impact_restitutions
 from docksim_drake.hil_diagram import (
     MakeHilDiagram,
     contact_point_parameters,
@@ -69,6 +69,7 @@ from docksim_drake.runner import StepHook, StructureError, advance
 from docksim_drake.scenario import X_CP, X_TD, drogue_profile, dump_scenario
 from docksim_drake.contact_point import ESTIMATED_CONTACT
 from docksim_drake.delay_budget import measure_loop_delay
+from docksim_drake.reference import Reference
 from docksim_drake.pacing import LatenessMonitor
 from docksim_drake.systems.contact_point_estimator import estimate_rows
 from docksim_drake.systems.force_torque_table import LatchForceTorqueTable, set_bias
@@ -409,38 +410,6 @@ def rig_loads(force_L: np.ndarray, platform_pose: np.ndarray, scenario: HilScena
 # The rig's own results.
 
 
-def impact_restitutions(t: np.ndarray, penetration: np.ndarray, penetration_rate: np.ndarray) -> list[Optional[float]]:
-    """e = −δ̇_out / δ̇_in of every impact of a sampled run: the normal closing speed at
-    the last sample before the onset and the opening speed at the first sample after
-    the release (None for an impact cut by the run's start or end)."""
-    out = []
-    for a, b in contact_intervals(penetration):
-        if a == 0 or b >= len(t) - 1 or not penetration_rate[a - 1] > 0.0:
-            out.append(None)
-            continue
-        out.append(float(-penetration_rate[b + 1] / penetration_rate[a - 1]))
-    return out
-
-
-@dataclasses.dataclass
-class Reference:
-    """The numerical reference of a HIL run: its summary and its time series (the
-    arrays of timeseries.npz), computed in the same process or read from a run folder."""
-
-    summary: dict
-    samples: dict
-
-    @property
-    def restitution(self) -> list[Optional[float]]:
-        s = self.samples
-        return impact_restitutions(s["t"], s["penetration"], s["penetration_rate"])
-
-    def probe_tip_at(self, t: np.ndarray) -> np.ndarray:
-        """p_DP (len(t), 3) resampled at the times t (clamped to the run)."""
-        s = self.samples
-        return np.stack([np.interp(t, s["t"], c) for c in s["probe_tip_in_drogue"].T], axis=1)
-
-
 def loop_energy(hil: HilRun) -> np.ndarray:
     """E(t) − E(0) at every step [J] (docs/physics.md §6, the loop-energy ledger): the
     simulated spacecraft's kinetic energy minus the work the contact did on the rig's
@@ -489,7 +458,7 @@ def simulated_tip_velocity_in_drogue(hil: HilRun) -> np.ndarray:
     return np.einsum("nji,nj->ni", R_WD, v_WP - v_WD_at_P)
 
 
-def spacecraft_restitutions(hil: HilRun) -> list[Optional[float]]:
+def spacecraft_restitutions(hil: HilRun, v_D: np.ndarray) -> list[Optional[float]]:
     """e = −v_n,out / v_n,in of the simulated spacecraft at every hardware impact: their
     relative velocity at the contact along the impact's normal (the hardware contact's
     at its deepest sample, in D), before the impact's force reached the simulation (the
@@ -497,14 +466,14 @@ def spacecraft_restitutions(hil: HilRun) -> list[Optional[float]]:
     after the wrench the simulation receives has fallen below the larger of the contact
     gate and 1 % of the impact's peak, before the next impact).  With a lagging rig it
     differs from the hardware's penetration-rate restitution: it is the energy the
-    spacecraft gained or lost.  None for an impact cut by the run's start or end."""
+    spacecraft gained or lost.  `v_D` is the simulated tip's velocity in D at every step
+    (`simulated_tip_velocity_in_drogue`).  None for an impact cut by the run's start or end."""
     run, rig = hil.run, hil.rig
     g = rig["contact_geometry"]
     K = len(run.t_step)
     intervals = contact_intervals(g[:, G["penetration"]])
     if not intervals:
         return []
-    v_D = simulated_tip_velocity_in_drogue(hil)
     R_DL = LabFrames(hil.scenario).X_LD.rotation().inverse().matrix()
     received = np.linalg.norm(rig["measured_wrench_S"][:, 3:6], axis=1)
     received = np.where(np.isfinite(received), received, 0.0)
@@ -553,6 +522,7 @@ def summarize_hil(hil: HilRun, reference: Optional[Reference] = None) -> dict:
     iterations = rig["leg_state"][:, LEG_STATE["fk_iterations"]]
     energy = loop_energy(hil)
     simulated_tip = simulated_probe_in_drogue(hil)
+    simulated_velocity = simulated_tip_velocity_in_drogue(hil)  # v_DP_D, for the spacecraft's restitution and the delays.
     error = np.linalg.norm(run.geometry_step[:, G["p_DP_D"]] - simulated_tip, axis=1)
     hardware_restitution = impact_restitutions(run.t_step, run.geometry_step[:, G["penetration"]], run.geometry_step[:, G["penetration_rate"]])
     ref_restitution = reference.restitution if reference is not None else []
@@ -568,9 +538,9 @@ def summarize_hil(hil: HilRun, reference: Optional[Reference] = None) -> dict:
         "tracking_error_m": {"rms": float(np.sqrt(np.mean(error**2))), "max": float(error.max())},
         # Per impact: the simulated spacecraft's (what the comparison uses), the hardware's
         # (its penetration rate) and the reference's.
-        "restitution": {"hil": spacecraft_restitutions(hil), "hardware": hardware_restitution, "reference": ref_restitution},
+        "restitution": {"hil": spacecraft_restitutions(hil, simulated_velocity), "hardware": hardware_restitution, "reference": ref_restitution},
         "friction_chatter": friction_chatter(hil),
-        "loop_delay": measure_loop_delay(hil, simulated_tip_velocity_in_drogue(hil), loop_delay(hil.scenario)),
+        "loop_delay": measure_loop_delay(hil, simulated_velocity, loop_delay(hil.scenario)),
         "loop_energy_J": {"final": float(energy[-1]), "max": float(energy.max())},
         "measured_peak_force_N": {
             "axial_S": _finite_max(axial),
@@ -785,28 +755,6 @@ def _reference_impact_peak(reference: Reference, reason: str, impact: int) -> Op
         return None
     a, b = intervals[impact - 1]
     return float(np.max(np.linalg.norm(s["contact_force_on_chaser_W"][a : b + 1], axis=1)))
-
-
-def verdict_text(comparison: dict) -> str:
-    """The verdict in one line, as the console prints it."""
-    v = comparison["verdict"]
-    if v["verdict"] == "stopped":
-        i = v["interlock"]
-        value = "—" if i["value"] is None else f"{i['value']:.6g}"
-        ref = "" if i["reference_value"] is None else f"; the reference then: {i['reference_value']:.6g}"
-        if i.get("reference_impact_peak") is not None:
-            ref += f", its peak in the same impact: {i['reference_impact_peak']:.6g}"
-        return f"stopped: {i['reason']} interlock at {i['time_s']:.4f} s ({value}, limit {i['limit']:.6g}{ref})"
-    if v["verdict"] == "reproduced":
-        return "reproduced: every check within its tolerance"
-
-    def what(f):
-        if f.get("relative") is not None:
-            return f"{f['check']} {f['relative'] * 100:+.1f} %"
-        numbers = all(isinstance(f[k], (int, float)) and not isinstance(f[k], bool) for k in ("hil", "reference"))
-        return f"{f['check']} {f['hil']:.4g} vs {f['reference']:.4g}" if numbers else f"{f['check']} ({f['hil']} vs {f['reference']})"
-
-    return "distorted: " + ", ".join(what(f) for f in v["failed"])
 
 
 def reference_wrench_at_sensor(scenario: HilScenario, samples: dict) -> Optional[np.ndarray]:

@@ -13,6 +13,7 @@ simulation S is a frame fixed to the target with X_TS = X_TD · X_SD⁻¹.
 
 import copy
 import dataclasses
+import functools
 import math
 import typing
 from dataclasses import dataclass, field
@@ -357,6 +358,7 @@ def loop_delay(scenario: HilScenario) -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=64)  # loop_delay asks it several times per run (prediction, passivity, summary).
 def hold_mean_age(loop_period: float, sensor_period: float, ticks: int = 10000) -> float:
     """The mean age, in loop samples, of the sensor reading the loop sees through the
     sensor's sample-and-hold (docs/physics.md §6.6): at loop sample k the loop reads the

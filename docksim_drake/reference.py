@@ -21,9 +21,33 @@ raised before any work.
 from __future__ import annotations
 
 import typing
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
+import numpy as np
+
+from docksim_drake.events import impact_restitutions
 from docksim_drake.run_schema import ReportError
+
+
+@dataclass
+class Reference:
+    """The numerical reference of a HIL run: its summary and its time series (the
+    arrays of timeseries.npz), computed in the same process or read from a run folder."""
+
+    summary: dict
+    samples: dict
+
+    @property
+    def restitution(self) -> list[Optional[float]]:
+        s = self.samples
+        return impact_restitutions(s["t"], s["penetration"], s["penetration_rate"])
+
+    def probe_tip_at(self, t: np.ndarray) -> np.ndarray:
+        """p_DP (len(t), 3) resampled at the times t (clamped to the run)."""
+        s = self.samples
+        return np.stack([np.interp(t, s["t"], c) for c in s["probe_tip_in_drogue"].T], axis=1)
 
 # The sections of a scenario that decide the physics: a reference must agree on each.
 REFERENCE_FIELDS = ("initial", "chaser", "target", "probe", "drogue", "contact")
@@ -46,10 +70,9 @@ def scenario_difference(reference, expected) -> typing.Optional[str]:
 
 
 def load_reference(run_dir: typing.Union[str, Path], scenario=None):
-    """The `hil_run.Reference` in the numerical run folder `run_dir`, checked as the
+    """The `Reference` in the numerical run folder `run_dir`, checked as the
     module docstring says against the HIL scenario `scenario` (None: not compared).
     Raises ReportError or ScenarioError (both user errors) naming the file or field."""
-    from docksim_drake.hil_run import Reference
     from docksim_drake.report import load_run_folder
 
     run_dir = Path(run_dir)
