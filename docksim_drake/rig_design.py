@@ -21,7 +21,6 @@ worker and case), stopping at the first case it fails unless the spec says other
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import hashlib
 import itertools
@@ -39,7 +38,7 @@ import numpy as np
 import yaml
 
 from docksim_drake.scenario import ScenarioError
-from docksim_drake.sweep_spec import SweepSpecError, _convert, cell_corners, field_kind, refinement, split_cell, disagree
+from docksim_drake.sweep_spec import SweepSpecError, _convert, field_kind, refinement
 from docksim_drake.sweep_store import quote, utc_now
 from docksim_drake.sweep_models import SweepModel
 

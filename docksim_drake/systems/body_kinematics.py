@@ -1,7 +1,6 @@
 """BodyKinematics: one body's pose and spatial velocity from a MultibodyPlant's
 outputs, as a FRAME_KINEMATICS vector."""
 
-import numpy as np
 from pydrake.common.value import Value
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
