@@ -1,7 +1,7 @@
 # Named scenarios of the HIL diagram (docksim hil --scenario NAME): a numerical scenario
 # (the fields of diagrams/numerical.yaml, over the same thesis defaults) plus a `rig`
 # section: the loop, the lab mounting, the hexapod, the F/T sensor and the latencies.
-# Each entry is applied over the defaults in docksim_drake/hil_scenario.py; state only
+# Each entry is applied over the defaults in docksim_drake/model/hil_scenario.py; state only
 # what changes.  SI units: m, kg, s, Hz, N, N m; angles in `!Rpy {deg: ...}` and
 # `*_deg` fields are degrees.  The lab frames (L lab, H hexapod base, Pl platform, P
 # probe tip, S sensor, D drogue) are explained in docs/physics.md §6 and the README.

@@ -1,5 +1,5 @@
 # Named scenarios for the numerical docking diagram (docksim numerical --scenario NAME).
-# Each entry is applied over the defaults in docksim_drake/scenario.py (the thesis's
+# Each entry is applied over the defaults in docksim_drake/model/scenario.py (the thesis's
 # parameters, docs/physics.md §2); state only what changes.  SI units: m, kg, s, rad/s; angles in
 # `!Rpy {deg: ...}` and `misalignment_deg` are degrees.
 

@@ -1,6 +1,6 @@
 # The HIL rig's preliminary hardware requirements from the thesis, Table 5.1
 # (Bondoky 2014, §5.2.3: "preliminary - not final"), as a rig specification for
-# `docksim report --rig FILE`.  Loaded into docksim_drake.requirements.RigSpec with
+# `docksim report --rig FILE`.  Loaded into docksim_drake.report.requirements.RigSpec with
 # Drake's yaml_load_typed: unknown keys are errors; a field left out or null is not
 # checked.  SI units; axes are those of the drogue frame D (x_D along the drogue axis).
 # Table 5.1 also names the data interfaces (EtherCAT or analogue signals), which the

@@ -2,7 +2,7 @@
 """The thesis worst case as a Drake user would model it, without docksim's analytic detector.
 
 Same spacecraft (masses, inertias, initial poses and velocities, zero gravity) and the
-same drogue profile as `docksim numerical` (docksim_drake.scenario, ThesisWorstCase),
+same drogue profile as `docksim numerical` (docksim_drake.model.scenario, ThesisWorstCase),
 but the contact is Drake's own:
 
 * ``hydro_*``: the drogue wall as a compliant-hydroelastic tetrahedral volume mesh
@@ -26,7 +26,7 @@ the head-on δ_max.  Friction is Drake's Coulomb/Stribeck with the thesis μ_s, 
 
 For each variant the script prints the real-time factor, docking time, first contact,
 number of impacts, zones touched (contact instants mapped to docksim's zones with
-docksim_drake.geometry.detect on the tip centre) and the peak chaser axial and shear
+docksim_drake.physics.geometry.detect on the tip centre) and the peak chaser axial and shear
 forces in chaser body axes, beside docksim's own numbers on the same scenario, and
 writes them as JSON (--out) and as a markdown table (--markdown).
 
@@ -62,13 +62,13 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorC
 from pydrake.systems.framework import DiagramBuilder, TriggerType
 from pydrake.systems.primitives import LogVectorOutput
 
-from docksim_drake.geometry import ZONE_NAMES, DrogueProfile, detect
-from docksim_drake.events import crossing_time
-from docksim_drake.numerical_diagram import add_spacecraft_pair, set_spacecraft
-from docksim_drake.numerical_run import rotation_matrices, summarize
-from docksim_drake.runner import simulate
-from docksim_drake.outputs import write_json, write_text
-from docksim_drake.scenario import (
+from docksim_drake.physics.geometry import ZONE_NAMES, DrogueProfile, detect
+from docksim_drake.physics.events import crossing_time
+from docksim_drake.model.numerical_diagram import add_spacecraft_pair, set_spacecraft
+from docksim_drake.run.numerical_run import rotation_matrices, summarize
+from docksim_drake.run.runner import simulate
+from docksim_drake.core.outputs import write_json, write_text
+from docksim_drake.model.scenario import (
     DEFAULT_SCENARIO_FILE,
     X_CP,
     X_TD,

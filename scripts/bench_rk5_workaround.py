@@ -2,7 +2,7 @@
 """runge_kutta5 / bogacki_shampine3 on the thesis case, with and without the stale-cache
 workaround of docs/upstream/rk5_stale_cache.md, beside runge_kutta3.
 
-docksim refuses both schemes (docksim_drake/scenario.py, UNRELIABLE_SCHEMES); this
+docksim refuses both schemes (docksim_drake/model/scenario.py, UNRELIABLE_SCHEMES); this
 script builds docksim's own diagram (MakeNumericalDiagram) and runs it outside that
 check.  `--caching` picks:
 
@@ -27,9 +27,9 @@ import sys
 from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.framework import CacheIndex
 
-from docksim_drake.numerical_run import summarize
-from docksim_drake.runner import DockingSim
-from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, load_scenario
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.run.runner import DockingSim
+from docksim_drake.model.scenario import DEFAULT_SCENARIO_FILE, load_scenario
 
 UNDAMPED = (("contact.damping", "none"), ("contact.friction", "none"))
 

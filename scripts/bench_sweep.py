@@ -14,9 +14,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from docksim_drake.resources import data_path
-from docksim_drake.sweep import load_sweep_spec, run_sweep
-from docksim_drake.sweep_store import SweepStore
+from docksim_drake.core.resources import data_path
+from docksim_drake.sweep.campaign import load_sweep_spec, run_sweep
+from docksim_drake.sweep.store import SweepStore
 
 # Columns that say where and how fast a case ran, not what it gave.
 RUN_COLUMNS = {"wall_time_s", "sim_wall_time_s", "built", "worker", "finished_utc", "sweep_run"}

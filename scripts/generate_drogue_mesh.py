@@ -9,8 +9,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from docksim_drake.drogue_mesh import DROGUE_OBJ, write_drogue_obj
-from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME, ScenarioError, drogue_profile, load_scenario
+from docksim_drake.report.drogue_mesh import DROGUE_OBJ, write_drogue_obj
+from docksim_drake.model.scenario import DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME, ScenarioError, drogue_profile, load_scenario
 
 
 def main(argv=None) -> int:

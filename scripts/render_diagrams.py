@@ -2,7 +2,7 @@
 """Renders the Drake diagrams to diagrams/<name>.dot and diagrams/<name>.svg from the
 builders' GetGraphvizString() (Graphviz's `dot` draws the SVG).
 
-    python scripts/render_diagrams.py            # all of docksim_drake.diagram_render.DIAGRAMS
+    python scripts/render_diagrams.py            # all of docksim_drake.report.diagram_render.DIAGRAMS
     python scripts/render_diagrams.py numerical  # one
     python scripts/render_diagrams.py --check    # exit 1 if a checked-in .dot is stale
 
@@ -13,7 +13,7 @@ A later diagram reuses this: add its builder to DIAGRAMS, or call
 import argparse
 import sys
 
-from docksim_drake.diagram_render import DIAGRAMS, DIAGRAMS_DIR, deterministic_dot, render_diagram
+from docksim_drake.report.diagram_render import DIAGRAMS, DIAGRAMS_DIR, deterministic_dot, render_diagram
 
 
 def main(argv=None) -> int:

@@ -3,7 +3,7 @@
 
 import sys
 
-from docksim_drake.cli import main
+from docksim_drake.cli.main import main
 
 if __name__ == "__main__":
     sys.exit(main(["numerical", *sys.argv[1:]]))

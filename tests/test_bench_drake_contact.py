@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from docksim_drake.geometry import detect
-from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, contact_stiffness, drogue_profile, load_scenario
+from docksim_drake.physics.geometry import detect
+from docksim_drake.model.scenario import DEFAULT_SCENARIO_FILE, contact_stiffness, drogue_profile, load_scenario
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "bench_drake_contact.py"
 CHEAPEST = "point_sap_1e-3"  # Quick mode's cheapest variant: point contact, 1e-3 s steps.

@@ -1,4 +1,4 @@
-"""The headless-browser wrapper (docksim_drake/browser.py) on a small page written
+"""The headless-browser wrapper (docksim_drake/report/browser.py) on a small page written
 here: evaluation, Promises, waiting, errors, screenshots, and that the browser is gone
 after its `with` block however the block ended (skipped where chromium is missing)."""
 
@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from docksim_drake import browser as browser_module
-from docksim_drake.browser import CHROMIUM_FLAGS, BrowserError, HeadlessChromium, find_chromium, processes_using_profile
+from docksim_drake.report import browser as browser_module
+from docksim_drake.report.browser import CHROMIUM_FLAGS, BrowserError, HeadlessChromium, find_chromium, processes_using_profile
 from tests.test_visualization import read_png
 
 pytestmark = pytest.mark.skipif(

@@ -5,13 +5,13 @@ import math
 
 import pytest
 
-from docksim_drake.latch import latch_axial_force, latch_deflection
-from docksim_drake.numerical_run import summarize
-from docksim_drake.run_schema import check_summary
-from docksim_drake.runner import DockingSim, StructureError, simulate
-from docksim_drake.scenario import Capture, load_scenario
-from docksim_drake.typed_yaml import ScenarioError
-from docksim_drake.verification import capture as case
+from docksim_drake.physics.latch import latch_axial_force, latch_deflection
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.run.run_schema import check_summary
+from docksim_drake.run.runner import DockingSim, StructureError, simulate
+from docksim_drake.model.scenario import Capture, load_scenario
+from docksim_drake.core.typed_yaml import ScenarioError
+from docksim_drake.report.verification import capture as case
 
 C = Capture()
 A = math.radians(C.ramp_angle_deg)

@@ -1,4 +1,4 @@
-"""The compiled hot paths (docksim_drake/jit.py; README, "Performance") change no result:
+"""The compiled hot paths (docksim_drake/core/jit.py; README, "Performance") change no result:
 the HIL thesis runs give the numbers they gave before anything was compiled (to 1e-6;
 the numerical thesis numbers are pinned in tests/test_runner.py), the compiled functions
 and the same functions run as plain Python (NUMBA_DISABLE_JIT=1) agree, and the pieces
@@ -16,11 +16,11 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
-from docksim_drake import jit
-from docksim_drake.bench import CallbackTimer, bench_sweep, sweep_available
-from docksim_drake.hil_run import HilSim, summarize_hil
-from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, HilScenario
-from docksim_drake.scenario import load_scenario
+from docksim_drake.core import jit
+from docksim_drake.cli.bench import CallbackTimer, bench_sweep, sweep_available
+from docksim_drake.run.hil_run import HilSim, summarize_hil
+from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario
+from docksim_drake.model.scenario import load_scenario
 from docksim_drake.systems.rig_interlock import REASON_CODE, all_finite, interlock_check
 
 
@@ -72,9 +72,9 @@ def test_default_thesis_hil_numbers_are_those_before_compilation():
 
 _THESIS_RUN = """
 import json
-from docksim_drake.numerical_run import summarize
-from docksim_drake.runner import simulate
-from docksim_drake.scenario import load_scenario
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.run.runner import simulate
+from docksim_drake.model.scenario import load_scenario
 s = summarize(simulate(load_scenario(name="ThesisWorstCase"), "ThesisWorstCase"))
 print(json.dumps({k: s[k] for k in ("steps", "docking_time_s", "first_contact_time_s", "max_penetration_m",
                                     "peak_force_N", "peak_torque_Nm", "energy_J", "impacts")}))

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from docksim_drake.contact_law import (
+from docksim_drake.physics.contact_law import (
     DAMPING_LAWS,
     ContactCoefficients,
     ContactLaws,

@@ -3,9 +3,9 @@
 
 import pytest
 
-from docksim_drake.numerical_run import summarize
-from docksim_drake.runner import simulate
-from docksim_drake.scenario import load_scenario
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.run.runner import simulate
+from docksim_drake.model.scenario import load_scenario
 
 QUANTITIES = {
     "docking time": lambda s: s["docking_time_s"],

@@ -8,7 +8,7 @@ import re
 
 import pytest
 
-from docksim_drake.diagram_render import DIAGRAMS, DIAGRAMS_DIR, deterministic_dot
+from docksim_drake.report.diagram_render import DIAGRAMS, DIAGRAMS_DIR, deterministic_dot
 
 
 @pytest.mark.parametrize("name", sorted(DIAGRAMS))

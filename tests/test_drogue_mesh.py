@@ -5,9 +5,9 @@ the generator's output for the thesis drogue."""
 import numpy as np
 from pydrake.geometry import Mesh
 
-from docksim_drake.drogue_mesh import DEFAULT_WALL, DROGUE_OBJ, drogue_obj, drogue_shape
-from docksim_drake.geometry import DrogueProfile
-from docksim_drake.scenario import drogue_profile, load_scenario
+from docksim_drake.report.drogue_mesh import DEFAULT_WALL, DROGUE_OBJ, drogue_obj, drogue_shape
+from docksim_drake.physics.geometry import DrogueProfile
+from docksim_drake.model.scenario import drogue_profile, load_scenario
 
 PROFILE = DrogueProfile(0.035, 0.030, 0.195, 0.133, 0.86)
 

@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from docksim_drake.numerical_diagram import MakeNumericalDiagram
-from docksim_drake.numerical_run import summarize
-from docksim_drake.runner import DockingSim, StructureError, simulate
-from docksim_drake.scenario import FlexibleProbe, load_scenario
-from docksim_drake.typed_yaml import ScenarioError
-from docksim_drake.verification import flexible_probe as case
+from docksim_drake.model.numerical_diagram import MakeNumericalDiagram
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.run.runner import DockingSim, StructureError, simulate
+from docksim_drake.model.scenario import FlexibleProbe, load_scenario
+from docksim_drake.core.typed_yaml import ScenarioError
+from docksim_drake.report.verification import flexible_probe as case
 
 # Just past the first impact of FlexibleThesis (first contact at 1.089 s).
 FIRST_IMPACT = [("duration", 1.105)]

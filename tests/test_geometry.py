@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from docksim_drake.geometry import (
+from docksim_drake.physics.geometry import (
     ZONE_BASE,
     ZONE_CONE,
     ZONE_CYLINDER,

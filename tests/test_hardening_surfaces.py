@@ -3,7 +3,7 @@
 stderr that names the field, option or file, no traceback, nothing created, and every
 file given as an input unchanged byte for byte (hashed before and after).
 
-The CLI runs in-process (`docksim_drake.cli.main`), as in tests/test_malformed_inputs.py.
+The CLI runs in-process (`docksim_drake.cli.main.main`), as in tests/test_malformed_inputs.py.
 The valid folders the rows tamper with (a numerical run, a HIL run, a sweep database)
 are made once per module and copied into each row's own folder."""
 
@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from docksim_drake.cli import main
-from docksim_drake.resources import data_path
+from docksim_drake.cli.main import main
+from docksim_drake.core.resources import data_path
 
 HIL_FILE = str(data_path("diagrams", "hil.yaml"))
 SWEEP_SPEC = data_path("diagrams", "sweeps/monte_carlo.yaml")
@@ -391,8 +391,8 @@ def test_refused_with_one_line_exit_2_nothing_created_nothing_changed(made, tmp_
 
 def test_a_reference_of_the_same_scenario_is_accepted(made):
     """The run settings may differ (here the duration): the physics is what must agree."""
-    from docksim_drake.hil_scenario import load_hil_scenario
-    from docksim_drake.reference import load_reference
+    from docksim_drake.model.hil_scenario import load_hil_scenario
+    from docksim_drake.run.reference import load_reference
 
     scenario = load_hil_scenario(overrides=[("duration", 0.05), ("log_period", 2e-4)])
     ref = load_reference(made / "ref", scenario)
@@ -405,7 +405,7 @@ def test_a_hil_run_that_injects_energy_ends_diverged_with_every_interlock_off(tm
     with 123 kJ from 1.75 J, exit 0); the loop-energy guard ends the run `diverged` once
     the spacecraft's kinetic energy exceeds 101 × its initial value (at 1.53 s), and the
     run folder is kept (exit code 1, README "When things go wrong")."""
-    from docksim_drake.hil_run import LOOP_ENERGY_FACTOR
+    from docksim_drake.run.hil_run import LOOP_ENERGY_FACTOR
 
     out = tmp_path / "run"
     off = "{contact_force_limit: null, leg_stroke: false, leg_velocity: false, sensor_saturation: false, fk_not_converged: false, " \
@@ -426,9 +426,9 @@ def test_a_hil_run_that_injects_energy_ends_diverged_with_every_interlock_off(tm
 def test_the_log_memory_per_loop_step_is_an_upper_bound():
     """LOG_BYTES_PER_LOOP_STEP covers the numbers the largest HIL diagram logs per loop
     step, twice (Drake's log and the copy out of it) with Drake's doubling growth."""
-    from docksim_drake.hil_diagram import MakeHilDiagram
-    from docksim_drake.hil_scenario import LOG_BYTES_PER_LOOP_STEP, load_hil_scenario
-    from docksim_drake.typed_yaml import YamlText
+    from docksim_drake.model.hil_diagram import MakeHilDiagram
+    from docksim_drake.model.hil_scenario import LOG_BYTES_PER_LOOP_STEP, load_hil_scenario
+    from docksim_drake.core.typed_yaml import YamlText
 
     overrides = [("rig.compensation", "passivity"), ("rig.faults", YamlText("[!LatencySpike {samples: 20}]"))]
     scenario = load_hil_scenario(name="DefaultThesis", overrides=overrides)
@@ -464,7 +464,7 @@ def test_a_database_that_cannot_be_written_is_refused_on_resume_and_left_unchang
 
 
 def test_the_sweep_says_how_many_cases_its_spec_expands_to(made, capsys):
-    from docksim_drake.sweep import load_sweep_spec
+    from docksim_drake.sweep.campaign import load_sweep_spec
 
     spec, _, _ = load_sweep_spec(made / "spec.yaml")
     assert spec.case_count == 2
@@ -480,7 +480,7 @@ def test_the_table_holds_at_least_60_rows_across_the_five_commands():
 
 
 def test_a_100_kB_value_is_cut_in_the_error_line(capsys):
-    from docksim_drake.cli import MAX_ERROR_CHARS
+    from docksim_drake.cli.main import MAX_ERROR_CHARS
 
     assert main(["bench", "--set", f"duration={HUGE}"]) == 2
     line = capsys.readouterr().err.strip()
@@ -491,10 +491,10 @@ def test_an_untagged_fault_is_a_sensor_dropout_as_drake_writes_it(tmp_path):
     """Decided: an untagged rig.faults entry is the first kind, !SensorDropout, because
     Drake's yaml_dump_typed writes that kind untagged (every run folder's scenario.yaml
     with a dropout has it so) — refusing it would refuse those files."""
-    from docksim_drake.hil_scenario import SensorDropout, load_hil_scenario
-    from docksim_drake.scenario import dump_scenario, load_scenario
-    from docksim_drake.hil_scenario import HilScenario
-    from docksim_drake.typed_yaml import YamlText
+    from docksim_drake.model.hil_scenario import SensorDropout, load_hil_scenario
+    from docksim_drake.model.scenario import dump_scenario, load_scenario
+    from docksim_drake.model.hil_scenario import HilScenario
+    from docksim_drake.core.typed_yaml import YamlText
 
     s = load_hil_scenario(name="DefaultThesis", overrides=[("rig.faults", YamlText("[{start_s: 0.01, end_s: 0.02}]"))])
     assert isinstance(s.rig.faults[0], SensorDropout) and s.rig.faults[0].end_s == 0.02
@@ -519,8 +519,8 @@ def test_the_loop_energy_guard_computes_the_plant_s_own_kinetic_energy():
     (MultibodyPlant.EvalKineticEnergy) on a tumbling, drifting off-nominal state."""
     import numpy as np
 
-    from docksim_drake.hil_run import HilSim
-    from docksim_drake.hil_scenario import load_hil_scenario
+    from docksim_drake.run.hil_run import HilSim
+    from docksim_drake.model.hil_scenario import load_hil_scenario
     from docksim_drake.systems.rig_interlock import free_body_kinetic_energy
 
     scenario = load_hil_scenario(name="IdealOffNominal", overrides=[("duration", 0.01), ("initial.angular_velocity", [0.3, -0.2, 0.1])])

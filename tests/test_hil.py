@@ -7,11 +7,11 @@ import json
 import numpy as np
 import pytest
 
-from docksim_drake.cli import main
-from docksim_drake.hil_run import HilSim, compare, reference_from_run, summarize_hil
-from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_part
-from docksim_drake.runner import simulate
-from docksim_drake.scenario import ScenarioError, load_scenario, scenario_names
+from docksim_drake.cli.main import main
+from docksim_drake.run.hil_run import HilSim, compare, reference_from_run, summarize_hil
+from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_part
+from docksim_drake.run.runner import simulate
+from docksim_drake.model.scenario import ScenarioError, load_scenario, scenario_names
 
 PRESETS = ("IdealThesis", "DefaultThesis", "CompensatedThesis", "IdealHeadOn", "DefaultHeadOn", "IdealOffNominal", "DefaultOffNominal")
 

@@ -6,11 +6,11 @@ less energy; `passivity` lowers the first impact's excess restitution."""
 import numpy as np
 import pytest
 
-from docksim_drake.events import contact_intervals
-from docksim_drake.hil_run import HilSim, compare, loop_energy, reference_from_run, summarize_hil
-from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_part
-from docksim_drake.runner import simulate
-from docksim_drake.scenario import load_scenario
+from docksim_drake.physics.events import contact_intervals
+from docksim_drake.run.hil_run import HilSim, compare, loop_energy, reference_from_run, summarize_hil
+from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_part
+from docksim_drake.run.runner import simulate
+from docksim_drake.model.scenario import load_scenario
 
 
 def impact_peaks(samples: dict) -> list[tuple[float, float]]:

@@ -15,9 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from docksim_drake.hil_run import HilSim, summarize_hil
-from docksim_drake.hil_scenario import load_hil_scenario
-from docksim_drake.scenario import parse_set
+from docksim_drake.run.hil_run import HilSim, summarize_hil
+from docksim_drake.model.hil_scenario import load_hil_scenario
+from docksim_drake.model.scenario import parse_set
 
 T = 1e-4  # The presets' loop period [s].
 # A head-on impact on the drogue's base: the tip centre starts 0.19 m inside the mouth plane.
@@ -72,10 +72,10 @@ def test_every_stage_delay_is_its_configured_number_of_samples_in_the_closed_loo
     np.testing.assert_allclose(dp, T * received[:-1], rtol=1e-9, atol=1e-12)
     # The platform command is the simulated pose of the same sample: its tip is the
     # simulated tip in D, carried into L.
-    from docksim_drake.hil_scenario import LabFrames
+    from docksim_drake.model.hil_scenario import LabFrames
 
     frames = LabFrames(hil.scenario)
-    from docksim_drake.hil_run import simulated_probe_in_drogue
+    from docksim_drake.run.hil_run import simulated_probe_in_drogue
 
     simulated = (frames.X_LD.rotation().matrix() @ simulated_probe_in_drogue(hil).T).T + frames.X_LD.translation()
     np.testing.assert_allclose(tip_in_lab(rig["platform_command"], frames.X_PlP.translation()), simulated, atol=1e-12)
@@ -163,7 +163,7 @@ def hertz_gain_constant() -> float:
 
 def contact_duration(summary_run) -> float:
     g = summary_run.rig["contact_geometry"]
-    from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
+    from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
 
     return float(np.sum(g[:, CONTACT_GEOMETRY["penetration"]] > 0.0)) * T
 
@@ -218,13 +218,13 @@ def test_friction_in_the_loop_is_resolved_over_the_period():
     """docs/physics.md §6.7: with the law's stiction slope applied explicitly the head-on
     impact's friction chatters at the loop's Nyquist frequency (≈ μ_d f_n of shear); resolved
     over the period it reproduces the numerical model's few newtons."""
-    from docksim_drake.hil_scenario import numerical_part
-    from docksim_drake.runner import simulate
+    from docksim_drake.model.hil_scenario import numerical_part
+    from docksim_drake.run.runner import simulate
 
     explicit_hil, explicit = run(head_on("rig.friction_resolution=explicit"))
     implicit_hil, implicit = run(head_on())
     reference = simulate(numerical_part(implicit_hil.scenario), "reference")
-    from docksim_drake.numerical_run import summarize
+    from docksim_drake.run.numerical_run import summarize
 
     ref_shear = summarize(reference)["peak_force_N"]["chaser"]["shear"]
     assert explicit["hil"]["friction_chatter"]["rms_N"] > 100.0

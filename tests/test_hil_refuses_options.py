@@ -4,9 +4,9 @@ HIL diagram itself refuses a scenario that slipped past (set_spacecraft's check)
 
 import pytest
 
-from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, HilScenario
-from docksim_drake.scenario import load_scenario
-from docksim_drake.typed_yaml import ScenarioError
+from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario
+from docksim_drake.model.scenario import load_scenario
+from docksim_drake.core.typed_yaml import ScenarioError
 
 
 @pytest.mark.parametrize(

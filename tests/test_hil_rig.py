@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from docksim_drake.browser import HeadlessChromium, find_chromium
-from docksim_drake.cli import main
-from docksim_drake.geometry import ZONE_NAMES
-from docksim_drake.hil_report import HIL_FIGURES
+from docksim_drake.report.browser import HeadlessChromium, find_chromium
+from docksim_drake.cli.main import main
+from docksim_drake.physics.geometry import ZONE_NAMES
+from docksim_drake.report.hil_report import HIL_FIGURES
 from tests.test_visualization import assert_not_blank, read_png
 
 CHROMIUM = find_chromium()

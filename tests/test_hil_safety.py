@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from docksim_drake.cli import EXIT_INTERLOCK, main
-from docksim_drake.hil_scenario import HilScenario, numerical_part
-from docksim_drake.numerical_run import write_run
-from docksim_drake.runner import simulate
-from docksim_drake.scenario import load_scenario
+from docksim_drake.cli.main import EXIT_INTERLOCK, main
+from docksim_drake.model.hil_scenario import HilScenario, numerical_part
+from docksim_drake.run.numerical_run import write_run
+from docksim_drake.run.runner import simulate
+from docksim_drake.model.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 

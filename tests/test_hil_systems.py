@@ -9,18 +9,18 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from docksim_drake import stewart as st
-from docksim_drake.compensation import extrapolate, passivity_step, prediction_leads
-from docksim_drake.contact_point import ESTIMATED_CONTACT, estimate_contact_point, line_of_action
-from docksim_drake.geometry import ZONE_NAMES, DrogueProfile, detect
-from docksim_drake.pacing import LatenessMonitor, timing_summary
+from docksim_drake.physics import stewart as st
+from docksim_drake.physics.compensation import extrapolate, passivity_step, prediction_leads
+from docksim_drake.physics.contact_point import ESTIMATED_CONTACT, estimate_contact_point, line_of_action
+from docksim_drake.physics.geometry import ZONE_NAMES, DrogueProfile, detect
+from docksim_drake.run.pacing import LatenessMonitor, timing_summary
 from docksim_drake.systems.contact_point_estimator import ContactPointEstimator, estimate_rows, estimator_parameters
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE
 from docksim_drake.systems.passivity_controller import PASSIVITY_STATE, PassivityController
 from docksim_drake.systems.rig_interlock import INTERLOCK_PARAMETERS, REASON_CODE, RigInterlock, interlock_check
 from docksim_drake.systems.sensor_link import BIAS_STEP, DROPOUT, LATENCY_SPIKE, NAN_SAMPLE, SensorLink, fault_vector, sample_time
 from docksim_drake.systems.stewart_platform import LEG_STATE, StewartParameters, StewartPlatform
-from docksim_drake.vectors import pose_vector, rigid_transform
+from docksim_drake.physics.vectors import pose_vector, rigid_transform
 
 T = 1e-4
 PROFILE = DrogueProfile(0.035, 0.030, 0.195, 0.133, 0.86)
@@ -398,9 +398,9 @@ def test_timing_summary_counts_overruns_and_percentiles():
 
 
 def test_a_paced_run_cannot_finish_before_its_deadlines():
-    from docksim_drake.hil_run import HilSim
-    from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, HilScenario
-    from docksim_drake.scenario import load_scenario
+    from docksim_drake.run.hil_run import HilSim
+    from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario
+    from docksim_drake.model.scenario import load_scenario
 
     scenario = load_scenario(DEFAULT_HIL_FILE, "IdealThesis", [("duration", 0.01)], schema=HilScenario)
     sim = HilSim(scenario)

@@ -7,12 +7,12 @@ import json
 
 import pytest
 
-from docksim_drake.cli import main
-from docksim_drake.hil_report import verdict_text
-from docksim_drake.hil_run import HilSim, compare, load_warnings, reference_from_run, summarize_hil
-from docksim_drake.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_part
-from docksim_drake.runner import simulate
-from docksim_drake.scenario import load_scenario
+from docksim_drake.cli.main import main
+from docksim_drake.report.hil_report import verdict_text
+from docksim_drake.run.hil_run import HilSim, compare, load_warnings, reference_from_run, summarize_hil
+from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_part
+from docksim_drake.run.runner import simulate
+from docksim_drake.model.scenario import load_scenario
 
 
 def run(name, overrides=()):

@@ -17,8 +17,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from docksim_drake.cli import main
-from docksim_drake.scenario import DEFAULT_SCENARIO_FILE, NumericalScenario, scenario_names
+from docksim_drake.cli.main import main
+from docksim_drake.model.scenario import DEFAULT_SCENARIO_FILE, NumericalScenario, scenario_names
 
 # Applied last: every example simulates at most 0.02 s with converged settings.
 SHORT = [
@@ -177,8 +177,8 @@ def test_every_field_path_is_settable_to_its_own_value(path):
     from pydrake.common.schema import Rotation
     from pydrake.common.yaml import yaml_dump_typed
 
-    from docksim_drake.scenario import load_scenario, with_overrides
-    from docksim_drake.typed_yaml import split_path
+    from docksim_drake.model.scenario import load_scenario, with_overrides
+    from docksim_drake.core.typed_yaml import split_path
 
     parts = split_path(path)
     for name in ("ThesisWorstCase", "Defaults", "FlexibleThesis", "ShaftStrike", "HeadOnCapture", "CompliantMountThesis"):  # Every optional section.
@@ -206,7 +206,7 @@ def test_the_properties_reached_runs_and_refusals():
 # ---------------------------------------------------------------------------
 # The HIL rig's fields (docksim hil) and sweep specs (docksim sweep): the same property.
 
-from docksim_drake.hil_scenario import HilScenario, load_hil_scenario  # noqa: E402
+from docksim_drake.model.hil_scenario import HilScenario, load_hil_scenario  # noqa: E402
 
 
 def load_scenario_for_leaves():
@@ -313,8 +313,8 @@ def test_random_mutations_of_a_sweep_spec_never_crash(tmp_path_factory, capsys, 
     """Every mutated spec either loads (and then, if it is small and short, runs with exit
     0 or 1) or is refused with one line naming the field; the library raises user errors
     only."""
-    from docksim_drake.errors import UserError
-    from docksim_drake.sweep import load_sweep_spec
+    from docksim_drake.core.errors import UserError
+    from docksim_drake.sweep.campaign import load_sweep_spec
 
     work = tmp_path_factory.mktemp("sweep")
     f = work / "spec.yaml"

@@ -13,9 +13,9 @@ the same time); --runslow runs the whole case."""
 import pytest
 from pydrake.systems.analysis import GetIntegrationSchemes
 
-from docksim_drake.numerical_run import summarize
-from docksim_drake.runner import simulate
-from docksim_drake.scenario import ScenarioError, accuracy_bound, fixed_step_bound, load_scenario, takes_fixed_steps
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.run.runner import simulate
+from docksim_drake.model.scenario import ScenarioError, accuracy_bound, fixed_step_bound, load_scenario, takes_fixed_steps
 
 SCHEMES = GetIntegrationSchemes()
 TOLERANCE = 0.05
@@ -93,7 +93,7 @@ def test_each_scheme_with_fixed_steps_at_the_bound_resolves_the_contact_or_is_re
 def test_the_measured_bounds_cover_every_scheme_the_schema_accepts():
     """Every scheme that loads with error control has a measured accuracy bound; every
     scheme that loads with fixed steps is one measured with them."""
-    from docksim_drake.scenario import FIXED_STEP_SCHEMES
+    from docksim_drake.model.scenario import FIXED_STEP_SCHEMES
 
     for scheme in SCHEMES:
         bound = accuracy_bound(scheme) or 1e-6

@@ -9,7 +9,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import DiscreteTimeDelay, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from docksim_drake.latency import AddLatency
+from docksim_drake.model.latency import AddLatency
 
 T = 1e-4  # Loop period [s].
 STEP_TIME = 5.5 * T  # Between two samples, so that no sample sits on the edge.

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from docksim_drake.cli import main
-from docksim_drake.resources import data_path
+from docksim_drake.cli.main import main
+from docksim_drake.core.resources import data_path
 
 SWEEP_SPEC = str(data_path("diagrams", "sweeps/monte_carlo.yaml"))
 
@@ -305,7 +305,7 @@ def test_at_least_60_malformed_inputs_are_tried():
 
 
 def test_a_locked_run_folder_is_refused(tmp_path, monkeypatch, capsys):
-    from docksim_drake.run_folder import RunFolder
+    from docksim_drake.run.run_folder import RunFolder
 
     out = tmp_path / "busy"
     with RunFolder(out):  # Another command holds it.
@@ -333,7 +333,7 @@ def test_a_read_only_folder_is_refused_before_any_work(tmp_path):
     namespace as root (root writes through permissions), a mode-555 folder otherwise."""
     ro = tmp_path / "ro"
     ro.mkdir()
-    command = [sys.executable, "-m", "docksim_drake.cli", "numerical", "--out", str(ro / "run"), "--no-progress"]
+    command = [sys.executable, "-m", "docksim_drake.cli.main", "numerical", "--out", str(ro / "run"), "--no-progress"]
     if os.geteuid() == 0:
         probe = subprocess.run(["unshare", "-m", "mount", "--bind", "-o", "ro", str(ro), str(ro)], capture_output=True)
         if probe.returncode != 0:
@@ -458,14 +458,14 @@ def test_report_on_a_missing_or_non_folder_run_dir(tmp_path, capsys):
 
 
 def test_a_valid_list_index_sets_one_element():
-    from docksim_drake.scenario import load_scenario, parse_set
+    from docksim_drake.model.scenario import load_scenario, parse_set
 
     s = load_scenario(overrides=[parse_set("initial.chaser.X_W.translation[0]=-3.1")])
     assert s.initial.chaser.X_W.translation.tolist() == [-3.1, -0.3331, 0.0]
 
 
 def test_a_mapping_set_merges_into_its_section():
-    from docksim_drake.scenario import load_scenario, parse_set
+    from docksim_drake.model.scenario import load_scenario, parse_set
 
     s = load_scenario(overrides=[parse_set("chaser.inertia=[100, 90, 80]"), parse_set("chaser={mass: 300}")])
     assert s.chaser.mass == 300.0 and s.chaser.inertia == [100.0, 90.0, 80.0]
@@ -474,7 +474,7 @@ def test_a_mapping_set_merges_into_its_section():
 def test_set_and_file_read_the_same_text_the_same_way(tmp_path):
     """Every value the file accepts, --set accepts with the same result, and the
     reverse; YAML's `yes` is a boolean for a boolean field in both."""
-    from docksim_drake.scenario import ScenarioError, load_scenario, parse_set
+    from docksim_drake.model.scenario import ScenarioError, load_scenario, parse_set
 
     for path, text in [("stop_on_docking", "yes"), ("duration", "1e-1"), ("chaser.mass", "'300'"), ("chaser.mass", "0x10"),
                        ("duration", "true"), ("chaser.mass", "yes"), ("stop_on_docking", "maybe"), ("duration", "[1]")]:
@@ -505,7 +505,7 @@ def test_scenario_names_are_sanitised_for_the_default_folder(tmp_path, monkeypat
     assert len(runs) == 2 and runs[0].startswith("abs_path-") and runs[1].startswith("x-"), runs
     assert sorted(os.listdir(tmp_path)) == ["runs", "s.yaml"]
     for run in (tmp_path / "runs").iterdir():
-        from docksim_drake.scenario import load_scenario, scenario_names
+        from docksim_drake.model.scenario import load_scenario, scenario_names
 
         names = scenario_names(run / "scenario.yaml")  # The name survives as text.
         assert names[0] in ("../../x", "/abs/path")

@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from docksim_drake.numerical_run import summarize
-from docksim_drake.runner import DockingSim, StructureError, simulate
-from docksim_drake.scenario import DrogueMount, load_scenario
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.run.runner import DockingSim, StructureError, simulate
+from docksim_drake.model.scenario import DrogueMount, load_scenario
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
-from docksim_drake.typed_yaml import ScenarioError
-from docksim_drake.verification import mount as case
+from docksim_drake.core.typed_yaml import ScenarioError
+from docksim_drake.report.verification import mount as case
 
 SHORT = [("duration", 1.2)]  # Past the first impact (1.09 s).
 

@@ -13,10 +13,10 @@ import time
 import numpy as np
 import pytest
 
-from docksim_drake.cli import main
-from docksim_drake.numerical_run import momentum, summarize, unpack_body_properties
-from docksim_drake.runner import simulate
-from docksim_drake.scenario import load_scenario, scenario_names
+from docksim_drake.cli.main import main
+from docksim_drake.run.numerical_run import momentum, summarize, unpack_body_properties
+from docksim_drake.run.runner import simulate
+from docksim_drake.model.scenario import load_scenario, scenario_names
 
 SUMMARY_KEYS = {
     "scenario", "status", "reason", "docked", "docking_time_s", "capture_time_s", "first_contact_time_s",
@@ -120,7 +120,7 @@ def test_timeseries_contract(thesis_run):
     assert np.all(series["zone"][apart] == 0)
     assert np.all(series["contact_force_on_chaser_W"][apart] == 0)
     # Equal and opposite: the target's force, in W, is minus the chaser's.
-    from docksim_drake.numerical_run import rotation_matrices
+    from docksim_drake.run.numerical_run import rotation_matrices
 
     R_WT = rotation_matrices(series["target_quaternion_W"])
     F_T_W = np.einsum("nij,nj->ni", R_WT, series["contact_force_on_target_T"])
@@ -159,7 +159,7 @@ def test_every_named_scenario_runs(name):
 def test_ctrl_c_keeps_what_was_simulated(tmp_path):
     out = tmp_path / "interrupted"
     cmd = [
-        sys.executable, "-m", "docksim_drake.cli", "numerical", "--out", str(out), "--no-progress",
+        sys.executable, "-m", "docksim_drake.cli.main", "numerical", "--out", str(out), "--no-progress",
         "--set", "stop_on_docking=false", "escape_distance=1000", "duration=150", "log_period=1e-3",
         "simulator_config.max_step_size=1e-4",
     ]

@@ -14,9 +14,10 @@ import pytest
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from docksim_drake.cli import main
-from docksim_drake.report import FIGURES, lateral_coordinate
-from docksim_drake.requirements import (
+from docksim_drake.cli.main import main
+from docksim_drake.report.html_report import lateral_coordinate
+from docksim_drake.report.run_report import FIGURES
+from docksim_drake.report.requirements import (
     DEFAULT_ACCURACY_FRACTION,
     DEFAULT_SAFETY_FACTOR,
     DEFAULT_SAMPLES_PER_CONTACT,
@@ -27,7 +28,7 @@ from docksim_drake.requirements import (
     load_rig,
     overall_pass,
 )
-from docksim_drake.scenario import R_DC_ALIGNED, ScenarioError, load_scenario, scenario_names
+from docksim_drake.model.scenario import R_DC_ALIGNED, ScenarioError, load_scenario, scenario_names
 
 REQUIREMENT_KEYS = {
     "work_envelope_x", "work_envelope_y", "work_envelope_z",
@@ -416,7 +417,7 @@ def test_the_dynamic_requirements_follow_from_the_shortest_contact_and_check_a_d
 
 
 def test_rig_example_file_loads_with_the_table_values():
-    from docksim_drake.requirements import DEFAULT_RIG_FILE
+    from docksim_drake.report.requirements import DEFAULT_RIG_FILE
 
     rig = load_rig(DEFAULT_RIG_FILE)
     assert rig.work_envelope == [0.3, 0.3, 0.3] and rig.rotation_range_deg == [30.0, 30.0, 30.0]

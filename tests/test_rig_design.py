@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from docksim_drake.cli import main
-from docksim_drake.rig_design import (
+from docksim_drake.cli.main import main
+from docksim_drake.sweep.rig_design import (
     BASE_NAME,
     RigEvaluator,
     RigStore,
@@ -28,7 +28,7 @@ from docksim_drake.rig_design import (
     run_rig_design,
     stored_outcomes,
 )
-from docksim_drake.rig_design_report import make_rig_design_report
+from docksim_drake.sweep.rig_design_report import make_rig_design_report
 
 ROOT = Path(__file__).resolve().parent.parent
 HIL = ROOT / "diagrams" / "hil.yaml"
@@ -66,7 +66,7 @@ compare:
 
 def _evaluate(evaluator_box: list, spec, mode, point) -> bool:
     """A fresh evaluation of one rig, in this process."""
-    from docksim_drake.outputs import write_text
+    from docksim_drake.core.outputs import write_text
 
     doc = Path(evaluator_box[1]) / "evaluation.json"
     write_text(doc, evaluation_document(spec))
@@ -84,7 +84,7 @@ def searched(tmp_path_factory):
     spec_file = tmp / "small.yaml"
     spec_file.write_text(SPEC)
     db = tmp / "out" / "rig_design.sqlite"
-    command = [sys.executable, "-m", "docksim_drake.cli", "rig-design", str(spec_file), "--workers", "1", "--db", str(db), "--no-progress"]
+    command = [sys.executable, "-m", "docksim_drake.cli.main", "rig-design", str(spec_file), "--workers", "1", "--db", str(db), "--no-progress"]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:

@@ -15,18 +15,18 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorC
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from docksim_drake.numerical_diagram import add_spacecraft_pair, body_layout, set_spacecraft
-from docksim_drake.numerical_run import body_columns, momentum
-from docksim_drake.rig_kinematics import PLATFORM_COMMAND as PC
-from docksim_drake.rig_kinematics import platform_command, sensor_wrench_to_bodies
-from docksim_drake.scenario import load_scenario
+from docksim_drake.model.numerical_diagram import add_spacecraft_pair, body_layout, set_spacecraft
+from docksim_drake.run.numerical_run import body_columns, momentum
+from docksim_drake.physics.rig_kinematics import PLATFORM_COMMAND as PC
+from docksim_drake.physics.rig_kinematics import platform_command, sensor_wrench_to_bodies
+from docksim_drake.model.scenario import load_scenario
 from docksim_drake.systems.fixed_frame import FixedFrame
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE
 from docksim_drake.systems.measured_wrench_applier import MeasuredWrenchApplier
 from docksim_drake.systems.platform_command import PlatformCommand
 from docksim_drake.systems.rig_interlock import REASONS, RigInterlock, interlock_check
 from docksim_drake.systems.stewart_platform import LEG_STATE
-from docksim_drake.vectors import pose_vector, rigid_transform
+from docksim_drake.physics.vectors import pose_vector, rigid_transform
 
 RNG = np.random.default_rng(20140301)
 CHASER, TARGET = (0, 14), (7, 20)  # (position, velocity) starts in a two-free-body state.

@@ -1,5 +1,5 @@
-"""Output locations and run folders (docksim_drake/run_folder.py), the write order of a
-run folder, and the signal handling of docksim_drake/signals.py with real signals to
+"""Output locations and run folders (docksim_drake/run/run_folder.py), the write order of a
+run folder, and the signal handling of docksim_drake/core/signals.py with real signals to
 this process."""
 
 import fcntl
@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from docksim_drake import signals
-from docksim_drake.outputs import atomic_file, write_csv
-from docksim_drake.run_folder import LOCK_NAME, OutputError, RunFolder, check_file, check_folder, default_run_folder, sanitise_name
+from docksim_drake.core import signals
+from docksim_drake.core.outputs import atomic_file, write_csv
+from docksim_drake.run.run_folder import LOCK_NAME, OutputError, RunFolder, check_file, check_folder, default_run_folder, sanitise_name
 
 
 @pytest.mark.parametrize(
@@ -156,8 +156,7 @@ def test_an_interrupted_atomic_write_leaves_no_temporary_file(tmp_path):
 
 
 def test_the_streamed_csv_equals_the_arrays(tmp_path):
-    from docksim_drake import outputs
-
+    from docksim_drake.core import outputs
     n = outputs.CSV_CHUNK_ROWS * 2 + 7  # Three chunks.
     arrays = {"t": np.arange(n) * 1e-4, "p": np.random.default_rng(0).normal(size=(n, 3)), "zone": np.arange(n) % 3}
     write_csv(tmp_path / "t.csv", arrays)
@@ -219,7 +218,7 @@ def test_a_file_size_limit_is_an_error_not_a_kill(tmp_path):
 def test_force_replaces_an_earlier_run_and_leaves_nothing_of_it(tmp_path, capsys):
     """A second run with --force and --no-report into the first run's folder: the first
     run's report.html, requirements.json and plots/ are gone."""
-    from docksim_drake.cli import main
+    from docksim_drake.cli.main import main
 
     out = tmp_path / "run"
     short = ["--no-progress", "--no-preview", "--set", "duration=0.3"]

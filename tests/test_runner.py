@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from docksim_drake.cli import main
-from docksim_drake.numerical_run import summarize
-from docksim_drake.runner import DockingSim, StructureError, simulate
-from docksim_drake.scenario import load_scenario
+from docksim_drake.cli.main import main
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.run.runner import DockingSim, StructureError, simulate
+from docksim_drake.model.scenario import load_scenario
 
 # A short run that still has an impact: the tip starts 0.5 mm above the base, on the
 # axis, closing at 0.02 m/s, and bounces.

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw
 
-from docksim_drake.cli import main
-from docksim_drake.scenario import (
+from docksim_drake.cli.main import main
+from docksim_drake.model.scenario import (
     DEFAULT_SCENARIO_FILE,
     Approach,
     ScenarioError,

@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from docksim_drake.numerical_run import summarize
-from docksim_drake.run_schema import check_summary
-from docksim_drake.runner import DockingSim, StructureError, simulate
-from docksim_drake.scenario import load_scenario
-from docksim_drake.shaft_geometry import ZONE_SHAFT_FACE, ZONE_SHAFT_MOUTH_LIP, shaft_closest_floats
-from docksim_drake.typed_yaml import ScenarioError
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.run.run_schema import check_summary
+from docksim_drake.run.runner import DockingSim, StructureError, simulate
+from docksim_drake.model.scenario import load_scenario
+from docksim_drake.physics.shaft_geometry import ZONE_SHAFT_FACE, ZONE_SHAFT_MOUTH_LIP, shaft_closest_floats
+from docksim_drake.core.typed_yaml import ScenarioError
 
 R_MOUTH, R_FACE, X0, R_S = 0.133, 0.86, 0.225, 0.02
 

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from docksim_drake.browser import find_chromium
+from docksim_drake.report.browser import find_chromium
 
 LONG_RUN = ["--set", "stop_on_docking=false", "escape_distance=1000", "duration=150", "log_period=1e-3",
             "simulator_config.max_step_size=1e-4"]
@@ -37,7 +37,7 @@ class Child:
     def __init__(self, args, cwd: Path, group: bool = False):
         self.cwd = cwd
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "docksim_drake.cli", *args], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+            [sys.executable, "-m", "docksim_drake.cli.main", *args], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
             start_new_session=group,
         )
         self.group = group
@@ -156,7 +156,7 @@ def report_phase_sigterm(tmp):
 
 
 def report_command_sigint(tmp):
-    made = subprocess.run([sys.executable, "-m", "docksim_drake.cli", "numerical", "--out", "run", "--no-progress",
+    made = subprocess.run([sys.executable, "-m", "docksim_drake.cli.main", "numerical", "--out", "run", "--no-progress",
                            "--no-report", "--no-preview", "--set", "duration=1.2"], cwd=tmp, capture_output=True, timeout=TIMEOUT)
     assert made.returncode == 0, made.stderr
     c = Child(["report", "run"], tmp)
@@ -242,7 +242,7 @@ def result(results, name: str, code: int) -> dict:
 
 def valid_run_folder(run: Path, status=None) -> dict:
     """summary.json with its schema, the time series complete and consistent with it."""
-    from docksim_drake.run_schema import check_summary, check_timeseries
+    from docksim_drake.run.run_schema import check_summary, check_timeseries
 
     summary = json.loads((run / "summary.json").read_text())
     check_summary(summary)

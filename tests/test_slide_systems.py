@@ -11,8 +11,8 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from docksim_drake.systems.contact_work import ContactWork, removed_power
 from docksim_drake.systems.driven_slide import SLIDE_PARAMETERS, DrivenSlide, slide_angle, slide_speed
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
-from docksim_drake.vectors import FRAME_KINEMATICS as K
-from docksim_drake.vectors import pose_vector, rigid_transform
+from docksim_drake.physics.vectors import FRAME_KINEMATICS as K
+from docksim_drake.physics.vectors import pose_vector, rigid_transform
 
 X_WT = RigidTransform(RollPitchYaw(0.0, math.pi, 0.0), [0.3, -0.2, 0.1])
 X_TD = RigidTransform([0.860, 0.0, 0.0])

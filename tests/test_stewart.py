@@ -1,4 +1,4 @@
-"""The hexapod's kinematics, workspace and servo discretisation (docksim_drake/stewart.py)."""
+"""The hexapod's kinematics, workspace and servo discretisation (docksim_drake/physics/stewart.py)."""
 
 import math
 import warnings
@@ -8,8 +8,8 @@ import pytest
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-from docksim_drake import stewart as st
-from docksim_drake.vectors import pose_vector, rigid_transform
+from docksim_drake.physics import stewart as st
+from docksim_drake.physics.vectors import pose_vector, rigid_transform
 
 GEOMETRY = st.StewartGeometry()  # Base 0.60 m, platform 0.35 m, pairs ±20°, neutral height 0.80 m.
 STROKE = st.DEFAULT_STROKE  # ±0.15 m.

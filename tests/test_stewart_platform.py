@@ -10,7 +10,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import Simulator
 
-from docksim_drake import stewart as st
+from docksim_drake.physics import stewart as st
 from docksim_drake.systems.stewart_platform import (
     LEG_STATE,
     StewartLimitFlags,
@@ -18,7 +18,7 @@ from docksim_drake.systems.stewart_platform import (
     StewartParametersVector,
     StewartPlatform,
 )
-from docksim_drake.vectors import pose_vector, rigid_transform
+from docksim_drake.physics.vectors import pose_vector, rigid_transform
 
 GEOMETRY = st.StewartGeometry()
 PERIOD = 1e-4

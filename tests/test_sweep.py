@@ -14,14 +14,14 @@ from pathlib import Path
 import pytest
 import yaml
 
-from docksim_drake.cli import main
-from docksim_drake.numerical_run import summarize
-from docksim_drake.runner import simulate
-from docksim_drake.scenario import load_scenario
-from docksim_drake.sweep import load_sweep_spec, run_sweep
-from docksim_drake.sweep_models import MODELS, SweepModel, get_model, numerical_row, register_model
-from docksim_drake.sweep_spec import cell_corners, disagree, initial_cases
-from docksim_drake.sweep_store import SweepStore
+from docksim_drake.cli.main import main
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.run.runner import simulate
+from docksim_drake.model.scenario import load_scenario
+from docksim_drake.sweep.campaign import load_sweep_spec, run_sweep
+from docksim_drake.sweep.models import MODELS, SweepModel, get_model, numerical_row, register_model
+from docksim_drake.sweep.spec import cell_corners, disagree, initial_cases
+from docksim_drake.sweep.store import SweepStore
 
 ROOT = Path(__file__).resolve().parent.parent
 NUMERICAL = ROOT / "diagrams" / "numerical.yaml"
@@ -107,7 +107,7 @@ def test_a_sweep_killed_by_sigint_and_rerun_completes_with_no_duplicate_and_no_m
     expected = {c.case_id for c in initial_cases(load_sweep_spec(spec_file)[0])}
     assert len(expected) == 35
     db = tmp_path / "out" / "sweep.sqlite"
-    command = [sys.executable, "-m", "docksim_drake.cli", "sweep", str(spec_file), "--workers", "2", "--db", str(db), "--no-progress"]
+    command = [sys.executable, "-m", "docksim_drake.cli.main", "sweep", str(spec_file), "--workers", "2", "--db", str(db), "--no-progress"]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     done = 0
@@ -249,7 +249,7 @@ def test_a_model_with_a_reference_maps_its_errors_against_it(tmp_path):
         cases, refs = store.rows("case"), store.rows("reference")
         assert result.failures == 0 and len(cases) == len(refs) == 4
         assert {r["reference_id"] for r in cases} == {r["case_id"] for r in refs}
-        from docksim_drake.sweep_report import make_sweep_report
+        from docksim_drake.sweep.report import make_sweep_report
 
         report = make_sweep_report(db, tmp_path / "report")
         fidelity = report.summary["fidelity"]
@@ -280,7 +280,7 @@ def test_rig_fidelity_runs_the_hil_model_against_the_numerical_reference(tmp_pat
     cases, refs = store.rows("case"), store.rows("reference")
     assert result.status == "finished" and len(cases) == 4 and len(refs) == 1  # The rig's numbers do not change the reference.
     assert all(r["model"] == "hil" and r["loop_energy_J"] is not None for r in cases if r["status"] not in ("error", "invalid"))
-    from docksim_drake.sweep_report import make_sweep_report
+    from docksim_drake.sweep.report import make_sweep_report
 
     report = make_sweep_report(db, tmp_path / "report")
     assert {"fidelity_docking_time_error_ms.png", "fidelity_loop_energy_J.png"} <= {p.name for p in report.plots}

@@ -8,13 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from docksim_drake.cli import main
-from docksim_drake.sweep import load_sweep_spec
-from docksim_drake.sweep_report import cell_boundary, percentiles, wilson_interval
-from docksim_drake.sweep_spec import (
-    LogUniform,
-    Normal,
-    Uniform,
+from docksim_drake.cli.main import main
+from docksim_drake.sweep.campaign import load_sweep_spec
+from docksim_drake.sweep.report import cell_boundary, percentiles, wilson_interval
+from docksim_drake.sweep.distributions import LogUniform, Normal, Uniform
+from docksim_drake.sweep.spec import (
     boundary_cells,
     case_id,
     cell_corners,

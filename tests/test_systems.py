@@ -9,9 +9,9 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 
-from docksim_drake.contact_law import ContactCoefficients, ContactLaws, contact_force, hertz_stiffness
-from docksim_drake.docking_contact import DockingContact, DockingContactParameters
-from docksim_drake.geometry import (
+from docksim_drake.physics.contact_law import ContactCoefficients, ContactLaws, contact_force, hertz_stiffness
+from docksim_drake.model.docking_contact import DockingContact, DockingContactParameters
+from docksim_drake.physics.geometry import (
     ZONE_BASE,
     ZONE_CONE,
     ZONE_CYLINDER,
@@ -22,12 +22,12 @@ from docksim_drake.geometry import (
     DrogueProfile,
     detect,
 )
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.systems.cone_collision_detector import ConeCollisionDetector
 from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED, RUNNING, DockingMonitor
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
 from docksim_drake.systems.hunt_crossley_contact import HuntCrossleyContact
-from docksim_drake.vectors import pose_vector
+from docksim_drake.physics.vectors import pose_vector
 
 PROFILE = DrogueProfile(0.035, 0.030, 0.195, 0.133, 0.86)
 R_P = 0.025

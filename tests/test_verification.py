@@ -10,8 +10,10 @@ from html.parser import HTMLParser
 import numpy as np
 import pytest
 
-from docksim_drake import cli, verification
-from docksim_drake.verification import hertz, measure, restitution
+from docksim_drake.cli import main as cli
+
+from docksim_drake.report import verification
+from docksim_drake.report.verification import hertz, measure, restitution
 
 ROW_KEYS = {"case", "quantity", "expected", "simulated", "relative_error", "tolerance", "passed"}
 

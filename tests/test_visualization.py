@@ -13,12 +13,12 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from docksim_drake.browser import HeadlessChromium, find_chromium
-from docksim_drake.cli import main
-from docksim_drake.numerical_run import summarize
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
-from docksim_drake.runner import simulate
-from docksim_drake.scenario import X_CP, load_scenario
+from docksim_drake.report.browser import HeadlessChromium, find_chromium
+from docksim_drake.cli.main import main
+from docksim_drake.run.numerical_run import summarize
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.run.runner import simulate
+from docksim_drake.model.scenario import X_CP, load_scenario
 from docksim_drake.systems.contact_visualizer import (
     IMPACT,
     ContactView,
@@ -30,7 +30,7 @@ from docksim_drake.systems.contact_visualizer import (
     update_held_force,
 )
 from docksim_drake.systems.relative_view import RelativeViewPublisher, relative_view_pose
-from docksim_drake.visualization import (
+from docksim_drake.report.visualization import (
     FORCE_ARROW_SCALE,
     PUBLISH_PERIOD,
     RECORDING_FPS,
@@ -468,7 +468,7 @@ def test_recording_in_headless_chromium(thesis_run):
 
 
 def test_long_runs_are_recorded_at_fewer_frames_per_second():
-    from docksim_drake.visualization import MAX_RECORDING_FRAMES, recording_period
+    from docksim_drake.report.visualization import MAX_RECORDING_FRAMES, recording_period
 
     assert recording_period(10.0) == PUBLISH_PERIOD
     for duration in (60.0, 61.0, 1000.0, 1e4):

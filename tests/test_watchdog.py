@@ -16,13 +16,13 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import EventStatus
 
-from docksim_drake.cli import main
-from docksim_drake.numerical_run import body_columns, total_kinetic_energy
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY as G
-from docksim_drake.runner import DockingSim, simulate
-from docksim_drake.scenario import ScenarioError, fixed_step_bound, load_scenario
+from docksim_drake.cli.main import main
+from docksim_drake.run.numerical_run import body_columns, total_kinetic_energy
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
+from docksim_drake.run.runner import DockingSim, simulate
+from docksim_drake.model.scenario import ScenarioError, fixed_step_bound, load_scenario
 from docksim_drake.systems.physics_watchdog import WATCHDOG_PARAMETERS, WATCHDOG_STATUS, PhysicsWatchdog
-from docksim_drake.watchdog import (
+from docksim_drake.physics.watchdog import (
     ENERGY,
     NON_FINITE,
     OK,
@@ -305,7 +305,7 @@ def test_allowed_fixed_steps_and_loose_accuracies_end_diverged_or_without_energy
         assert run.status == expected, run.message
     if expected == "docked":  # runge_kutta2 at 1e-4 s: the default run's numbers.
         default = simulate(load_scenario(name="ThesisWorstCase"))
-        from docksim_drake.numerical_run import summarize
+        from docksim_drake.run.numerical_run import summarize
 
         a, b = summarize(run), summarize(default)
         assert a["docking_time_s"] == pytest.approx(b["docking_time_s"], rel=1e-3)

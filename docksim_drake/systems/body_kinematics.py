@@ -6,7 +6,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.framework import LeafSystem
 
-from docksim_drake.vectors import FRAME_KINEMATICS
+from docksim_drake.physics.vectors import FRAME_KINEMATICS
 
 
 class BodyKinematics(LeafSystem):

@@ -3,8 +3,8 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
-from docksim_drake.latch import LATCH_OUTPUT, LATCH_PARAMETERS, latch_into
-from docksim_drake.vectors import FRAME_KINEMATICS
+from docksim_drake.physics.latch import LATCH_OUTPUT, LATCH_PARAMETERS, latch_into
+from docksim_drake.physics.vectors import FRAME_KINEMATICS
 
 __all__ = ["LATCH_OUTPUT", "LATCH_PARAMETERS", "CaptureLatch"]
 

@@ -3,8 +3,8 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY, DETECTOR_PARAMETERS, contact_geometry_into
-from docksim_drake.vectors import FRAME_KINEMATICS
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY, DETECTOR_PARAMETERS, contact_geometry_into
+from docksim_drake.physics.vectors import FRAME_KINEMATICS
 
 __all__ = ["CONTACT_GEOMETRY", "DETECTOR_PARAMETERS", "ConeCollisionDetector"]
 

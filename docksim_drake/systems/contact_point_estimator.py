@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
-from docksim_drake.contact_point import ESTIMATED_CONTACT, ESTIMATOR_PARAMETERS, estimate_contact_point
-from docksim_drake.geometry import DrogueProfile
-from docksim_drake.vectors import WRENCH_SIZE, pose_vector
+from docksim_drake.physics.contact_point import ESTIMATED_CONTACT, ESTIMATOR_PARAMETERS, estimate_contact_point
+from docksim_drake.physics.geometry import DrogueProfile
+from docksim_drake.physics.vectors import WRENCH_SIZE, pose_vector
 
 
 def estimator_parameters(profile: DrogueProfile, X_SD, threshold: float) -> np.ndarray:

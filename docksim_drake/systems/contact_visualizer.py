@@ -9,7 +9,7 @@ from pydrake.geometry import Cylinder, MeshcatCone, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
 
 CONTACT_POINT_COLOR = Rgba(0.90, 0.05, 0.10, 1.0)
 FORCE_ARROW_COLOR = Rgba(1.00, 0.50, 0.00, 1.0)

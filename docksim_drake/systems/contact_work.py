@@ -7,7 +7,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE
-from docksim_drake.vectors import FRAME_KINEMATICS
+from docksim_drake.physics.vectors import FRAME_KINEMATICS
 
 __all__ = ["ContactWork", "removed_power"]
 
@@ -47,7 +47,7 @@ class ContactWork(LeafSystem):
     §4.5), the work is U(δ) plus the energy damping and friction have dissipated: the
     dissipated energy alone whenever the bodies are apart.  `docksim verify`'s friction
     case checks it against the work of the friction law
-    (docksim_drake/verification/friction.py).
+    (docksim_drake/report/verification/friction.py).
     """
 
     def __init__(self):

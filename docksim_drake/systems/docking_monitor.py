@@ -4,8 +4,8 @@ import math
 
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
-from docksim_drake.vectors import VectorLayout
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.physics.vectors import VectorLayout
 
 # Codes of the `outcome` output.
 RUNNING, DOCKED, ESCAPED = 0, 1, 2

@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
-from docksim_drake.vectors import FRAME_KINEMATICS, VectorLayout, pose_vector
+from docksim_drake.physics.vectors import FRAME_KINEMATICS, VectorLayout, pose_vector
 
 __all__ = ["SLIDE_PARAMETERS", "DrivenSlide", "slide_angle", "slide_speed"]
 
@@ -53,7 +53,7 @@ class DrivenSlide(LeafSystem):
     P at p_CP in C) and of the drogue's carrier T (pose X_WT, at rest; the drogue base D
     at X_TD in T): the inputs of the contact unit (`DockingContact`).  x_D, ρ, s_max and
     t_ramp are one numeric parameter vector (SLIDE_PARAMETERS); `parameters` are its
-    defaults.  `docksim verify`'s friction case (docksim_drake/verification/friction.py)
+    defaults.  `docksim verify`'s friction case (docksim_drake/report/verification/friction.py)
     drives the real contact unit with it, so that friction is checked along a known
     slip history at a constant normal load.
     """

@@ -3,7 +3,7 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
-from docksim_drake.vectors import FRAME_KINEMATICS, POSE_SIZE, VELOCITY_SIZE
+from docksim_drake.physics.vectors import FRAME_KINEMATICS, POSE_SIZE, VELOCITY_SIZE
 
 
 class FixedFrame(LeafSystem):

@@ -61,7 +61,7 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
-from docksim_drake.vectors import WRENCH_SIZE
+from docksim_drake.physics.vectors import WRENCH_SIZE
 
 DIAGRAM_NAME = "force_torque_table"
 

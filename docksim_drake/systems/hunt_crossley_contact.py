@@ -3,7 +3,7 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
-from docksim_drake.contact_law import (
+from docksim_drake.physics.contact_law import (
     MIN_IMPACT_SPEED,
     ContactCoefficients,
     ContactLaws,
@@ -12,10 +12,10 @@ from docksim_drake.contact_law import (
     friction_code,
     uses_impact_speed,
 )
-from docksim_drake.geometry import ZONE_NONE
-from docksim_drake.jit import njit
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
-from docksim_drake.vectors import VectorLayout
+from docksim_drake.physics.geometry import ZONE_NONE
+from docksim_drake.core.jit import njit
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.physics.vectors import VectorLayout
 
 CONTACT_FORCE = VectorLayout(
     "ContactForce",
@@ -57,7 +57,7 @@ def contact_force_into(out, damping, friction, coefficients, g, impact_speed) ->
     """The CONTACT_FORCE vector into `out` from a CONTACT_GEOMETRY vector `g`: the laws as
     their codes (contact_law.DAMPING_*, FRICTION_*), the coefficients a float64 array in
     ContactCoefficients order, `impact_speed` the latched v_i (0 when the law needs
-    none).  Compiled (docksim_drake/jit.py): the contact law's hot path."""
+    none).  Compiled (docksim_drake/core/jit.py): the contact law's hot path."""
     delta = g[_PENETRATION]
     if not delta > 0.0:
         out[:] = 0.0

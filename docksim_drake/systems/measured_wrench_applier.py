@@ -3,8 +3,8 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
-from docksim_drake.rig_kinematics import sensor_wrench_into
-from docksim_drake.vectors import POSE_SIZE, WRENCH_SIZE
+from docksim_drake.physics.rig_kinematics import sensor_wrench_into
+from docksim_drake.physics.vectors import POSE_SIZE, WRENCH_SIZE
 
 
 class MeasuredWrenchApplier(LeafSystem):

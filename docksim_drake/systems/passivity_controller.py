@@ -6,8 +6,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex, ValueProducer
 
-from docksim_drake.compensation import passivity_step
-from docksim_drake.vectors import FRAME_KINEMATICS, POSE_SIZE, VectorLayout, WRENCH_SIZE
+from docksim_drake.physics.compensation import passivity_step
+from docksim_drake.physics.vectors import FRAME_KINEMATICS, POSE_SIZE, VectorLayout, WRENCH_SIZE
 
 PASSIVITY_PARAMETERS = VectorLayout("PassivityParameters", [("X_LS", POSE_SIZE), ("damping_limit", 1)])
 

@@ -6,9 +6,9 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
-from docksim_drake.vectors import FRAME_KINEMATICS, VectorLayout
-from docksim_drake.watchdog import OK, WatchdogLimits, breach, breach_reason, hertz_potential, kinetic_energy
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.physics.vectors import FRAME_KINEMATICS, VectorLayout
+from docksim_drake.physics.watchdog import OK, WatchdogLimits, breach, breach_reason, hertz_potential, kinetic_energy
 
 WATCHDOG_PARAMETERS = VectorLayout(
     "PhysicsWatchdogParameters",
@@ -56,7 +56,7 @@ class PhysicsWatchdog(LeafSystem):
 
     The kinematics inputs are the FRAME_KINEMATICS of the two bodies' frames at their
     centres of mass (the numerical diagram's frame_kinematics Selector); the geometry
-    is the contact unit's contact_geometry.  Three limits (docksim_drake/watchdog.py):
+    is the contact unit's contact_geometry.  Three limits (docksim_drake/physics/watchdog.py):
     the total energy of the passive model, kinetic energy plus the Hertz potential, may
     not rise above its initial value E0 by more than ``energy_tolerance`` · E0 +
     ``energy_floor``; the penetration may not exceed ``max_penetration_fraction`` of

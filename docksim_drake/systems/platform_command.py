@@ -6,8 +6,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterI
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import ValueProducer
 
-from docksim_drake.compensation import extrapolate
-from docksim_drake.rig_kinematics import (
+from docksim_drake.physics.compensation import extrapolate
+from docksim_drake.physics.rig_kinematics import (
     PLATFORM_COMMAND,
     PLATFORM_COMMAND_PARAMETERS,
     platform_command,

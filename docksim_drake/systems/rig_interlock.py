@@ -6,9 +6,9 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
-from docksim_drake.jit import njit
+from docksim_drake.core.jit import njit
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE
-from docksim_drake.vectors import VectorLayout, WRENCH_SIZE, rotation_rows
+from docksim_drake.physics.vectors import VectorLayout, WRENCH_SIZE, rotation_rows
 
 # Trip reasons, as the `interlock` output codes them (checked in this order, but
 # `loop_energy`, checked right after `non_finite`: the loop-energy guard, which holds

@@ -10,7 +10,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from docksim_drake.systems.contact_visualizer import IMPACT, IMPACT_SIZE, force_arrow
-from docksim_drake.vectors import POSE_SIZE, rigid_transform
+from docksim_drake.physics.vectors import POSE_SIZE, rigid_transform
 
 BASE_COLOR = Rgba(0.35, 0.37, 0.42, 1.0)
 PLATFORM_COLOR = Rgba(0.60, 0.62, 0.68, 1.0)

@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex, ValueProducer
 
-from docksim_drake.vectors import VectorLayout, WRENCH_SIZE
+from docksim_drake.physics.vectors import VectorLayout, WRENCH_SIZE
 
 # Fault kinds, as the parameter vector codes them.
 DROPOUT, NAN_SAMPLE, BIAS_STEP, LATENCY_SPIKE = 1, 2, 3, 4

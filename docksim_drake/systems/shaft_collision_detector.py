@@ -3,9 +3,9 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY
-from docksim_drake.shaft_geometry import SHAFT_PARAMETERS, shaft_geometry_into
-from docksim_drake.vectors import FRAME_KINEMATICS
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.physics.shaft_geometry import SHAFT_PARAMETERS, shaft_geometry_into
+from docksim_drake.physics.vectors import FRAME_KINEMATICS
 
 __all__ = ["SHAFT_PARAMETERS", "ShaftCollisionDetector"]
 

@@ -7,7 +7,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem
 
-from docksim_drake.vectors import WRENCH_SIZE
+from docksim_drake.physics.vectors import WRENCH_SIZE
 
 
 class SpatialWrenchApplier(LeafSystem):

@@ -19,8 +19,8 @@ from pydrake.systems.framework import (
     ValueProducer,
 )
 
-from docksim_drake.jit import njit
-from docksim_drake.stewart import (
+from docksim_drake.core.jit import njit
+from docksim_drake.physics.stewart import (
     DEFAULT_STROKE,
     StewartGeometry,
     encoder_reading,
@@ -35,7 +35,7 @@ from docksim_drake.stewart import (
     servo_discretization,
     solve6_into,
 )
-from docksim_drake.vectors import FRAME_KINEMATICS, POSE_SIZE, VELOCITY_SIZE, VectorLayout, pose_vector, quaternion_product, rotation_rows, unit_quaternion_product
+from docksim_drake.physics.vectors import FRAME_KINEMATICS, POSE_SIZE, VELOCITY_SIZE, VectorLayout, pose_vector, quaternion_product, rotation_rows, unit_quaternion_product
 
 # The numeric parameters, in the order of the Context's parameter vector.
 StewartParametersVector = namedview(
@@ -135,7 +135,7 @@ assert LEG_STATE.groups == (
 )  # `stewart_update_into` writes them by index, in this order.
 
 
-# -- The hexapod's frames and its per-period update, compiled (docksim_drake/jit.py) ----
+# -- The hexapod's frames and its per-period update, compiled (docksim_drake/core/jit.py) ----
 # `lab` is X_LH as 16 floats: its quaternion (w, x, y, z), p_LH, and R_LH row-major.
 
 
@@ -302,7 +302,7 @@ class StewartStateGroups(NamedTuple):
 
 
 class StewartPlatform(LeafSystem):
-    """The HIL rig's 6-6 Stewart platform (the kinematics of `docksim_drake/stewart.py`),
+    """The HIL rig's 6-6 Stewart platform (the kinematics of `docksim_drake/physics/stewart.py`),
     periodic at ``period``: per-leg servos with limits and encoders, and forward kinematics
     for the achieved platform pose.
 
@@ -342,7 +342,7 @@ class StewartPlatform(LeafSystem):
     lengths to multiples of ``encoder_resolution`` (round to nearest); forward kinematics
     of those, warm-started from the last achieved pose, gives the achieved pose, and the
     achieved twist is J⁻¹ at that pose times the leg rates (`stewart_update_into`, compiled:
-    docksim_drake/jit.py).  All of it is discrete state
+    docksim_drake/core/jit.py).  All of it is discrete state
     in two groups (`StewartStateGroups`), which are the state output ports
     ``platform_kinematics`` and ``leg_state`` (no Python per evaluation, no direct
     feedthrough): the hexapod breaks algebraic loops, and its outputs at a time are those

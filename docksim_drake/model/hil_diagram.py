@@ -1,0 +1,357 @@
+"""The HIL diagram (docs/architecture.md, "The HIL diagram"): the spacecraft dynamics at
+the loop rate, closed through a simulated Stewart platform, the contact "hardware" and a
+simulated force/torque reaction table.  Every system is periodic at 1/rate_hz.
+
+    plant.state ─▶ platform_command ─▶ [command latency] ─▶ stewart_platform ─▶ probe_kinematics ─┐
+        ▲                                                                                           ▼
+        │                                 sensor_frame (the drogue's carrier, fixed in L) ─▶ docking_contact
+        │                                                                                           │ drogue_wrench (L)
+        └─ measured_wrench_applier ◀─ [measurement latency] ◀─ force_torque_table ◀─ wrench_in_S ◀──┘
+
+The contact unit is the numerical model's own (the same detector and contact law),
+fed with the hexapod's achieved platform pose and twist in the lab L and with the
+sensor frame S, where the drogue is mounted at X_SD; the wrench on the drogue about S
+goes through the sensor's stages to the simulation, on the target at S and its negative
+on the chaser.  No system has a contact model of its own.
+
+Safety and insight (docs/hil_rig.md): the RigInterlock checks the loop after every step;
+a SensorLink between the measurement latency and the contact gate injects the sensor
+faults (built only for a scenario with some); the ContactPointEstimator reads the
+sensor's reading (its output exported, not logged: hil_run computes the same function
+from the logged readings); `prediction` is built into PlatformCommand and `passivity`
+adds a PassivityController before the simulation.  Which of these exist is structure
+(`hil_structure`); their numbers are parameters in the Context.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import FixedOffsetFrame
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.symbolic import Variable, if_then_else
+from pydrake.systems.primitives import LogVectorOutput, MatrixGain, SymbolicVectorSystem
+
+from docksim_drake.model.docking_contact import AddDockingContact, DockingContact, DockingContactParameters
+from docksim_drake.model.hil_scenario import (
+    HilScenario,
+    LabFrames,
+    friction_damping_limit,
+    interlock_parameters,
+    latency_spike_samples,
+    measurement_delay_samples,
+    sensor_faults,
+    sensor_period,
+    stewart_geometry,
+    stewart_parameters,
+)
+from docksim_drake.model.latency import AddLatency
+from docksim_drake.model.numerical_diagram import add_spacecraft_pair, contact_coefficients, contact_laws
+from docksim_drake.model.scenario import X_CP, X_TD, drogue_profile
+from docksim_drake.systems.docking_monitor import DockingMonitor
+from docksim_drake.systems.fixed_frame import FixedFrame
+from docksim_drake.systems.force_torque_table import MakeForceTorqueTable
+from docksim_drake.systems.measured_wrench_applier import MeasuredWrenchApplier
+from docksim_drake.systems.contact_point_estimator import ContactPointEstimator, estimator_parameters
+from docksim_drake.systems.passivity_controller import PassivityController
+from docksim_drake.systems.platform_command import PlatformCommand
+from docksim_drake.systems.rig_interlock import RigInterlock
+from docksim_drake.systems.sensor_link import SensorLink
+from docksim_drake.systems.stewart_platform import LEG_STATE, StewartPlatform
+from docksim_drake.physics.vectors import WRENCH_SIZE, pose_vector
+
+
+def platform_command_parameters(scenario: HilScenario) -> np.ndarray:
+    """PlatformCommand's parameter vector: p_CP, X_TD, X_LD, X_PlP."""
+    frames = LabFrames(scenario)
+    return np.concatenate(
+        (X_CP(scenario).translation(), pose_vector(X_TD(scenario)), pose_vector(frames.X_LD), pose_vector(frames.X_PlP))
+    )
+
+
+def rig_contact_parameters(scenario: HilScenario) -> DockingContactParameters:
+    """The contact unit's numbers on the rig: the tip P on the platform at X_PlP, the
+    drogue D on the sensor at X_SD."""
+    frames = LabFrames(scenario)
+    return DockingContactParameters(
+        profile=drogue_profile(scenario),
+        tip_radius=scenario.probe.tip_radius,
+        docking_tolerance=scenario.contact.docking_tolerance,
+        p_AP=tuple(frames.X_PlP.translation()),
+        X_BD=frames.X_SD,
+        # The hardware's stiction resolved over the loop period (docs/physics.md §6.7).
+        coefficients=contact_coefficients(scenario)._replace(friction_damping_limit=friction_damping_limit(scenario)),
+    )
+
+
+def MakeContactGate(threshold: float) -> SymbolicVectorSystem:
+    """Passes a wrench (WrenchVector) while its force exceeds `threshold` [N], else
+    zero: the simulation's contact gate (C++: a SymbolicVectorSystem)."""
+    u = np.array([Variable(f"u{i}") for i in range(WRENCH_SIZE)])
+    on = if_then_else(u[3] * u[3] + u[4] * u[4] + u[5] * u[5] > threshold * threshold, 1.0, 0.0)
+    return SymbolicVectorSystem(input=u, output=np.array([ui * on for ui in u]))
+
+
+def lab_to_sensor_axes(scenario: HilScenario) -> np.ndarray:
+    """The 6×6 matrix that re-expresses a wrench from L axes in S axes."""
+    R_SL = LabFrames(scenario).X_LS.rotation().inverse().matrix()
+    M = np.zeros((6, 6))
+    M[:3, :3] = M[3:, 3:] = R_SL
+    return M
+
+
+class HilLoggers(NamedTuple):
+    """VectorLogSinks, every loop step."""
+
+    state: object  # The spacecraft plant's state.
+    contact_geometry: object  # The contact unit's contact_geometry (in L).
+    contact_force: object  # The contact unit's contact_force (in L).
+    platform_command: object  # The platform command (FRAME_KINEMATICS), before the command latency.
+    hexapod_command: object  # The command the hexapod receives (after the command latency; None without one: the same).
+    platform_kinematics: object  # The hexapod's achieved X_LPl and V_LPl.
+    leg_state: object  # The hexapod's LEG_STATE (None for an ideal hexapod).
+    true_wrench_S: object  # The wrench on the drogue at S, S axes.
+    filtered_wrench_S: object  # The sensor's signal before its sample-and-hold (gauges, filter, bias).
+    sensor_reading_S: object  # What the sensor reads (the table's output, before the measurement latency).
+    measured_wrench_S: object  # What the simulation receives (after the measurement latency, the link and the gate).
+    sensor_saturated: object
+    sample_age: object  # The SensorLink's sample age (None without a link).
+    passivity_energy: object  # The PassivityController's state (None without one).
+
+
+class HilDiagram(NamedTuple):
+    diagram: Diagram
+    plant: MultibodyPlant
+    platform_command: PlatformCommand
+    command_latency: object  # The DiscreteTimeDelay, or None.
+    stewart: StewartPlatform
+    contact: DockingContact
+    force_torque_table: Diagram
+    applier: MeasuredWrenchApplier
+    monitor: DockingMonitor
+    interlock: RigInterlock
+    loggers: HilLoggers
+    period: float
+    estimator: ContactPointEstimator  # Reads the sensor's reading; its output is exported, not logged.
+    link: object  # The SensorLink, or None (no sensor faults).
+    passivity: object  # The PassivityController, or None.
+
+
+def hil_structure(scenario: HilScenario) -> tuple:
+    """What the HIL diagram's structure depends on: everything that decides which
+    systems, ports, events and C++ constants exist.  Two scenarios with the same
+    structure share a diagram; every other number is set in the Context."""
+    r = scenario.rig
+    s = r.sensor
+    sensor = (s.ideal,) if s.ideal else (
+        s.ideal, tuple(s.noise_std), s.cutoff_hz, s.sample_rate_hz, tuple(s.resolution), None if s.range is None else tuple(s.range)
+    )
+    lab = LabFrames(scenario)
+    return (
+        tuple(contact_laws(scenario)),
+        r.rate_hz,
+        r.hexapod.ideal,
+        tuple(vars(r.hexapod.geometry).values()),
+        tuple(pose_vector(lab.X_LH)),
+        tuple(pose_vector(lab.X_LS)),  # The sensor frame's source and the L→S rotation.
+        sensor,
+        r.latency.command_samples,
+        r.latency.measurement_samples,
+        r.contact_gate_N,
+        link_structure(scenario),
+        r.compensation,
+        measurement_delay_samples(scenario) if r.compensation == "passivity" else 0,
+    )
+
+
+def link_structure(scenario: HilScenario) -> tuple:
+    """The SensorLink's structure: (number of sensor faults, history length); (0, 0)
+    when there is none (no link in the diagram)."""
+    faults = sensor_faults(scenario)
+    return (len(faults), latency_spike_samples(scenario)) if faults else (0, 0)
+
+
+def passivity_parameters(scenario: HilScenario) -> np.ndarray:
+    """PassivityController's parameter vector: X_LS, the damping limit."""
+    return np.concatenate((pose_vector(LabFrames(scenario).X_LS), [scenario.rig.compensation_tuning.passivity_damping_limit]))
+
+
+def contact_point_parameters(scenario: HilScenario) -> np.ndarray:
+    """ContactPointEstimator's parameter vector: the profile, X_SD, the threshold."""
+    return estimator_parameters(drogue_profile(scenario), LabFrames(scenario).X_SD, scenario.rig.contact_point_threshold_N)
+
+
+def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
+    """Builds the HIL diagram, named "hil_rig", for the structure of `scenario`
+    (`hil_structure`); its numbers are the defaults of the Context, which
+    `docksim_drake.run.hil_run.HilSim.reset` rewrites for each scenario."""
+    rig = scenario.rig
+    period = rig.period
+    frames = LabFrames(scenario)
+    builder = DiagramBuilder()
+
+    plant = builder.AddNamedSystem("plant", MultibodyPlant(time_step=period))
+    chaser, target = add_spacecraft_pair(plant, scenario)
+    plant.AddFrame(FixedOffsetFrame("sensor", target.body_frame(), frames.X_TS))
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    # The plant's step in the same discrete phase as every other stage of the loop
+    # (docs/physics.md §6.6): with sampled output ports (Drake's default) the plant steps
+    # in an unrestricted update, before the discrete updates of the same tick, and the
+    # first discrete stage downstream of it would read the new state: every delay in
+    # the loop one sample short.
+    plant.SetUseSampledOutputPorts(False)
+    plant.Finalize()
+    nq = plant.num_positions()
+    layout = {
+        body.name(): (body.floating_positions_start(), nq + body.floating_velocities_start_in_v()) for body in (chaser, target)
+    }
+
+    command = builder.AddNamedSystem(
+        "platform_command",
+        PlatformCommand(
+            platform_command_parameters(scenario),
+            layout["chaser"],
+            layout["target"],
+            plant.num_multibody_states(),
+            predict=rig.compensation == "prediction",
+            period=period,
+        ),
+    )
+    builder.Connect(plant.get_state_output_port(), command.get_plant_state_input_port())
+    # Python systems connect to each other directly: Drake's memoryless C++ primitives
+    # (Demultiplexer, Multiplexer, ...) depend on time, and a system downstream of one is
+    # evaluated again when the Simulator sets the time at the start of a step.
+    delayed = AddLatency(builder, command.get_platform_command_output_port(), rig.latency.command_samples, period, "command_latency")
+    stewart = builder.AddNamedSystem(
+        "stewart_platform",
+        StewartPlatform(
+            geometry=stewart_geometry(scenario),
+            period=period,
+            X_LH=frames.X_LH,
+            ideal=rig.hexapod.ideal,
+            parameters=stewart_parameters(scenario),
+        ),
+    )
+    builder.Connect(delayed, stewart.get_platform_command_input_port())
+    sensor_frame = builder.AddNamedSystem("sensor_frame", FixedFrame(pose_vector(frames.X_LS)))
+    contact = AddDockingContact(builder, contact_laws(scenario), rig_contact_parameters(scenario))
+    builder.Connect(stewart.get_platform_kinematics_output_port(), contact.GetInputPort("probe_kinematics"))
+    builder.Connect(sensor_frame.get_frame_kinematics_output_port(), contact.GetInputPort("drogue_kinematics"))
+
+    in_S = builder.AddNamedSystem("wrench_in_S", MatrixGain(lab_to_sensor_axes(scenario)))
+    builder.Connect(contact.GetOutputPort("drogue_wrench"), in_S.get_input_port())
+    table = builder.AddSystem(MakeForceTorqueTable(rig.sensor, period))
+    builder.Connect(in_S.get_output_port(), table.GetInputPort("true_wrench_S"))
+    estimator = builder.AddNamedSystem("contact_point_estimator", ContactPointEstimator(contact_point_parameters(scenario)))
+    builder.Connect(table.GetOutputPort("measured_wrench_S"), estimator.get_measured_wrench_input_port())
+    measured = AddLatency(builder, table.GetOutputPort("measured_wrench_S"), rig.latency.measurement_samples, period, "measurement_latency")
+    faults, history = link_structure(scenario)
+    link = None
+    if faults:
+        link = builder.AddNamedSystem(
+            "sensor_link",
+            SensorLink(
+                period,
+                sensor_period=sensor_period(scenario),
+                latency_samples=rig.latency.measurement_samples,
+                num_faults=faults,
+                history=history,
+            ),
+        )
+        builder.Connect(measured, link.get_reading_input_port())
+        measured = link.get_measured_wrench_output_port()
+    if rig.contact_gate_N > 0.0:
+        gate = builder.AddNamedSystem("contact_gate", MakeContactGate(rig.contact_gate_N))
+        builder.Connect(measured, gate.get_input_port())
+        measured = gate.get_output_port()
+    to_simulation = measured
+    passivity = None
+    if rig.compensation == "passivity":
+        passivity = builder.AddNamedSystem("passivity_controller", PassivityController(passivity_parameters(scenario), period))
+        builder.Connect(measured, passivity.get_measured_wrench_input_port())
+        builder.Connect(command.get_platform_command_output_port(), passivity.get_platform_command_input_port())
+        hardware = AddLatency(
+            builder, stewart.get_platform_kinematics_output_port(), measurement_delay_samples(scenario), period, "hardware_latency"
+        )
+        builder.Connect(hardware, passivity.get_hardware_kinematics_input_port())
+        to_simulation = passivity.get_wrench_output_port()
+    applier = builder.AddNamedSystem(
+        "measured_wrench_applier",
+        MeasuredWrenchApplier(pose_vector(frames.X_TS), layout["chaser"], layout["target"], nq, plant.num_velocities()),
+    )
+    builder.Connect(to_simulation, applier.get_measured_wrench_input_port())
+    builder.Connect(plant.get_state_output_port(), applier.get_plant_state_input_port())
+    builder.Connect(applier.get_generalized_force_output_port(), plant.get_applied_generalized_force_input_port())
+
+    monitor = builder.AddNamedSystem(
+        "docking_monitor",
+        DockingMonitor(
+            mouth_x=drogue_profile(scenario).depth,
+            escape_distance=scenario.escape_distance,
+            stop_on_docking=scenario.stop_on_docking,
+            period=period,
+        ),
+    )
+    builder.Connect(contact.GetOutputPort("contact_geometry"), monitor.get_contact_geometry_input_port())
+    with_legs = not rig.hexapod.ideal  # An ideal hexapod computes no leg state per step.
+    interlock = builder.AddNamedSystem(
+        "rig_interlock",
+        RigInterlock(
+            interlock_parameters(scenario),
+            leg_state_size=LEG_STATE.size,
+            flags_slice=LEG_STATE["limit_flags"],
+            state_size=plant.num_multibody_states(),
+            with_legs=with_legs,
+            with_link=link is not None,
+            period=period,
+            bodies=(*layout["chaser"], *layout["target"]),
+        ),
+    )
+    builder.Connect(contact.GetOutputPort("contact_force"), interlock.GetInputPort("contact_force"))
+    if with_legs:
+        builder.Connect(stewart.get_leg_state_output_port(), interlock.GetInputPort("leg_state"))
+    builder.Connect(table.GetOutputPort("saturated"), interlock.GetInputPort("sensor_saturated"))
+    builder.Connect(plant.get_state_output_port(), interlock.GetInputPort("plant_state"))
+    builder.Connect(measured, interlock.GetInputPort("measured_wrench_S"))
+    if link is not None:
+        builder.Connect(link.get_sample_age_output_port(), interlock.GetInputPort("sensor_sample_age"))
+
+    def log(port, name):
+        # At the loop period, not per step: the sensor's own sample times (7 kHz) are
+        # Simulator stops too, and a per-step logger would record them as well.
+        logger = LogVectorOutput(port, builder, publish_period=period)
+        logger.set_name(f"{name}_logger")
+        return logger
+
+    loggers = HilLoggers(
+        state=log(plant.get_state_output_port(), "state"),
+        contact_geometry=log(contact.GetOutputPort("contact_geometry"), "contact_geometry"),
+        contact_force=log(contact.GetOutputPort("contact_force"), "contact_force"),
+        platform_command=log(command.get_platform_command_output_port(), "platform_command"),
+        hexapod_command=None if rig.latency.command_samples == 0 else log(delayed, "hexapod_command"),
+        platform_kinematics=log(stewart.get_platform_kinematics_output_port(), "platform_kinematics"),
+        # The ideal hexapod's legs are the command's inverse kinematics: computed after the
+        # run (hil_run.ideal_leg_state) instead of by Python at every loop step.
+        leg_state=None if rig.hexapod.ideal else log(stewart.get_leg_state_output_port(), "leg_state"),
+        true_wrench_S=log(in_S.get_output_port(), "true_wrench_S"),
+        filtered_wrench_S=log(table.GetOutputPort("filtered_wrench_S"), "filtered_wrench_S"),
+        sensor_reading_S=log(table.GetOutputPort("measured_wrench_S"), "sensor_reading_S"),
+        measured_wrench_S=log(measured, "measured_wrench_S"),
+        sensor_saturated=log(table.GetOutputPort("saturated"), "sensor_saturated"),
+        sample_age=None if link is None else log(link.get_sample_age_output_port(), "sample_age"),
+        passivity_energy=None if passivity is None else log(passivity.get_energy_output_port(), "passivity_energy"),
+    )
+    builder.ExportOutput(plant.get_state_output_port(), "plant_state")
+    builder.ExportOutput(contact.GetOutputPort("contact_geometry"), "contact_geometry")
+    builder.ExportOutput(contact.GetOutputPort("contact_force"), "contact_force")
+    builder.ExportOutput(stewart.get_platform_kinematics_output_port(), "platform_kinematics")
+    builder.ExportOutput(measured, "measured_wrench_S")
+    builder.ExportOutput(estimator.get_estimated_contact_output_port(), "estimated_contact")
+    diagram = builder.Build()
+    diagram.set_name("hil_rig")
+    delay = diagram.GetSubsystemByName("command_latency") if diagram.HasSubsystemNamed("command_latency") else None
+    return HilDiagram(
+        diagram, plant, command, delay, stewart, contact, table, applier, monitor, interlock, loggers, period, estimator, link, passivity
+    )
