@@ -26,8 +26,7 @@ from __future__ import annotations
 import math
 
 from docksim_drake.core.jit import njit
-from docksim_drake.physics.relative_kinematics import quaternion_product
-from docksim_drake.physics.vectors import VectorLayout, rotation_rows
+from docksim_drake.physics.vectors import VectorLayout, quaternion_product, rotation_rows
 
 
 @njit
@@ -93,7 +92,7 @@ def latch_into(out, parameters, latched, probe, drogue) -> None:
     """The LATCH_OUTPUT vector into `out` from a LATCH_PARAMETERS vector, the latched
     flag and the FRAME_KINEMATICS of the carriers A and B in W (compiled)."""
     ax_, ay_, az_ = parameters[10], parameters[11], parameters[12]
-    q_BD = (parameters[13], parameters[14], parameters[15], parameters[16])
+    q_BDw, q_BDx, q_BDy, q_BDz = parameters[13], parameters[14], parameters[15], parameters[16]
     dbx, dby, dbz = parameters[17], parameters[18], parameters[19]
     aw, aqx, aqy, aqz, pax, pay, paz = probe[0], probe[1], probe[2], probe[3], probe[4], probe[5], probe[6]
     wax, way, waz, vax, vay, vaz = probe[7], probe[8], probe[9], probe[10], probe[11], probe[12]
@@ -106,7 +105,7 @@ def latch_into(out, parameters, latched, probe, drogue) -> None:
     dx = pbx + b00 * dbx + b01 * dby + b02 * dbz
     dy = pby + b10 * dbx + b11 * dby + b12 * dbz
     dz = pbz + b20 * dbx + b21 * dby + b22 * dbz
-    qw, qx, qy, qz = quaternion_product((bw, bqx, bqy, bqz), q_BD)
+    qw, qx, qy, qz = quaternion_product(bw, bqx, bqy, bqz, q_BDw, q_BDx, q_BDy, q_BDz)
     r00, _, _, r10, _, _, r20, _, _ = rotation_rows(qw, qx, qy, qz)
     ux, uy, uz = r00, r10, r20  # x_D in W.
     x = (px - dx) * ux + (py - dy) * uy + (pz - dz) * uz

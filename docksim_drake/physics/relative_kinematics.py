@@ -16,7 +16,7 @@ import numpy as np
 
 from docksim_drake.physics.geometry import detect_floats
 from docksim_drake.core.jit import njit
-from docksim_drake.physics.vectors import VectorLayout, rotation_rows
+from docksim_drake.physics.vectors import VectorLayout, quaternion_product, rotation_rows
 
 CONTACT_GEOMETRY = VectorLayout(
     "ContactGeometry",
@@ -60,19 +60,6 @@ DETECTOR_PARAMETERS = VectorLayout(
 )
 
 
-@njit
-def quaternion_product(a, b) -> tuple[float, float, float, float]:
-    """a ⊗ b for quaternions (w, x, y, z): the rotation R_a · R_b."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (
-        aw * bw - ax * bx - ay * by - az * bz,
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-    )
-
-
 def contact_geometry(parameters, probe, drogue) -> np.ndarray:
     """The CONTACT_GEOMETRY vector.
 
@@ -93,7 +80,7 @@ def contact_geometry_into(out, parameters, probe, drogue) -> None:
     R_cyl, L_cyl, L_cone, R_mouth, R_face = parameters[0], parameters[1], parameters[2], parameters[3], parameters[4]
     R_p, tol = parameters[5], parameters[6]
     ax_, ay_, az_ = parameters[7], parameters[8], parameters[9]
-    q_BD = (parameters[10], parameters[11], parameters[12], parameters[13])
+    q_BDw, q_BDx, q_BDy, q_BDz = parameters[10], parameters[11], parameters[12], parameters[13]
     dbx, dby, dbz = parameters[14], parameters[15], parameters[16]
     aw, aqx, aqy, aqz, pax, pay, paz = probe[0], probe[1], probe[2], probe[3], probe[4], probe[5], probe[6]
     wax, way, waz, vax, vay, vaz = probe[7], probe[8], probe[9], probe[10], probe[11], probe[12]
@@ -109,7 +96,7 @@ def contact_geometry_into(out, parameters, probe, drogue) -> None:
     dx = pbx + b00 * dbx + b01 * dby + b02 * dbz
     dy = pby + b10 * dbx + b11 * dby + b12 * dbz
     dz = pbz + b20 * dbx + b21 * dby + b22 * dbz
-    qw, qx, qy, qz = quaternion_product((bw, bqx, bqy, bqz), q_BD)
+    qw, qx, qy, qz = quaternion_product(bw, bqx, bqy, bqz, q_BDw, q_BDx, q_BDy, q_BDz)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_rows(qw, qx, qy, qz)
     # p_DP = R_WDᵀ (p_WP − p_WD).
     ex, ey, ez = px - dx, py - dy, pz - dz

@@ -21,8 +21,8 @@ import math
 import numpy as np
 
 from docksim_drake.core.jit import njit
-from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY, quaternion_product
-from docksim_drake.physics.vectors import VectorLayout, rotation_rows
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.physics.vectors import VectorLayout, quaternion_product, rotation_rows
 
 # Zone codes of the shaft detector (after geometry.ZONE_NAMES's 0–6).
 ZONE_SHAFT_MOUTH_LIP = 7
@@ -129,7 +129,7 @@ def shaft_geometry(parameters, probe, drogue) -> np.ndarray:
 def shaft_geometry_into(out, parameters, probe, drogue) -> None:
     """`shaft_geometry` written into `out` (float64 arrays; compiled)."""
     R_mouth, R_face, x0, r_s = parameters[0], parameters[1], parameters[2], parameters[3]
-    q_BD = (parameters[10], parameters[11], parameters[12], parameters[13])
+    q_BDw, q_BDx, q_BDy, q_BDz = parameters[10], parameters[11], parameters[12], parameters[13]
     dbx, dby, dbz = parameters[14], parameters[15], parameters[16]
     aw, aqx, aqy, aqz, pax, pay, paz = probe[0], probe[1], probe[2], probe[3], probe[4], probe[5], probe[6]
     wax, way, waz, vax, vay, vaz = probe[7], probe[8], probe[9], probe[10], probe[11], probe[12]
@@ -141,7 +141,7 @@ def shaft_geometry_into(out, parameters, probe, drogue) -> None:
     dx = pbx + b00 * dbx + b01 * dby + b02 * dbz
     dy = pby + b10 * dbx + b11 * dby + b12 * dbz
     dz = pbz + b20 * dbx + b21 * dby + b22 * dbz
-    qw, qx, qy, qz = quaternion_product((bw, bqx, bqy, bqz), q_BD)
+    qw, qx, qy, qz = quaternion_product(bw, bqx, bqy, bqz, q_BDw, q_BDx, q_BDy, q_BDz)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_rows(qw, qx, qy, qz)
     ends = np.empty(6)
     for k in range(2):
