@@ -105,4 +105,4 @@ def test_no_import_cycle():
 def test_the_graph_is_read():
     # The check above is only as good as the graph: a known downward import is in it.
     assert "docksim_drake.physics.geometry" in GRAPH["docksim_drake.model.scenario"]
-    assert "docksim_drake.run.numerical_run" in GRAPH["docksim_drake.run.run_record"]
+    assert "docksim_drake.model.scenario" in GRAPH["docksim_drake.run.run_record"]

@@ -53,6 +53,7 @@ from pydrake.systems.primitives import (
 from docksim_drake.physics.contact_law import ContactCoefficients, ContactLaws
 from docksim_drake.model.docking_contact import AddDockingContact, DockingContact, DockingContactParameters
 from docksim_drake.model.scenario import (
+    BODIES,
     NumericalScenario,
     Spacecraft,
     X_CP,
@@ -78,9 +79,6 @@ from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.systems.physics_watchdog import PhysicsWatchdog
 from docksim_drake.physics.vectors import FRAME_KINEMATICS
 from docksim_drake.physics.watchdog import WatchdogLimits
-
-BODIES = ("chaser", "target")
-
 
 def contact_laws(scenario: NumericalScenario) -> ContactLaws:
     """The scenario's damping and friction laws: they decide the diagram's structure."""

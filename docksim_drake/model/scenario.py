@@ -44,6 +44,9 @@ class Spacecraft:
     half_side: float = 0.5  # Half side of the cube drawn for the body, visual only [m].
 
 
+BODIES = ("chaser", "target")  # The two Spacecraft sections, in the order of the plant's state (docs/architecture.md §4).
+
+
 def _default_target() -> Spacecraft:
     return Spacecraft(mass=759.0, inertia=[720.0, 791.0, 990.0], half_side=0.86)
 
@@ -665,7 +668,7 @@ def validate(s: NumericalScenario) -> None:
     _check_numbers(s, "")
     init = s.initial
     if isinstance(init, WorldPoses):
-        for body in ("chaser", "target"):
+        for body in BODIES:
             _check_body_state(getattr(init, body), f"initial.{body}")
     elif isinstance(init, Approach):
         _check_vector(init.lateral_offset, 2, "initial.lateral_offset")

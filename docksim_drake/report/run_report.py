@@ -28,7 +28,8 @@ from docksim_drake.physics.contact_law import friction_coefficient
 from docksim_drake.physics.geometry import signed_distance_meridian
 from docksim_drake.report import hil_report
 from docksim_drake.report.html_report import AXIS_COLORS, SERIES_COLORS, esc, img, lateral_coordinate, lateral_label, new_figure, num, page, plot_style, png, table
-from docksim_drake.run.numerical_run import BODIES, kinetic_energy, rotation_matrices, unpack_body_properties
+from docksim_drake.model.scenario import BODIES
+from docksim_drake.run.numerical_run import kinetic_energy, rotation_matrices, unpack_body_properties
 from docksim_drake.core.outputs import write_atomic, write_json, write_text
 from docksim_drake.report.requirements import (
     DEFAULT_ACCURACY_FRACTION,

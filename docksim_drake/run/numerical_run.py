@@ -21,13 +21,12 @@ from docksim_drake.physics.events import contact_onsets, crossing_time
 from docksim_drake.physics.geometry import ZONE_NAMES, ZONE_NONE
 from docksim_drake.core.outputs import write_csv, write_json, write_npz, write_text
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
-from docksim_drake.model.scenario import NumericalScenario, dump_scenario
+from docksim_drake.model.scenario import BODIES, NumericalScenario, dump_scenario
 from docksim_drake.physics.latch import LATCH_OUTPUT
 from docksim_drake.physics.shaft_geometry import SHAFT_ZONE_NAMES
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
 
 STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged", "interlock", "captured")  # "interlock": HIL runs only; "captured": with latches.
-BODIES = ("chaser", "target")
 ALL_ZONE_NAMES = ZONE_NAMES + SHAFT_ZONE_NAMES  # The tip's zones, then the shaft's (docs/physics.md §10.2).
 
 

@@ -17,7 +17,7 @@ import numpy as np
 from docksim_drake.core.outputs import NOT_PER_SAMPLE
 from docksim_drake.model.hil_scenario import HilScenario, numerical_part
 from docksim_drake.model.scenario import NumericalScenario, ScenarioError, load_scenario, scenario_names
-from docksim_drake.run.numerical_run import BODIES
+from docksim_drake.model.scenario import BODIES
 from docksim_drake.run.run_schema import (
     ReportError,
     check_comparison,

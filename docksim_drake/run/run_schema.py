@@ -13,7 +13,8 @@ import numpy as np
 from docksim_drake.core.errors import UserError
 from docksim_drake.physics.geometry import ZONE_NAMES
 from docksim_drake.physics.shaft_geometry import SHAFT_ZONE_NAMES
-from docksim_drake.run.numerical_run import BODIES, STATUSES
+from docksim_drake.model.scenario import BODIES
+from docksim_drake.run.numerical_run import STATUSES
 
 
 class ReportError(UserError, ValueError):

@@ -11,7 +11,7 @@ import numpy as np
 
 from docksim_drake.physics.events import contact_intervals
 from docksim_drake.report.html_report import SERIES_COLORS, new_figure, png
-from docksim_drake.run.numerical_run import BODIES
+from docksim_drake.model.scenario import BODIES
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G_
 from docksim_drake.model.scenario import NumericalScenario
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F_
