@@ -284,3 +284,35 @@ def test_rig_fidelity_runs_the_hil_model_against_the_numerical_reference(tmp_pat
 
     report = make_sweep_report(db, tmp_path / "report")
     assert {"fidelity_docking_time_error_ms.png", "fidelity_loop_energy_J.png"} <= {p.name for p in report.plots}
+
+
+def test_a_cut_impact_has_no_restitution_and_keeps_its_place():
+    """docs/physics.md §4.3: an impact cut by the run (in contact at the first sample or
+    at the last) has no restitution, a null entry in its place, so that entry k is impact
+    k in the numerical row as in the HIL's.  (The sweep's own copy used to drop cut
+    impacts: this run's row said [0.5], one entry for three impacts, and its "first
+    impact" was the second.)"""
+    import types
+
+    import numpy as np
+
+    from docksim_drake.physics.events import contact_onsets, impact_restitutions
+    from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
+
+    # Penetration and its rate at 12 samples: in contact from the start, one complete
+    # impact (closing at 0.2 m/s, opening at 0.1 m/s), in contact at the end.
+    pen = np.array([1e-5, 0.0, 0.0, 1e-5, 2e-5, 1e-5, 0.0, 0.0, 0.0, 1e-5, 2e-5, 3e-5])
+    rate = np.array([-0.1, -0.1, 0.2, 0.2, 0.0, -0.1, -0.1, 0.0, 0.3, 0.3, 0.3, 0.3])
+    t = np.linspace(0.0, 0.011, len(pen))
+    assert impact_restitutions(t, pen, rate) == [None, pytest.approx(0.5), None]
+
+    g = np.zeros((len(t), G.size))
+    g[:, G["penetration"]], g[:, G["penetration_rate"]] = pen, rate
+    axes = {a: 0.0 for a in ("x", "y", "z", "axial", "shear", "norm")}
+    summary = {"status": "timeout", "docked": False, "docking_time_s": None, "capture_time_s": None,
+               "first_contact_time_s": 0.0, "impacts": contact_onsets(pen), "zones_touched": [], "max_penetration_m": 3e-5,
+               "peak_force_N": {b: axes for b in ("chaser", "target")}, "peak_torque_Nm": {b: {"norm": 0.0} for b in ("chaser", "target")},
+               "energy_J": {"dissipated": 0.0}, "sim_time_s": float(t[-1]), "steps": len(t), "wall_time_s": 0.0}
+    row = numerical_row(types.SimpleNamespace(t_step=t, geometry_step=g, message=""), summary)
+    e = json.loads(row["restitution"])
+    assert len(e) == row["impacts"] == 3 and e[0] is None and e[1] == pytest.approx(0.5) and e[2] is None

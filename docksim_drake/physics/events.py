@@ -79,7 +79,7 @@ def find_contacts(t: np.ndarray, penetration: np.ndarray) -> list[Contact]:
 def impact_restitutions(t: np.ndarray, penetration: np.ndarray, penetration_rate: np.ndarray) -> list[Optional[float]]:
     """e = −δ̇_out / δ̇_in of every impact of a sampled run: the normal closing speed at
     the last sample before the onset and the opening speed at the first sample after
-    the release (None for an impact cut by the run's start or end)."""
+    the release (None for an impact cut by the run's start or end: docs/physics.md §4.3)."""
     out = []
     for a, b in contact_intervals(penetration):
         if a == 0 or b >= len(t) - 1 or not penetration_rate[a - 1] > 0.0:

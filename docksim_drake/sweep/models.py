@@ -120,29 +120,15 @@ def summary_columns(summary: dict) -> dict:
     return out
 
 
-def impact_restitutions(penetration: np.ndarray, penetration_rate: np.ndarray) -> list[float]:
-    """e = −δ̇_out/δ̇_in of each complete contact of a run sampled at its integrator
-    steps: the normal approach speed at the last step before the contact and the
-    separation speed at the first step after it (as `docksim verify` measures it)."""
-    from docksim_drake.physics.events import contact_intervals
-
-    n = len(penetration)
-    out = []
-    for a, b in contact_intervals(penetration):
-        if a == 0 or b == n - 1:
-            continue  # Cut by the run's start or end.
-        rate_in, rate_out = float(penetration_rate[a - 1]), float(penetration_rate[b + 1])
-        if rate_in > 0.0:
-            out.append(-rate_out / rate_in)
-    return out
-
-
 def numerical_row(run, summary: dict) -> dict:
+    """The columns of a numerical run; `restitution` has one entry per impact, null for
+    one cut by the run's start or end (docs/physics.md §4.3), as the HIL's."""
+    from docksim_drake.physics.events import impact_restitutions
     from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
 
     out = summary_columns(summary)
     g = run.geometry_step
-    out["restitution"] = json.dumps(impact_restitutions(g[:, G["penetration"]], g[:, G["penetration_rate"]]))
+    out["restitution"] = json.dumps(impact_restitutions(run.t_step, g[:, G["penetration"]], g[:, G["penetration_rate"]]))
     out["message"] = run.message
     return out
 
