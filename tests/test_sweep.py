@@ -316,3 +316,21 @@ def test_a_cut_impact_has_no_restitution_and_keeps_its_place():
     row = numerical_row(types.SimpleNamespace(t_step=t, geometry_step=g, message=""), summary)
     e = json.loads(row["restitution"])
     assert len(e) == row["impacts"] == 3 and e[0] is None and e[1] == pytest.approx(0.5) and e[2] is None
+
+
+def test_a_reference_scenario_shares_no_section_with_its_case():
+    """The sweep's reference scenario is `numerical_part`, a deep copy (docs/sweeps.md,
+    "Models"): changing it leaves the HIL case's scenario as it was.  (The sweep's shallow
+    twin handed the reference the case's own sections.)"""
+    from docksim_drake.model.hil_scenario import load_hil_scenario, numerical_part
+    from docksim_drake.sweep.models import resolve
+
+    entry = get_model("hil")
+    assert resolve(entry.to_reference) is numerical_part
+    hil = load_hil_scenario(name="DefaultThesis")
+    reference = resolve(entry.to_reference)(hil)
+    assert type(reference).__name__ == "NumericalScenario" and reference.chaser == hil.chaser
+    mass, inertia = hil.chaser.mass, list(hil.chaser.inertia)
+    reference.chaser.mass *= 2.0
+    reference.chaser.inertia[0] += 1.0
+    assert hil.chaser.mass == mass and list(hil.chaser.inertia) == inertia

@@ -230,8 +230,11 @@ def load_hil_scenario(filename=None, name: str = DEFAULT_HIL_SCENARIO, overrides
 # Derived quantities.
 
 
-def numerical_part(scenario: HilScenario) -> NumericalScenario:
-    """The same scenario without its rig: what the numerical reference runs."""
+def numerical_part(scenario: NumericalScenario) -> NumericalScenario:
+    """The same scenario without its rig: what the numerical reference runs (a HIL
+    scenario's, or any whose schema extends NumericalScenario; a NumericalScenario
+    gives a copy of itself).  A deep copy: the reference never shares a section with
+    the scenario it came from (docs/sweeps.md, "Models")."""
     return NumericalScenario(**{f.name: copy.deepcopy(getattr(scenario, f.name)) for f in dataclasses.fields(NumericalScenario)})
 
 

@@ -40,7 +40,7 @@ class SweepModel:
     scenario_file: tuple  # The default base scenario file, as data_path arguments.
     command: str  # The `docksim` subcommand that runs one of its scenario files.
     reference: typing.Optional[str] = None  # Model name of the reference, if any.
-    to_reference: str = "docksim_drake.sweep.models:as_numerical_scenario"
+    to_reference: str = "docksim_drake.model.hil_scenario:numerical_part"
 
     def default_scenario_file(self) -> Path:
         return data_path(*self.scenario_file)
@@ -145,16 +145,6 @@ def hil_row(run, summary: dict) -> dict:
     out["loop_energy_J"] = energy["final"] if isinstance(energy, dict) else energy  # {"final", "max"} there.
     out["message"] = getattr(run, "message", "")
     return out
-
-
-def as_numerical_scenario(scenario):
-    """The numerical scenario inside a scenario whose schema extends
-    NumericalScenario (the HIL's): the same fields, the extension's dropped."""
-    from docksim_drake.model.scenario import NumericalScenario
-
-    if type(scenario) is NumericalScenario:
-        return scenario
-    return NumericalScenario(**{f.name: getattr(scenario, f.name) for f in dataclasses.fields(NumericalScenario)})
 
 
 def reference_paths(model: SweepModel, paths: typing.Iterable[str]) -> list[str]:
