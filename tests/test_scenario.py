@@ -14,8 +14,8 @@ from docksim_drake.model.scenario import (
     Approach,
     ScenarioError,
     WorldPoses,
+    initial_probe_in_drogue,
     initial_state,
-    initial_tip_in_drogue,
     load_scenario,
     parse_set,
     scenario_names,
@@ -48,7 +48,7 @@ def test_thesis_world_poses_are_the_thesis_tables():
 
 
 def test_thesis_case_starts_20_mm_before_the_mouth_75_mm_off_axis():
-    p_DP = initial_tip_in_drogue(load_scenario(name="ThesisWorstCase"))
+    p_DP = initial_probe_in_drogue(load_scenario(name="ThesisWorstCase")).translation()
     assert p_DP[0] - 0.225 == pytest.approx(0.020, abs=1e-4)
     assert math.hypot(p_DP[1], p_DP[2]) == pytest.approx(0.075, abs=1e-4)
 

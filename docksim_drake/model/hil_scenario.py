@@ -23,7 +23,7 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from docksim_drake.core.resources import data_path
-from docksim_drake.model.scenario import X_CP, X_TD, NumericalScenario, ScenarioError, drogue_profile, initial_state
+from docksim_drake.model.scenario import X_CP, X_TD, NumericalScenario, ScenarioError, drogue_profile, initial_probe_in_drogue
 from docksim_drake.physics.stewart import StewartGeometry, StewartGeometryError, check_path
 from docksim_drake.systems.force_torque_table import ForceTorqueSensor, validate_force_torque_sensor
 from docksim_drake.systems.stewart_platform import StewartParameters
@@ -444,12 +444,6 @@ def measurement_delay_samples(scenario: HilScenario) -> int:
     hexapod's motion with the measured wrench it caused."""
     d = loop_delay(scenario)
     return int(round((d["sensor_filter"] + d["sensor_hold"] + d["measurement_latency"]) / scenario.rig.period))
-
-
-def initial_probe_in_drogue(scenario: NumericalScenario) -> RigidTransform:
-    """X_DP at t = 0 (P parallel to C, D to T)."""
-    s = initial_state(scenario)
-    return (s.X_WT @ X_TD(scenario)).inverse() @ s.X_WC @ X_CP(scenario)
 
 
 # ---------------------------------------------------------------------------

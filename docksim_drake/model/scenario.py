@@ -304,10 +304,11 @@ def initial_state(scenario: NumericalScenario) -> InitialState:
     return InitialState(X_WC, v_WC, w_WC, X_WT, v_WT, w_WT)
 
 
-def initial_tip_in_drogue(scenario: NumericalScenario) -> np.ndarray:
+def initial_probe_in_drogue(scenario: NumericalScenario) -> RigidTransform:
+    """X_DP at t = 0 (P parallel to C, D to T): the probe tip's pose in the drogue, as
+    the scenario check and the HIL rig's start pose use it (docs/physics.md §1.2)."""
     s = initial_state(scenario)
-    X_DP = (s.X_WT @ X_TD(scenario)).inverse() @ s.X_WC @ X_CP(scenario)
-    return X_DP.translation()
+    return (s.X_WT @ X_TD(scenario)).inverse() @ s.X_WC @ X_CP(scenario)
 
 
 # ---------------------------------------------------------------------------
@@ -774,7 +775,7 @@ def validate(s: NumericalScenario) -> None:
         f"{s.duration:g} s at simulator_config.max_step_size {s.simulator_config.max_step_size:g} s is at least "
         f"{steps:.3g} logged integrator steps; at most {MAX_STEPS:.0e}: shorten duration or raise max_step_size",
     )
-    contact = detect(drogue_profile(s), initial_tip_in_drogue(s), p.tip_radius)
+    contact = detect(drogue_profile(s), initial_probe_in_drogue(s).translation(), p.tip_radius)
     _check(
         contact.penetration <= 0,
         "initial",
