@@ -9,7 +9,9 @@ Units are SI in every field; angles in YAML are degrees where the field says so.
 import copy
 import dataclasses
 import functools
+import json
 import math
+import re
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -851,3 +853,24 @@ def load_scenario(
 
 def dump_scenario(scenario: NumericalScenario) -> str:
     return yaml_dump_typed(copy.deepcopy(scenario))
+
+
+_PLAIN_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*")
+_YAML_WORDS = {"y", "n", "yes", "no", "on", "off", "true", "false", "null"}  # Plain scalars YAML reads as no string.
+
+
+def scenario_key(name: str) -> str:
+    """`name` as the key of a scenario file's entry (README, "Scenario files"): plain where
+    YAML reads it back as that text, else a double-quoted scalar (JSON's string syntax,
+    which YAML reads as the same text whatever it holds: `a: b`, `#`, a leading `!`,
+    quotes)."""
+    if _PLAIN_NAME.fullmatch(name) and name.lower() not in _YAML_WORDS:
+        return name
+    return json.dumps(name)
+
+
+def scenario_file_text(name: str, scenario: NumericalScenario) -> str:
+    """A scenario file of one entry, `scenario` under `name`: what every run folder's
+    scenario.yaml and every sweep's base scenario hold; `load_scenario` (or the schema's
+    loader) reads it back under the same name."""
+    return f"{scenario_key(name)}:\n" + "".join(f"  {line}\n" for line in dump_scenario(scenario).splitlines())

@@ -66,7 +66,7 @@ from docksim_drake.run.numerical_run import (
 from docksim_drake.core.outputs import write_csv, write_json, write_npz, write_text
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.run.runner import StepHook, StructureError, advance
-from docksim_drake.model.scenario import X_CP, X_TD, drogue_profile, dump_scenario
+from docksim_drake.model.scenario import X_CP, X_TD, drogue_profile, scenario_file_text
 from docksim_drake.physics.contact_point import ESTIMATED_CONTACT
 from docksim_drake.run.delay_budget import measure_loop_delay
 from docksim_drake.run.reference import Reference
@@ -894,8 +894,7 @@ def write_hil_run(hil: HilRun, reference: Reference, out_dir: Path) -> tuple[dic
     summary = summarize_hil(hil, reference)
     comparison = compare(summary, hil, reference)
     samples = hil_timeseries(hil, reference)
-    text = dump_scenario(hil.scenario)
-    write_text(out_dir / "scenario.yaml", f"{hil.scenario_name or 'Scenario'}:\n" + "".join(f"  {line}\n" for line in text.splitlines()))
+    write_text(out_dir / "scenario.yaml", scenario_file_text(hil.scenario_name or "Scenario", hil.scenario))
     write_npz(out_dir / "timeseries.npz", samples)
     write_csv(out_dir / "timeseries.csv", samples)
     write_json(out_dir / "comparison.json", comparison)

@@ -21,7 +21,7 @@ from docksim_drake.physics.events import contact_onsets, crossing_time
 from docksim_drake.physics.geometry import ZONE_NAMES, ZONE_NONE
 from docksim_drake.core.outputs import write_csv, write_json, write_npz, write_text
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
-from docksim_drake.model.scenario import BODIES, NumericalScenario, dump_scenario
+from docksim_drake.model.scenario import BODIES, NumericalScenario, scenario_file_text
 from docksim_drake.physics.latch import LATCH_OUTPUT
 from docksim_drake.physics.shaft_geometry import SHAFT_ZONE_NAMES
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
@@ -414,16 +414,10 @@ def write_run(run: NumericalRun, out_dir: Path) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     summary = summarize(run)
     write_json(out_dir / "summary.json", summary)
-    # The name as a JSON string, which YAML reads back as the same text whatever it holds.
-    key = json.dumps(run.scenario_name or "Scenario")
-    write_text(out_dir / "scenario.yaml", f"{key}:\n" + _indent(dump_scenario(run.scenario)))
+    write_text(out_dir / "scenario.yaml", scenario_file_text(run.scenario_name or "Scenario", run.scenario))
     write_npz(out_dir / "timeseries.npz", run.samples)
     write_csv(out_dir / "timeseries.csv", run.samples)
     return summary
-
-
-def _indent(text: str) -> str:
-    return "".join(f"  {line}\n" for line in text.splitlines())
 
 
 def result_table(summary: dict) -> str:

@@ -27,7 +27,7 @@ import typing
 from dataclasses import dataclass
 from pathlib import Path
 
-from docksim_drake.model.scenario import ScenarioError, dump_scenario
+from docksim_drake.model.scenario import ScenarioError, scenario_file_text
 from docksim_drake.sweep.models import SweepModel, get_model, reference_paths, resolve
 from docksim_drake.sweep.spec import (
     Case,
@@ -82,7 +82,7 @@ def prepare(spec: SweepSpec) -> tuple[SweepSpec, object, str]:
             raise SweepSpecError(f"set.{e.path}", str(e).split(": ", 1)[-1]) from None
         raise SweepSpecError("base", f"{spec.base_name} with the spec's set: {e}") from None
     check_paths(spec, base)
-    text = f"{spec.base_name}:\n" + "".join(f"  {line}\n" for line in dump_scenario(base).splitlines())
+    text = scenario_file_text(spec.base_name, base)
     return spec, base, text
 
 

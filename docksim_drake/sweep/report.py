@@ -29,7 +29,7 @@ import numpy as np
 
 from docksim_drake.report.html_report import esc, new_figure, num, page, plot_style, png
 from docksim_drake.core.outputs import write_atomic, write_json, write_text
-from docksim_drake.model.scenario import ScenarioError, dump_scenario
+from docksim_drake.model.scenario import ScenarioError, scenario_file_text
 from docksim_drake.sweep.models import BODY_AXES, get_model, model_names, resolve
 from docksim_drake.sweep.spec import SweepSpec, boundary_cells, cell_corners, grid_case, grid_shape, lattice_value, spec_from_record
 from docksim_drake.sweep.store import StoreError, read_sweep_database
@@ -265,7 +265,7 @@ def _worst_case_text(model_name: str, base_name: str, base_text: str, params: di
         scenario = resolve(entry.load)(Path(name), base_name, list(params.items()))
     finally:
         os.unlink(name)
-    return f"{WORST_CASE_NAME}:\n" + "".join(f"  {line}\n" for line in dump_scenario(scenario).splitlines())
+    return scenario_file_text(WORST_CASE_NAME, scenario)
 
 
 def _fmt(v, digits=4) -> str:

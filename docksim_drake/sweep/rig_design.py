@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from docksim_drake.model.scenario import ScenarioError
+from docksim_drake.model.scenario import ScenarioError, scenario_file_text
 from docksim_drake.sweep.spec import SweepSpecError, _convert, field_kind, refinement
 from docksim_drake.sweep.store import quote, utc_now
 from docksim_drake.sweep.models import SweepModel
@@ -304,12 +304,6 @@ def parse_rig_design_spec(text: str, file: typing.Optional[Path] = None) -> RigD
     )
 
 
-def _entry_text(name: str, scenario) -> str:
-    from docksim_drake.model.scenario import dump_scenario
-
-    return f"{name}:\n" + "".join(f"  {line}\n" for line in dump_scenario(scenario).splitlines())
-
-
 def _load_case(case: CaseSpec, rig_set: list, where: str):
     from docksim_drake.model.hil_scenario import load_hil_scenario
 
@@ -353,7 +347,7 @@ def prepare_rig_design(spec: RigDesignSpec) -> RigDesignSpec:
                 except KeyError as e:
                     raise RigDesignSpecError(f"modes.{m.name}.set.{p}", str(e.args[0])) from None
                 _convert(v, kind, f"modes.{m.name}.set.{p}")
-        case.text = _entry_text(case.name, scenario)
+        case.text = scenario_file_text(case.name, scenario)
     return spec
 
 
