@@ -62,6 +62,28 @@ def force_arrow(p_WC: np.ndarray, F_W: np.ndarray, scale: float) -> Optional[tup
     return RigidTransform(R_WA, np.asarray(p_WC, dtype=float)), magnitude * scale
 
 
+def add_force_arrow(meshcat, path: str, radius: float, color: Rgba, t: float) -> None:
+    """The objects of a force arrow at `path` (a unit shaft along +z and a cone head of
+    length 6·radius), hidden at time t; `show_force_arrow` places it (docs/architecture.md,
+    "Pictures")."""
+    meshcat.SetObject(f"{path}/shaft/unit", Cylinder(radius, 1.0), color)
+    meshcat.SetTransform(f"{path}/shaft/unit", RigidTransform([0.0, 0.0, 0.5]))
+    h, r = 6.0 * radius, 2.5 * radius
+    meshcat.SetObject(f"{path}/head/cone", MeshcatCone(h, r, r), color)
+    meshcat.SetTransform(f"{path}/head/cone", RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, h]))
+    meshcat.SetProperty(path, "visible", False, t)
+
+
+def show_force_arrow(meshcat, path: str, arrow: Optional[tuple[RigidTransform, float]], t: float) -> None:
+    """The arrow at `path` at time t: `force_arrow`'s pose and length, or hidden (None)."""
+    meshcat.SetProperty(path, "visible", arrow is not None, t)
+    if arrow is not None:
+        X_WA, length = arrow
+        meshcat.SetTransform(path, X_WA, t)
+        meshcat.SetProperty(f"{path}/shaft", "scale", [1.0, 1.0, max(length, 1e-6)], t)
+        meshcat.SetTransform(f"{path}/head", RigidTransform([0.0, 0.0, length]), t)
+
+
 def update_held_force(held: np.ndarray, t: float, in_contact: bool, F_W, p_WC, refresh: float) -> np.ndarray:
     """The next held-force state (IMPACT layout) after a step at time t [s].
 
@@ -167,7 +189,6 @@ class ContactVisualizer(LeafSystem):
         self._marker_radius = marker_radius
         self._arrow_radius = arrow_radius
         self._trail_radius = trail_radius
-        self._head_length = 6.0 * arrow_radius
         self._geometry_input = self.DeclareVectorInputPort("contact_geometry", BasicVector(CONTACT_GEOMETRY.size))
         self._held_input = self.DeclareVectorInputPort("held_force", BasicVector(IMPACT_SIZE))
         self._body_poses_input = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
@@ -194,13 +215,7 @@ class ContactVisualizer(LeafSystem):
         for view in self._views:
             m.Delete(view.path)
             m.SetObject(f"{view.path}/contact_point", Sphere(self._marker_radius), CONTACT_POINT_COLOR)
-            arrow = f"{view.path}/contact_force"
-            m.SetObject(f"{arrow}/shaft/unit", Cylinder(self._arrow_radius, 1.0), FORCE_ARROW_COLOR)
-            m.SetTransform(f"{arrow}/shaft/unit", RigidTransform([0.0, 0.0, 0.5]))
-            h, r = self._head_length, 2.5 * self._arrow_radius
-            m.SetObject(f"{arrow}/head/cone", MeshcatCone(h, r, r), FORCE_ARROW_COLOR)
-            m.SetTransform(f"{arrow}/head/cone", RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, h]))
-            m.SetProperty(arrow, "visible", False, t)
+            add_force_arrow(m, f"{view.path}/contact_force", self._arrow_radius, FORCE_ARROW_COLOR, t)
         return EventStatus.Succeeded()
 
     def _publish(self, context):
@@ -220,13 +235,7 @@ class ContactVisualizer(LeafSystem):
         for view in self._views:
             if np.all(np.isfinite(p_WC)):
                 m.SetTransform(f"{view.path}/contact_point", RigidTransform(p_WC), t)
-            path = f"{view.path}/contact_force"
-            m.SetProperty(path, "visible", arrow is not None, t)
-            if arrow is not None:
-                X_WA, length = arrow
-                m.SetTransform(path, X_WA, t)
-                m.SetProperty(f"{path}/shaft", "scale", [1.0, 1.0, max(length, 1e-6)], t)
-                m.SetTransform(f"{path}/head", RigidTransform([0.0, 0.0, length]), t)
+            show_force_arrow(m, f"{view.path}/contact_force", arrow, t)
             if view.trail_in_target:
                 m.SetTransform(f"{view.path}/probe_tip_trail", X_WT, t)
             if place_point:

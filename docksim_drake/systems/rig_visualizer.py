@@ -5,11 +5,11 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.geometry import Box, Cylinder, MeshcatCone, Rgba, Sphere
+from pydrake.geometry import Box, Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from docksim_drake.systems.contact_visualizer import IMPACT, IMPACT_SIZE, force_arrow
+from docksim_drake.systems.contact_visualizer import IMPACT, IMPACT_SIZE, add_force_arrow, force_arrow, show_force_arrow
 from docksim_drake.physics.vectors import POSE_SIZE, rigid_transform
 
 BASE_COLOR = Rgba(0.35, 0.37, 0.42, 1.0)
@@ -97,7 +97,6 @@ class RigVisualizer(LeafSystem):
         self._force_scale = float(force_scale)
         self._hold = float(hold)
         self._arrow_radius = 0.006
-        self._head_length = 6.0 * self._arrow_radius
         H = layout.X_LH
         self._p_LB = np.array([H.multiply(b) for b in layout.base_joints_H])
         self._pose_input = self.DeclareVectorInputPort("platform_pose", BasicVector(POSE_SIZE))
@@ -153,13 +152,7 @@ class RigVisualizer(LeafSystem):
         m.SetObject(f"{p}/table/drogue", L.drogue_shape, DROGUE_COLOR)
         m.SetTransform(f"{p}/table/drogue", L.X_SD)
         # The measured wrench: an arrow of the force on the drogue, and the estimated point.
-        arrow = f"{p}/measured_wrench"
-        m.SetObject(f"{arrow}/shaft/unit", Cylinder(self._arrow_radius, 1.0), WRENCH_COLOR)
-        m.SetTransform(f"{arrow}/shaft/unit", RigidTransform([0.0, 0.0, 0.5]))
-        h, r = self._head_length, 2.5 * self._arrow_radius
-        m.SetObject(f"{arrow}/head/cone", MeshcatCone(h, r, r), WRENCH_COLOR)
-        m.SetTransform(f"{arrow}/head/cone", RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, h]))
-        m.SetProperty(arrow, "visible", False, t)
+        add_force_arrow(m, f"{p}/measured_wrench", self._arrow_radius, WRENCH_COLOR, t)
         m.SetObject(f"{p}/estimated_contact_point", Sphere(0.008), ESTIMATE_COLOR)
         m.SetProperty(f"{p}/estimated_contact_point", "visible", False, t)
         return EventStatus.Succeeded()
@@ -182,13 +175,7 @@ class RigVisualizer(LeafSystem):
         arrow = None
         if t - held[IMPACT.last_contact_time] <= self._hold:
             arrow = force_arrow(held[IMPACT.p_WC], held[IMPACT.F_W], self._force_scale)
-        path = f"{p}/measured_wrench"
-        m.SetProperty(path, "visible", arrow is not None, t)
-        if arrow is not None:
-            X_LA, length = arrow
-            m.SetTransform(path, X_LA, t)
-            m.SetProperty(f"{path}/shaft", "scale", [1.0, 1.0, max(length, 1e-6)], t)
-            m.SetTransform(f"{path}/head", RigidTransform([0.0, 0.0, length]), t)
+        show_force_arrow(m, f"{p}/measured_wrench", arrow, t)
         point = self._point_input.Eval(context)
         shown = bool(np.all(np.isfinite(point)))
         m.SetProperty(f"{p}/estimated_contact_point", "visible", shown, t)
