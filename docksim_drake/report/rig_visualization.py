@@ -30,11 +30,11 @@ from docksim_drake.report.visualization import (
     RELATIVE_VIEW,
     VIEWS,
     CameraPose,
-    _size,
+    preview_time,
     record_run,
     recording_period,
     run_cameras,
-    write_recording,
+    write_recording_and_preview,
 )
 
 RIG_VIEW = "rig"
@@ -168,10 +168,6 @@ def write_hil_visualization(meshcat, hil, summary: dict, out_dir: Path, *, previ
     """Replays a HIL run into `meshcat` and writes recording.html (World, Relative and Rig
     views) and preview.png (the rig at the peak force beside the relative view) into
     `out_dir`; returns one line saying what was written (or why preview.png was not)."""
-    from docksim_drake.report.browser import BrowserError, find_chromium
-    from docksim_drake.report.visualization import preview_time, write_preview
-
-    out_dir = Path(out_dir)
     cameras = hil_cameras(hil)
     start = time.perf_counter()
     record_hil_run(meshcat, hil, cameras)
@@ -182,36 +178,13 @@ def write_hil_visualization(meshcat, hil, summary: dict, out_dir: Path, *, previ
     if summary.get("hil", {}).get("interlock"):
         i = summary["hil"]["interlock"]
         status += f" ({i['reason']} at {i['time_s']:.4f} s)"
-    recording = write_recording(
-        meshcat,
-        out_dir / "recording.html",
-        title=f"{name} (HIL): {status}",
-        cameras=cameras,
-        views=HIL_VIEWS,
-        default_view=RIG_VIEW,
-        default_camera=RIG_VIEW,
-        legend=LEGEND + " · " + RIG_LEGEND,
-    )
-    line = f"recording.html ({_size(recording)}, {time.perf_counter() - start:.1f} s)"
-    if not preview:
-        return line + "; preview.png skipped: --no-preview"
-    if find_chromium() is None:
-        return line + "; preview.png skipped: chromium not found (apt-get install chromium, or set DOCKSIM_CHROMIUM)"
     t = preview_time(hil.run.samples, recording_period(hil.run.scenario.duration))
-    pf = summary["peak_force_N"]["chaser"]
-    footer = (
-        f"docksim-drake · {name} (HIL): {status} · peak force on the chaser {pf['axial']:.0f} N axial, "
-        f"{pf['shear']:.0f} N shear · open recording.html to play the rig and both spacecraft views"
-    )
     panels = [
         {"view": RIG_VIEW, "camera": RIG_VIEW, "label": f"{HIL_VIEWS[RIG_VIEW]['title']} · t = {t:.3f} s (peak force)"},
         {"view": RELATIVE_VIEW, "camera": "closeup", "label": f"{VIEWS[RELATIVE_VIEW]['title']} · close-up on the drogue"},
     ]
-    start = time.perf_counter()
-    try:
-        png = write_preview(recording, out_dir / "preview.png", time_s=t, footer=footer, panels=panels)
-    except BrowserError as e:
-        return line + f"; preview.png skipped: {e}"
-    except KeyboardInterrupt:
-        return line + "; preview.png skipped: interrupted"
-    return line + f"; preview.png ({_size(png)}, {time.perf_counter() - start:.1f} s)"
+    return write_recording_and_preview(
+        meshcat, out_dir, summary, label=f"{name} (HIL)", status=status, cameras=cameras, started=start, preview=preview,
+        preview_at=t, plays="the rig and both spacecraft views", panels=panels,
+        views=HIL_VIEWS, default_view=RIG_VIEW, default_camera=RIG_VIEW, legend=LEGEND + " · " + RIG_LEGEND,
+    )

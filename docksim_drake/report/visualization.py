@@ -645,9 +645,6 @@ def write_run_visualization(meshcat: Meshcat, run, summary: dict, out_dir: Path,
     """Replays a finished run into `meshcat` and writes its recording.html and
     preview.png into `out_dir`; returns one line saying what was written (or why
     preview.png was skipped)."""
-    from docksim_drake.report.browser import BrowserError, find_chromium
-
-    out_dir = Path(out_dir)
     scenario = run.scenario
     cameras = run_cameras(scenario)
     start = time.perf_counter()
@@ -656,22 +653,49 @@ def write_run_visualization(meshcat: Meshcat, run, summary: dict, out_dir: Path,
     status = summary["status"]
     if summary.get("docking_time_s") is not None:
         status += f" at {summary['docking_time_s']:.3f} s"
-    recording = write_recording(meshcat, out_dir / "recording.html", title=f"{name}: {status}", cameras=cameras)
-    line = f"recording.html ({_size(recording)}, {time.perf_counter() - start:.1f} s)"
+    return write_recording_and_preview(
+        meshcat, out_dir, summary, label=name, status=status, cameras=cameras, started=start, preview=preview,
+        preview_at=preview_time(run.samples, recording_period(scenario.duration)), plays="both views",
+    )
+
+
+def write_recording_and_preview(
+    meshcat: Meshcat,
+    out_dir: Path,
+    summary: dict,
+    *,
+    label: str,
+    status: str,
+    cameras: dict[str, CameraPose],
+    started: float,
+    preview_at: float,
+    plays: str,
+    preview: bool = True,
+    panels: Optional[list[dict]] = None,
+    **page,
+) -> str:
+    """Writes the recording replayed into `meshcat` as out_dir/recording.html (titled
+    "label: status"; `page` goes to `recording_html`: views, defaults, legend) and its
+    preview.png at `preview_at` [s] (`panels`, else the world and relative views), for a
+    numerical run and a HIL run alike (README, "Seeing a run: recording.html,
+    preview.png, the two views").  Returns one line saying what was written, or why
+    preview.png was not; `started` is when the replay began (perf_counter)."""
+    from docksim_drake.report.browser import BrowserError, find_chromium
+
+    recording = write_recording(meshcat, Path(out_dir) / "recording.html", title=f"{label}: {status}", cameras=cameras, **page)
+    line = f"recording.html ({_size(recording)}, {time.perf_counter() - started:.1f} s)"
     if not preview:
         return line + "; preview.png skipped: --no-preview"
     if find_chromium() is None:
         return line + "; preview.png skipped: chromium not found (apt-get install chromium, or set DOCKSIM_CHROMIUM)"
     pf = summary["peak_force_N"]["chaser"]
     footer = (
-        f"docksim-drake · {name}: {status} · peak force on the chaser {pf['axial']:.0f} N axial, "
-        f"{pf['shear']:.0f} N shear · open recording.html to play both views"
+        f"docksim-drake · {label}: {status} · peak force on the chaser {pf['axial']:.0f} N axial, "
+        f"{pf['shear']:.0f} N shear · open recording.html to play {plays}"
     )
     start = time.perf_counter()
     try:
-        png = write_preview(
-            recording, out_dir / "preview.png", time_s=preview_time(run.samples, recording_period(scenario.duration)), footer=footer
-        )
+        png = write_preview(recording, Path(out_dir) / "preview.png", time_s=preview_at, footer=footer, panels=panels)
     except BrowserError as e:
         return line + f"; preview.png skipped: {e}"
     except KeyboardInterrupt:
