@@ -17,7 +17,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
 from docksim_drake.core import jit
-from docksim_drake.cli.bench import CallbackTimer, bench_sweep, sweep_available
+from docksim_drake.cli.bench import CallbackTimer, bench_sweep
 from docksim_drake.run.hil_run import HilSim, summarize_hil
 from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario
 from docksim_drake.model.scenario import load_scenario
@@ -181,13 +181,8 @@ def test_the_bench_timer_counts_every_callback_and_leaves_the_results_alone():
     assert all(calls == 0 for calls, _ in timer.stats().values())
 
 
-def test_the_sweep_bench_runs_both_worker_counts_or_says_why_not():
-    reason = sweep_available()
-    if reason is not None:
-        result = bench_sweep(1)
-        assert result == {"available": False, "message": reason} and "docksim sweep" in reason
-        return
+def test_the_sweep_bench_runs_both_worker_counts():
     result = bench_sweep(1, samples=4)
-    assert result["available"] and result["cases"] == 4
+    assert result["cases"] == 4
     assert set(result["cases_per_minute"]) == {"1", "2"} and set(result["speedup"]) == {"2"}
     assert all(rate > 0.0 for rate in result["cases_per_minute"].values())

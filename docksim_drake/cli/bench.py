@@ -38,7 +38,7 @@ import platform
 import statistics
 import sys
 import time
-from typing import Callable, Iterable, Optional, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
@@ -392,21 +392,9 @@ def bench_hil(scenario_file, names: Iterable[str], repeat: int, log: Log = lambd
 # Sweeps.
 
 
-def sweep_available() -> Optional[str]:
-    """None when `docksim sweep` is installed, else why the sweep benchmark cannot run."""
-    import importlib.util
-
-    if importlib.util.find_spec("docksim_drake.sweep.campaign") is None:
-        return "docksim sweep is not part of this installation (docksim_drake.sweep.campaign is missing)"
-    return None
-
-
 def bench_sweep(repeat: int, samples: int = SWEEP_SAMPLES, workers: Sequence[int] = SWEEP_WORKERS, log: Log = lambda line: None) -> dict:
     """Cases per minute of the packaged Monte Carlo sweep (`samples` draws) with each
     worker count, median of `repeat` runs, each into a fresh database."""
-    reason = sweep_available()
-    if reason is not None:
-        return {"available": False, "message": reason}
     import tempfile
     from pathlib import Path
 
@@ -427,7 +415,6 @@ def bench_sweep(repeat: int, samples: int = SWEEP_SAMPLES, workers: Sequence[int
     per_min = {str(n): statistics.median(v) for n, v in rates.items()}
     base = str(workers[0])
     return {
-        "available": True,
         "spec": spec.name,
         "cases": samples,
         "cases_per_minute": per_min,
@@ -552,12 +539,9 @@ def bench_table(result: dict) -> str:
                               _f(r["us_per_call"], 2), _f(r["us_per_loop_step"], 2)) for r in h["systems"]]))  # fmt: skip
     s = result.get("sweep")
     if s is not None:
-        if not s["available"]:
-            parts.append(f"sweep: not measured: {s['message']}")
-        else:
-            rates = ", ".join(f"{rate:.1f} cases/min with {w} worker(s)" for w, rate in s["cases_per_minute"].items())
-            speedups = ", ".join(f"{v:.2f}× with {w}" for w, v in s["speedup"].items())
-            parts.append(f"sweep {s['spec']} ({s['cases']} cases): {rates}; speed-up {speedups}")
+        rates = ", ".join(f"{rate:.1f} cases/min with {w} worker(s)" for w, rate in s["cases_per_minute"].items())
+        speedups = ", ".join(f"{v:.2f}× with {w}" for w, v in s["speedup"].items())
+        parts.append(f"sweep {s['spec']} ({s['cases']} cases): {rates}; speed-up {speedups}")
     return "\n\n".join(parts)
 
 
