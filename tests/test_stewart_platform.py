@@ -413,3 +413,26 @@ def test_ideal_mode_still_flags_the_limits():
     # Faster than the legs may go (an ideal rig has no rate memory: no acceleration flag).
     command(system, context, GEOMETRY.home_pose, [0.0, 0.0, 0.0, 0.0, 0.0, 0.3])
     assert list(out(system, context, "limit_flags")) == [0.0, 1.0, 0.0, 0.0]
+
+
+@pytest.mark.parametrize(
+    "path, value",
+    [
+        ("rig.hexapod.servo.natural_frequency_hz", 0.0),
+        ("rig.hexapod.servo.damping_ratio", -0.1),
+        ("rig.hexapod.velocity_limit", 0.0),
+        ("rig.hexapod.acceleration_limit", -1.0),
+        ("rig.hexapod.encoder_resolution", -1e-6),
+        ("rig.hexapod.fk_tolerance", 0.0),
+        ("rig.hexapod.fk_max_iterations", 0),
+    ],
+)
+def test_a_bad_hexapod_parameter_is_named_by_its_scenario_field(path, value):
+    """StewartParameterError names the parameter (its `field`), and the scenario's check
+    maps it to its own field without reading the message."""
+    from docksim_drake.core.typed_yaml import ScenarioError
+    from docksim_drake.model.hil_scenario import load_hil_scenario
+
+    with pytest.raises(ScenarioError) as e:
+        load_hil_scenario(name="DefaultThesis", overrides=[(path, value)])
+    assert str(e.value).startswith(f"{path}: must be "), str(e.value)

@@ -26,7 +26,7 @@ from docksim_drake.core.resources import data_path
 from docksim_drake.model.scenario import X_CP, X_TD, NumericalScenario, ScenarioError, drogue_profile, initial_probe_in_drogue
 from docksim_drake.physics.stewart import StewartGeometry, StewartGeometryError, check_path
 from docksim_drake.systems.force_torque_table import ForceTorqueSensor, validate_force_torque_sensor
-from docksim_drake.systems.stewart_platform import StewartParameters
+from docksim_drake.systems.stewart_platform import StewartParameterError, StewartParameters
 
 DEFAULT_HIL_FILE = data_path("diagrams", "hil.yaml")
 DEFAULT_HIL_SCENARIO = "IdealThesis"
@@ -579,10 +579,9 @@ def validate_rig(s: HilScenario) -> None:
         raise ScenarioError("rig.hexapod.geometry", str(e)) from None
     try:
         stewart_parameters(s)
-    except ValueError as e:
-        field_name = str(e).split(".", 1)[1].split(" ", 1)[0] if "StewartParameters." in str(e) else ""
+    except StewartParameterError as e:
         mapping = {"servo_frequency": "servo.natural_frequency_hz", "damping_ratio": "servo.damping_ratio"}
-        raise ScenarioError(f"rig.hexapod.{mapping.get(field_name, field_name)}".rstrip("."), str(e).split(" ", 1)[1]) from None
+        raise ScenarioError(f"rig.hexapod.{mapping.get(e.field, e.field)}", e.problem) from None
     if h.stroke >= geometry.neutral_leg_length:
         raise ScenarioError("rig.hexapod.stroke", f"must be shorter than the neutral leg length ({geometry.neutral_leg_length:.3f} m), got {h.stroke} m")
     if not h.ideal and h.servo.natural_frequency_hz >= 0.5 * r.rate_hz:

@@ -57,6 +57,16 @@ StewartLimitFlags = namedview("StewartLimitFlags", ("stroke", "velocity", "accel
 LIMIT_FLAGS_SIZE = 4
 
 
+class StewartParameterError(ValueError):
+    """A StewartParameters field out of its range: `field` is its name, `problem` what is
+    wrong with its value (so that a scenario's check names its own field without reading
+    the message)."""
+
+    def __init__(self, field: str, problem: str):
+        super().__init__(f"StewartParameters.{field} {problem}")
+        self.field, self.problem = field, problem
+
+
 @dataclass(frozen=True)
 class StewartParameters:
     """The hexapod's numeric parameters (a sweep changes them in the Context, no rebuild).
@@ -81,7 +91,7 @@ class StewartParameters:
         def positive(name, allow_inf=False):
             value = getattr(self, name)
             if not (value > 0.0 and (allow_inf or math.isfinite(value))):
-                raise ValueError(f"StewartParameters.{name} must be positive, got {value!r}")
+                raise StewartParameterError(name, f"must be positive, got {value!r}")
 
         positive("servo_frequency")
         positive("velocity_limit", allow_inf=True)
@@ -89,16 +99,11 @@ class StewartParameters:
         positive("stroke")
         positive("fk_tolerance")
         if not (math.isfinite(self.damping_ratio) and self.damping_ratio >= 0.0):
-            raise ValueError(f"StewartParameters.damping_ratio must be non-negative, got {self.damping_ratio!r}")
+            raise StewartParameterError("damping_ratio", f"must be non-negative, got {self.damping_ratio!r}")
         if not (math.isfinite(self.encoder_resolution) and self.encoder_resolution >= 0.0):
-            raise ValueError(
-                "StewartParameters.encoder_resolution must be non-negative (0 = exact), "
-                f"got {self.encoder_resolution!r}"
-            )
+            raise StewartParameterError("encoder_resolution", f"must be non-negative (0 = exact), got {self.encoder_resolution!r}")
         if not (self.fk_max_iterations >= 1 and float(self.fk_max_iterations).is_integer()):
-            raise ValueError(
-                f"StewartParameters.fk_max_iterations must be a positive integer, got {self.fk_max_iterations!r}"
-            )
+            raise StewartParameterError("fk_max_iterations", f"must be a positive integer, got {self.fk_max_iterations!r}")
 
     def to_vector(self) -> np.ndarray:
         """The Context's parameter vector (`StewartParametersVector` layout)."""
