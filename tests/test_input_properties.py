@@ -77,11 +77,11 @@ paths = st.one_of(st.sampled_from(PATHS), st.text(alphabet="abcxyz_.[]0123456789
 overrides = st.lists(st.tuples(paths, values).map(lambda pv: f"{pv[0]}={pv[1]}"), min_size=1, max_size=4)
 
 
-OUTCOMES: dict = {}  # Exit code → examples, to see that the properties reach real runs.
-
-
-def check_outcome(code: int, err: str) -> None:
-    OUTCOMES[code] = OUTCOMES.get(code, 0) + 1
+def check_outcome(code: int, err: str, outcomes: typing.Optional[dict] = None) -> None:
+    """The documented outcome of one example; `outcomes` (exit code → examples) counts
+    them, so that a property can show it reached what it claims."""
+    if outcomes is not None:
+        outcomes[code] = outcomes.get(code, 0) + 1
     assert "Traceback" not in err, err
     assert "internal error" not in err, err
     assert code in DOCUMENTED_EXIT_CODES, (code, err)
@@ -95,11 +95,18 @@ _SETTINGS = settings(
 )
 
 
-@_SETTINGS
-@given(sets=overrides, name=st.sampled_from(scenario_names()))
-def test_random_set_overrides_never_crash(tmp_path, capsys, sets, name):
-    code = main(["bench", "--repeat", "1", "--out", str(tmp_path / "bench.json"), "--scenario", name, "--set", *sets, *SHORT])
-    check_outcome(code, capsys.readouterr().err)
+def test_random_set_overrides_never_crash(tmp_path, capsys):
+    """The property, and its refusals reached (its own examples: no other test's)."""
+    outcomes: dict = {}
+
+    @_SETTINGS
+    @given(sets=overrides, name=st.sampled_from(scenario_names()))
+    def never_crashes(sets, name):
+        code = main(["bench", "--repeat", "1", "--out", str(tmp_path / "bench.json"), "--scenario", name, "--set", *sets, *SHORT])
+        check_outcome(code, capsys.readouterr().err, outcomes)
+
+    never_crashes()
+    assert outcomes.get(2, 0) > 0, outcomes
 
 
 TEXT = DEFAULT_SCENARIO_FILE.read_text()
@@ -141,14 +148,22 @@ def mutated_file(draw) -> str:
     return "\n".join(lines) + "\n"
 
 
-@_SETTINGS
-@given(text=mutated_file(), name=st.sampled_from(["Defaults", "ThesisWorstCase", "HeadOn", "OffNominal"]))
-def test_random_mutations_of_a_valid_file_never_crash(tmp_path, capsys, text, name):
-    f = tmp_path / "mutated.yaml"
-    f.write_text(text)
-    code = main(["bench", "--repeat", "1", "--out", str(tmp_path / "bench.json"), "--scenario-file", str(f), "--scenario", name,
-                 "--set", *SHORT])  # fmt: skip
-    check_outcome(code, capsys.readouterr().err)
+def test_random_mutations_of_a_valid_file_never_crash(tmp_path, capsys):
+    """The property, and both outcomes reached by its own examples: real runs (exit 0
+    or 1) and refusals (exit 2), whatever ran before it."""
+    outcomes: dict = {}
+
+    @_SETTINGS
+    @given(text=mutated_file(), name=st.sampled_from(["Defaults", "ThesisWorstCase", "HeadOn", "OffNominal"]))
+    def never_crashes(text, name):
+        f = tmp_path / "mutated.yaml"
+        f.write_text(text)
+        code = main(["bench", "--repeat", "1", "--out", str(tmp_path / "bench.json"), "--scenario-file", str(f), "--scenario", name,
+                     "--set", *SHORT])  # fmt: skip
+        check_outcome(code, capsys.readouterr().err, outcomes)
+
+    never_crashes()
+    assert outcomes.get(2, 0) > 0 and outcomes.get(0, 0) + outcomes.get(1, 0) > 0, outcomes
 
 
 def test_the_unmutated_file_runs(tmp_path, capsys):
@@ -194,13 +209,6 @@ def test_every_field_path_is_settable_to_its_own_value(path):
         return
     two_vectors = ("initial.lateral_offset[2]", "initial.lateral_velocity[2]")  # (y, z) only.
     assert path.endswith(("rotation", "rotation.deg", "base_frame", "face_radius", "stiffness")) or path in two_vectors, path
-
-
-def test_the_properties_reached_runs_and_refusals():
-    """Run after the two properties (file order): both outcomes occurred."""
-    if sum(OUTCOMES.values()) < 100:
-        pytest.skip("the property tests did not run in this session")
-    assert OUTCOMES.get(2, 0) > 0 and OUTCOMES.get(0, 0) + OUTCOMES.get(1, 0) > 0, OUTCOMES
 
 
 # ---------------------------------------------------------------------------
@@ -251,7 +259,6 @@ def test_random_rig_overrides_never_crash(tmp_path_factory, capsys, sets, name):
     code = main(["hil", "--scenario", name, "--out", str(out), "--no-progress", "--no-report", "--no-recording",
                  "--set", *sets, *HIL_SHORT])  # fmt: skip
     err = capsys.readouterr().err
-    OUTCOMES[code] = OUTCOMES.get(code, 0) + 1
     assert "Traceback" not in err and "internal error" not in err, err
     assert code in HIL_EXIT_CODES, (code, err)
     if code == 2:
