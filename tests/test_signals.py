@@ -13,6 +13,7 @@ each in its own process, so the whole module takes about as long as its slowest 
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -159,9 +160,16 @@ def report_command_sigint(tmp):
     made = subprocess.run([sys.executable, "-m", "docksim_drake.cli.main", "numerical", "--out", "run", "--no-progress",
                            "--no-report", "--no-preview", "--set", "duration=1.2"], cwd=tmp, capture_output=True, timeout=TIMEOUT)
     assert made.returncode == 0, made.stderr
+    # How long the report takes here and now, on a copy: the signal then comes halfway
+    # through it, in its figures, long before the (deferred) writing at its end.
+    shutil.copytree(tmp / "run", tmp / "timing")
+    timing = Child(["report", "timing"], tmp)
+    timing.wait_until(timing.handlers_installed, "the handlers")
+    start = time.monotonic()
+    assert timing.finish()["rc"] == 0
     c = Child(["report", "run"], tmp)
     c.wait_until(c.handlers_installed, "the handlers")
-    time.sleep(1.5)  # Into the report's figures (they take seconds); any phase before is handled too.
+    time.sleep(0.5 * (time.monotonic() - start))
     c.send(signal.SIGINT)
     return c.finish()
 
@@ -314,22 +322,17 @@ def test_sigterm_during_the_report_leaves_the_run_without_half_a_report(results)
     run = r["cwd"] / "run"
     valid_run_folder(run)
     assert (run / "recording.html").is_file()
-    if (run / "report.html").exists():  # The signal came during its (deferred) writing.
-        assert (run / "requirements.json").is_file() and len(list((run / "plots").iterdir())) == 14
-    else:
-        assert "no report: interrupted" in r["stderr"]
-        no_report(run)
+    # The signal comes as recording.html appears, seconds before the report's writing.
+    assert "no report: interrupted" in r["stderr"]
+    no_report(run)
 
 
 def test_sigint_during_docksim_report_writes_nothing(results):
     r = result(results, "report_command_sigint", 130)
     run = r["cwd"] / "run"
     valid_run_folder(run)
-    if (run / "report.html").exists():
-        assert len(list((run / "plots").iterdir())) == 14
-    else:
-        assert "interrupted (SIGINT); nothing written" in r["stderr"]
-        no_report(run)
+    assert "docksim report: interrupted (SIGINT); nothing written" in r["stderr"]
+    no_report(run)
 
 
 def test_sigterm_during_verify_writes_nothing(results):
