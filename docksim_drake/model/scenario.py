@@ -664,11 +664,8 @@ def _check_simulator_config(s: NumericalScenario) -> None:
         )
 
 
-def validate(s: NumericalScenario) -> None:
-    """Raise ScenarioError naming the first field that makes the scenario unrunnable.
-    A schema that extends NumericalScenario checks its own sections in a
-    `validate_extension(self)` method, called last."""
-    _check_numbers(s, "")
+def _check_initial(s: NumericalScenario) -> None:
+    """The `initial` section: the start as an approach or as world poses."""
     init = s.initial
     if isinstance(init, WorldPoses):
         for body in BODIES:
@@ -681,9 +678,11 @@ def validate(s: NumericalScenario) -> None:
         _check_body_state(init.target, "initial.target")
     else:
         raise ScenarioError("initial", f"must be !Approach or !WorldPoses, got {type(init).__name__}")
-    _check_spacecraft(s.chaser, "chaser")
-    _check_spacecraft(s.target, "target")
-    p, d, c = s.probe, s.drogue, s.contact
+
+
+def _check_probe(s: NumericalScenario) -> None:
+    """The `probe` section: its tip, material, flexible tube and shaft."""
+    p = s.probe
     _check(p.length > 0, "probe.length", f"must be positive, got {p.length} m")
     _check(p.tip_radius > 0, "probe.tip_radius", f"must be positive, got {p.tip_radius} m")
     _check_material(p.material, "probe.material")
@@ -703,6 +702,11 @@ def validate(s: NumericalScenario) -> None:
             "probe.shaft",
             "shaft contact is for the rigid probe only; set probe.flexible: null or probe.shaft: null",
         )
+
+
+def _check_drogue(s: NumericalScenario) -> None:
+    """The `drogue` section: its profile (and the probe tip it must take) and material."""
+    p, d = s.probe, s.drogue
     for name in ("cylinder_radius", "cylinder_length", "cone_length", "mouth_radius"):
         v = getattr(d, name)
         _check(v > 0, f"drogue.{name}", f"must be positive, got {v} m")
@@ -724,6 +728,11 @@ def validate(s: NumericalScenario) -> None:
         f"must be at least drogue.mouth_radius ({d.mouth_radius} m), got {face} m",
     )
     _check_material(d.material, "drogue.material")
+
+
+def _check_contact(s: NumericalScenario) -> None:
+    """The `contact` section: the laws and their coefficients, the docking tolerance."""
+    d, c = s.drogue, s.contact
     _check(c.stiffness is None or c.stiffness > 0, "contact.stiffness", f"must be positive, got {c.stiffness}")
     _check(c.exponent >= 1.0, "contact.exponent", f"must be at least 1, got {c.exponent}")
     _check(c.exponent <= 10.0, "contact.exponent", f"must be at most 10, got {c.exponent}")
@@ -747,6 +756,10 @@ def validate(s: NumericalScenario) -> None:
         f"must be shorter than the docking cylinder (drogue.cylinder_length = {d.cylinder_length} m), got "
         f"{c.docking_tolerance} m: a tip that far from the base has not entered the cylinder, and the run would dock at once",
     )
+
+
+def _check_watchdog(s: NumericalScenario) -> None:
+    """The `watchdog` section: the limits of the physics watchdog (docs/architecture.md §4)."""
     w = s.watchdog
     _check(w.energy_tolerance >= 0, "watchdog.energy_tolerance", f"must be non-negative, got {w.energy_tolerance}")
     _check(w.energy_floor >= 0, "watchdog.energy_floor", f"must be non-negative, got {w.energy_floor} J")
@@ -755,11 +768,10 @@ def validate(s: NumericalScenario) -> None:
         "watchdog.max_penetration_fraction",
         f"must be in (0, 1], got {w.max_penetration_fraction}",
     )
-    if s.capture is not None:
-        _check_capture(s)
-    if d.mount is not None:
-        _check_mount(s)
-    _check_simulator_config(s)
+
+
+def _check_run_length(s: NumericalScenario) -> None:
+    """`duration`, `escape_distance`, `log_period`, and what they cost in samples and steps."""
     _check(s.duration > 0, "duration", f"must be positive, got {s.duration} s")
     _check(s.escape_distance > 0, "escape_distance", f"must be positive, got {s.escape_distance} m")
     _check(0 < s.log_period <= s.duration, "log_period", f"must be in (0, duration], got {s.log_period} s")
@@ -777,12 +789,38 @@ def validate(s: NumericalScenario) -> None:
         f"{s.duration:g} s at simulator_config.max_step_size {s.simulator_config.max_step_size:g} s is at least "
         f"{steps:.3g} logged integrator steps; at most {MAX_STEPS:.0e}: shorten duration or raise max_step_size",
     )
+
+
+def _check_start(s: NumericalScenario) -> None:
+    """The probe tip does not start inside the drogue's surface."""
+    p = s.probe
     contact = detect(drogue_profile(s), initial_probe_in_drogue(s).translation(), p.tip_radius)
     _check(
         contact.penetration <= 0,
         "initial",
         f"the probe tip starts {contact.penetration * 1e3:.3f} mm inside the drogue surface",
     )
+
+
+def validate(s: NumericalScenario) -> None:
+    """Raise ScenarioError naming the first field that makes the scenario unrunnable.
+    Each section checks itself, in this order; a schema that extends NumericalScenario
+    checks its own sections in a `validate_extension(self)` method, called last."""
+    _check_numbers(s, "")
+    _check_initial(s)
+    _check_spacecraft(s.chaser, "chaser")
+    _check_spacecraft(s.target, "target")
+    _check_probe(s)
+    _check_drogue(s)
+    _check_contact(s)
+    _check_watchdog(s)
+    if s.capture is not None:
+        _check_capture(s)
+    if s.drogue.mount is not None:
+        _check_mount(s)
+    _check_simulator_config(s)
+    _check_run_length(s)
+    _check_start(s)
     extension = getattr(s, "validate_extension", None)
     if extension is not None:
         extension()
