@@ -8,6 +8,7 @@ import json
 import math
 import re
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -425,3 +426,27 @@ def test_rig_example_file_loads_with_the_table_values():
     assert rig.acceleration is None
     with pytest.raises(ScenarioError):
         load_rig(DEFAULT_RIG_FILE.parent / "no_such_rig.yaml")
+
+
+def _same(a, b, where=""):
+    """Equal JSON values: the same keys in the same order, text to the letter, numbers to 1e-9."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and list(a) == list(b), (where, list(a), list(b))
+        for k in a:
+            _same(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            _same(x, y, f"{where}[{i}]")
+    elif isinstance(a, float) and not isinstance(b, bool):
+        assert b == pytest.approx(a, rel=1e-9, abs=1e-12), where
+    else:
+        assert a == b, (where, a, b)
+
+
+def test_the_thesis_requirements_are_those_derived_before_the_steps(thesis):
+    """derive_requirements as a row of small steps gives, on the thesis run, what the one
+    long function gave (tests/data/thesis_requirements.json, written by it)."""
+    reqs, table = derive_requirements(thesis["series"], thesis["scenario"])
+    golden = json.loads((Path(__file__).parent / "data" / "thesis_requirements.json").read_text())
+    _same(golden, json.loads(json.dumps({"requirements": reqs, "contacts": table})))

@@ -257,26 +257,9 @@ def _req(label, value, unit, derivation, rig_field=None, rig_axis=None, rig_scal
     }
 
 
-def derive_requirements(
-    series: dict,
-    scenario: NumericalScenario,
-    *,
-    safety_factor: float = DEFAULT_SAFETY_FACTOR,
-    samples_per_contact: int = DEFAULT_SAMPLES_PER_CONTACT,
-    accuracy_fraction: float = DEFAULT_ACCURACY_FRACTION,
-) -> tuple[dict, list[dict]]:
-    """The requirements the run puts on the rig, and the table of its contacts.
-
-    Returns ({key: requirement}, contacts).  Each requirement has `label`, `value` (in
-    `unit`; None when the run does not define it, e.g. no contact), `unit` and
-    `derivation` (a sentence saying how the value follows from the run)."""
-    check_options(safety_factor, samples_per_contact, accuracy_fraction)
-    t = series["t"]
-    motion = probe_motion(series, scenario)
-    contacts = find_contacts(t, series["penetration"])
-    table = contact_table(series, motion, contacts)
+def _envelope_requirements(motion: ProbeMotion) -> dict:
+    """The work envelope per axis of D: the range of the probe-tip centre p_DP."""
     reqs = {}
-
     p = motion.p_DP_D
     for i, ax in enumerate(AXES):
         lo, hi = float(p[:, i].min()), float(p[:, i].max())
@@ -292,6 +275,12 @@ def derive_requirements(
             min_mm=lo * 1e3,
             max_mm=hi * 1e3,
         )
+    return reqs
+
+
+def _rotation_requirements(motion: ProbeMotion) -> dict:
+    """The rotation range per axis: the range of the probe's roll, pitch and yaw."""
+    reqs = {}
     names = ("roll (about x)", "pitch (about y)", "yaw (about z)")
     for i, ax in enumerate(AXES):
         a = motion.rpy_deg[:, i]
@@ -308,7 +297,12 @@ def derive_requirements(
             min_deg=lo,
             max_deg=hi,
         )
+    return reqs
 
+
+def _force_requirement(series: dict, t: np.ndarray, safety_factor: float) -> dict:
+    """The peak contact force, times the safety factor."""
+    reqs = {}
     F = np.linalg.norm(series["contact_force_on_chaser_W"], axis=1)
     k = int(np.argmax(F)) if len(F) else 0
     F_peak = float(F[k]) if len(F) else 0.0
@@ -322,7 +316,12 @@ def derive_requirements(
         peak_N=F_peak,
         safety_factor=safety_factor,
     )
+    return reqs
 
+
+def _motion_requirements(motion: ProbeMotion, t: np.ndarray) -> dict:
+    """The peak speed and acceleration of the probe tip relative to the drogue."""
+    reqs = {}
     speed = np.linalg.norm(motion.v_DP_D, axis=1)
     k = int(np.argmax(speed))
     reqs["peak_probe_speed"] = _req(
@@ -343,7 +342,12 @@ def derive_requirements(
         f"torques (Newton–Euler of each body); at t = {t[k]:.4f} s (= {accel[k] / 9.80665:.1f} g).",
         "acceleration",
     )
+    return reqs
 
+
+def _contact_requirements(contacts: list[Contact], table: list[dict], samples_per_contact: int) -> dict:
+    """The shortest complete contact and the loop rate that samples it `samples_per_contact` times."""
+    reqs = {}
     complete = [(i, c) for i, c in enumerate(contacts) if c.complete]
     if complete:
         i, c = min(complete, key=lambda ic: ic[1].duration)
@@ -368,7 +372,12 @@ def derive_requirements(
         "Shortest contact duration", None if shortest is None else shortest * 1e3, "ms", dur_text
     )
     reqs["loop_rate"] = _req("Loop rate", rate, "Hz", rate_text, "loop_rate", samples_per_contact=samples_per_contact)
+    return reqs
 
+
+def _accuracy_requirement(series: dict, t: np.ndarray, scenario: NumericalScenario, accuracy_fraction: float) -> dict:
+    """The positioning accuracy: a fraction of the peak penetration."""
+    reqs = {}
     pen = float(max(0.0, series["penetration"].max())) if len(t) else 0.0
     if pen > 0.0:
         err = 100.0 * ((1.0 + accuracy_fraction) ** scenario.contact.exponent - 1.0)
@@ -389,6 +398,35 @@ def derive_requirements(
         rig_is_max=False,
         accuracy_fraction=accuracy_fraction,
     )
+    return reqs
+
+
+def derive_requirements(
+    series: dict,
+    scenario: NumericalScenario,
+    *,
+    safety_factor: float = DEFAULT_SAFETY_FACTOR,
+    samples_per_contact: int = DEFAULT_SAMPLES_PER_CONTACT,
+    accuracy_fraction: float = DEFAULT_ACCURACY_FRACTION,
+) -> tuple[dict, list[dict]]:
+    """The requirements the run puts on the rig, and the table of its contacts.
+
+    Returns ({key: requirement}, contacts).  Each requirement has `label`, `value` (in
+    `unit`; None when the run does not define it, e.g. no contact), `unit` and
+    `derivation` (a sentence saying how the value follows from the run)."""
+    check_options(safety_factor, samples_per_contact, accuracy_fraction)
+    t = series["t"]
+    motion = probe_motion(series, scenario)
+    contacts = find_contacts(t, series["penetration"])
+    table = contact_table(series, motion, contacts)
+    reqs = {
+        **_envelope_requirements(motion),
+        **_rotation_requirements(motion),
+        **_force_requirement(series, t, safety_factor),
+        **_motion_requirements(motion, t),
+        **_contact_requirements(contacts, table, samples_per_contact),
+        **_accuracy_requirement(series, t, scenario, accuracy_fraction),
+    }
     return reqs, table
 
 
