@@ -25,7 +25,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from docksim_drake.core.resources import data_path
 from docksim_drake.model.scenario import X_CP, X_TD, NumericalScenario, ScenarioError, drogue_profile, initial_probe_in_drogue
 from docksim_drake.physics.stewart import StewartGeometry, StewartGeometryError, check_path
-from docksim_drake.systems.force_torque_table import ForceTorqueSensor, validate_force_torque_sensor
+from docksim_drake.systems.force_torque_table import ForceTorqueSensor, SensorFieldError, validate_force_torque_sensor
 from docksim_drake.systems.stewart_platform import StewartParameterError, StewartParameters
 
 DEFAULT_HIL_FILE = data_path("diagrams", "hil.yaml")
@@ -591,9 +591,8 @@ def validate_rig(s: HilScenario) -> None:
         )
     try:
         validate_force_torque_sensor(r.sensor, r.period, "rig.sensor")
-    except ValueError as e:
-        path, _, message = str(e).partition(": ")
-        raise ScenarioError(path, message) from None
+    except SensorFieldError as e:
+        raise ScenarioError(e.field, e.problem) from None
     validate_rig_resources(s)
     if not (math.isfinite(r.contact_gate_N) and r.contact_gate_N >= 0):
         raise ScenarioError("rig.contact_gate_N", f"must be a non-negative force, got {r.contact_gate_N} N")

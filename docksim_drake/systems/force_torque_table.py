@@ -99,23 +99,33 @@ class ForceTorqueSensor:
     range: typing.Optional[list[float]] = None  # Symmetric full scale ±range per channel; None or .inf: unlimited [N m ×3, N ×3].
 
 
+class SensorFieldError(ValueError):
+    """A ForceTorqueSensor field that cannot be built: `field` is its path (``path.field``),
+    `problem` what is wrong with it; the message is "field: problem"."""
+
+    def __init__(self, field: str, problem: str):
+        super().__init__(f"{field}: {problem}")
+        self.field, self.problem = field, problem
+
+
 def validate_force_torque_sensor(sensor: ForceTorqueSensor, loop_period: float, path: str = "") -> None:
-    """Raises ValueError naming the field (``path.field``) when ``sensor`` cannot be built."""
+    """Raises SensorFieldError (a ValueError) naming the field (``path.field``) when
+    ``sensor`` cannot be built."""
     prefix = f"{path}." if path else ""
     if not (math.isfinite(loop_period) and loop_period > 0.0):
-        raise ValueError(f"loop_period: must be positive and finite, got {loop_period}")
+        raise SensorFieldError("loop_period", f"must be positive and finite, got {loop_period}")
     if sensor.ideal:
         return
 
     def six(name: str, values, lowest: str = "", allow_inf: bool = False):
         # lowest: "" any finite value, "≥ 0" or "> 0".
         if len(values) != WRENCH_SIZE:
-            raise ValueError(f"{prefix}{name}: needs {WRENCH_SIZE} values [tx, ty, tz, fx, fy, fz], got {len(values)}")
+            raise SensorFieldError(f"{prefix}{name}", f"needs {WRENCH_SIZE} values [tx, ty, tz, fx, fy, fz], got {len(values)}")
         for i, v in enumerate(values):
             if math.isnan(v) or (math.isinf(v) and not allow_inf):
-                raise ValueError(f"{prefix}{name}[{i}]: must be finite, got {v}")
+                raise SensorFieldError(f"{prefix}{name}[{i}]", f"must be finite, got {v}")
             if (lowest == "≥ 0" and v < 0.0) or (lowest == "> 0" and not v > 0.0):
-                raise ValueError(f"{prefix}{name}[{i}]: must be {lowest}, got {v}")
+                raise SensorFieldError(f"{prefix}{name}[{i}]", f"must be {lowest}, got {v}")
 
     six("bias", sensor.bias)
     six("noise_std", sensor.noise_std, "≥ 0")
@@ -126,11 +136,11 @@ def validate_force_torque_sensor(sensor: ForceTorqueSensor, loop_period: float, 
     if sensor.cutoff_hz is not None:
         fc = sensor.cutoff_hz
         if not (math.isfinite(fc) and 0.0 < fc <= nyquist):
-            raise ValueError(f"{prefix}cutoff_hz: must be in (0, {nyquist:g}] Hz (the loop's Nyquist frequency), got {fc}")
+            raise SensorFieldError(f"{prefix}cutoff_hz", f"must be in (0, {nyquist:g}] Hz (the loop's Nyquist frequency), got {fc}")
     if sensor.sample_rate_hz is not None:
         rate = sensor.sample_rate_hz
         if not (math.isfinite(rate) and rate > 0.0):
-            raise ValueError(f"{prefix}sample_rate_hz: must be positive and finite, got {rate}")
+            raise SensorFieldError(f"{prefix}sample_rate_hz", f"must be positive and finite, got {rate}")
 
 
 def lowpass_pole(cutoff_hz: float, period: float) -> float:
