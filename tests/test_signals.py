@@ -32,6 +32,12 @@ LONG_RUN = ["--set", "stop_on_docking=false", "escape_distance=1000", "duration=
 TIMEOUT = 240.0
 
 
+def cpu_seconds(pid: int) -> float:
+    """The CPU time (user and system) process `pid` has used so far [s]."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 class Child:
     """A docksim process whose stdout and stderr are collected as they come."""
 
@@ -160,16 +166,21 @@ def report_command_sigint(tmp):
     made = subprocess.run([sys.executable, "-m", "docksim_drake.cli.main", "numerical", "--out", "run", "--no-progress",
                            "--no-report", "--no-preview", "--set", "duration=1.2"], cwd=tmp, capture_output=True, timeout=TIMEOUT)
     assert made.returncode == 0, made.stderr
-    # How long the report takes here and now, on a copy: the signal then comes halfway
-    # through it, in its figures, long before the (deferred) writing at its end.
+    # The CPU time the report takes after the handlers, measured on a copy (CPU time, not
+    # wall time: the other scenarios' load changes the one, not the other); the signal
+    # then comes halfway through it, in its figures, long before the deferred writing.
     shutil.copytree(tmp / "run", tmp / "timing")
     timing = Child(["report", "timing"], tmp)
     timing.wait_until(timing.handlers_installed, "the handlers")
-    start = time.monotonic()
-    assert timing.finish()["rc"] == 0
+    before = cpu_seconds(timing.proc.pid)
+    _, status, usage = os.wait4(timing.proc.pid, 0)
+    timing.proc.returncode = os.waitstatus_to_exitcode(status)
+    assert timing.finish()["rc"] == 0, timing.stderr
+    report_cpu = usage.ru_utime + usage.ru_stime - before
     c = Child(["report", "run"], tmp)
     c.wait_until(c.handlers_installed, "the handlers")
-    time.sleep(0.5 * (time.monotonic() - start))
+    start = cpu_seconds(c.proc.pid)
+    c.wait_until(lambda: cpu_seconds(c.proc.pid) >= start + 0.5 * report_cpu, "halfway through the report")
     c.send(signal.SIGINT)
     return c.finish()
 
