@@ -25,7 +25,6 @@ import typing
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 
 from docksim_drake.core.resources import data_path
 
