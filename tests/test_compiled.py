@@ -18,7 +18,8 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from docksim_drake.core import jit
 from docksim_drake.cli.bench import CallbackTimer, bench_sweep, sweep_available
-from docksim_drake.run.hil_run import HilSim, summarize_hil
+from docksim_drake.run.hil_results import summarize_hil
+from docksim_drake.run.hil_run import HilSim
 from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario
 from docksim_drake.model.scenario import load_scenario
 from docksim_drake.systems.rig_interlock import REASON_CODE, all_finite, interlock_check

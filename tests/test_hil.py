@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from docksim_drake.cli.main import main
-from docksim_drake.run.hil_run import HilSim, compare, reference_from_run, summarize_hil
+from docksim_drake.run.hil_results import compare, summarize_hil
+from docksim_drake.run.hil_run import HilSim
+from docksim_drake.run.reference import reference_from_run
 from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_part
 from docksim_drake.run.runner import simulate
 from docksim_drake.model.scenario import ScenarioError, load_scenario, scenario_names

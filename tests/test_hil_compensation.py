@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from docksim_drake.physics.events import contact_intervals
-from docksim_drake.run.hil_run import HilSim, compare, loop_energy, reference_from_run, summarize_hil
+from docksim_drake.run.hil_results import compare, loop_energy, summarize_hil
+from docksim_drake.run.hil_run import HilSim
+from docksim_drake.run.reference import reference_from_run
 from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_part
 from docksim_drake.run.runner import simulate
 from docksim_drake.model.scenario import load_scenario

@@ -15,7 +15,8 @@ import math
 import numpy as np
 import pytest
 
-from docksim_drake.run.hil_run import HilSim, summarize_hil
+from docksim_drake.run.hil_results import summarize_hil
+from docksim_drake.run.hil_run import HilSim
 from docksim_drake.model.hil_scenario import load_hil_scenario
 from docksim_drake.model.scenario import parse_set
 
@@ -75,7 +76,7 @@ def test_every_stage_delay_is_its_configured_number_of_samples_in_the_closed_loo
     from docksim_drake.model.hil_scenario import LabFrames
 
     frames = LabFrames(hil.scenario)
-    from docksim_drake.run.hil_run import simulated_probe_in_drogue
+    from docksim_drake.run.hil_results import simulated_probe_in_drogue
 
     simulated = (frames.X_LD.rotation().matrix() @ simulated_probe_in_drogue(hil).T).T + frames.X_LD.translation()
     np.testing.assert_allclose(tip_in_lab(rig["platform_command"], frames.X_PlP.translation()), simulated, atol=1e-12)

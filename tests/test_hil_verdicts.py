@@ -9,7 +9,9 @@ import pytest
 
 from docksim_drake.cli.main import main
 from docksim_drake.report.hil_report import verdict_text
-from docksim_drake.run.hil_run import HilSim, compare, load_warnings, reference_from_run, summarize_hil
+from docksim_drake.run.hil_results import compare, summarize_hil
+from docksim_drake.run.hil_run import HilSim
+from docksim_drake.run.reference import load_warnings, reference_from_run
 from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, HilScenario, numerical_part
 from docksim_drake.run.runner import simulate
 from docksim_drake.model.scenario import load_scenario

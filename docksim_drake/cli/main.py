@@ -299,23 +299,16 @@ def cmd_bench(args) -> int:
 
 
 def cmd_hil(args) -> int:
-    from docksim_drake.run.hil_run import (
-        HilSim,
-        load_warnings,
-        reference_from_folder,
-        reference_from_run,
-        reference_platform_path,
-        write_hil_run,
-    )
-    from docksim_drake.model.hil_scenario import HilScenario, numerical_part, stewart_geometry
-    from docksim_drake.run.numerical_run import result_table
     from docksim_drake.core.progress import SimProgress
-    from docksim_drake.run.runner import simulate
-    from docksim_drake.model.scenario import ScenarioError
-    from docksim_drake.physics.stewart import check_path
+    from docksim_drake.model.hil_scenario import HilScenario
+    from docksim_drake.run.hil_results import write_hil_run
+    from docksim_drake.run.reference import load_reference as reference_from_folder
+    from docksim_drake.run.hil_session import HilSession
+    from docksim_drake.run.numerical_run import result_table
 
     out = out_folder(args, args.scenario)
     scenario = load_from_args(args, schema=HilScenario)
+    reference = None
     if args.reference is not None:
         try:
             reference = reference_from_folder(args.reference, scenario)
@@ -326,21 +319,16 @@ def cmd_hil(args) -> int:
             _stderr(f"docksim hil: {args.scenario} from {args.scenario_file}")
             if args.reference is not None:
                 _stderr(f"docksim hil: the numerical reference from {args.reference}")
-            else:
-                reference_run = simulate(numerical_part(scenario), args.scenario)
-                if reference_run.status == "interrupted":
-                    raise KeyboardInterrupt
-                reference = reference_from_run(reference_run)
-                _stderr(f"docksim hil: numerical reference {reference.summary['status']} in {reference_run.wall_time_s:.2f} s")
-            for line in load_warnings(scenario, reference):
+            # The reference (run now unless given), its warnings, the commanded path
+            # checked against the hexapod's workspace: all in the library's session.
+            session = HilSession(scenario)
+            session.reset(scenario, args.scenario, reference)
+            reference = session.reference
+            if session.reference_wall_time_s is not None:
+                _stderr(f"docksim hil: numerical reference {reference.summary['status']} in {session.reference_wall_time_s:.2f} s")
+            for line in session.warnings:
                 _stderr(f"docksim hil: warning: {line}")
-            # The path the rig will be commanded along, checked against the hexapod's workspace first.
-            path, times = reference_platform_path(scenario, reference.samples)
-            check = check_path(stewart_geometry(scenario), path, scenario.rig.hexapod.stroke, times=times)
-            if not check.ok:
-                raise ScenarioError("rig.hexapod.stroke", f"the reference path leaves the hexapod's workspace: {check.message}")
-            sim = HilSim(scenario)
-            sim.reset(scenario, args.scenario)
+            sim = session.sim
             status = (lambda: sim.lateness.status() if sim.lateness is not None else "") if args.realtime else None
             label = "HIL" + (" real time" if args.realtime else "")
             with SimProgress(scenario.duration, label=label, enabled=not args.no_progress, status=status) as progress:

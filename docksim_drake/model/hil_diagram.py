@@ -333,7 +333,7 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
         hexapod_command=None if rig.latency.command_samples == 0 else log(delayed, "hexapod_command"),
         platform_kinematics=log(stewart.get_platform_kinematics_output_port(), "platform_kinematics"),
         # The ideal hexapod's legs are the command's inverse kinematics: computed after the
-        # run (hil_run.ideal_leg_state) instead of by Python at every loop step.
+        # run (StewartPlatform.ideal_leg_states, in hil_run) instead of by Python at every loop step.
         leg_state=None if rig.hexapod.ideal else log(stewart.get_leg_state_output_port(), "leg_state"),
         true_wrench_S=log(in_S.get_output_port(), "true_wrench_S"),
         filtered_wrench_S=log(table.GetOutputPort("filtered_wrench_S"), "filtered_wrench_S"),

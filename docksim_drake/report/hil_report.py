@@ -551,7 +551,7 @@ def verdict_section(run, comparison: Optional[dict], impacts_png: Optional[bytes
         cls = {"reproduced": "pass", "distorted": "fail", "stopped": "fail"}[word]
         body.append(f"<p><span class='verdict {cls}'>{esc(word.upper())}</span> {esc(verdict_text(comparison))}</p>")
         body += table(("check", "HIL", "reference", "delta", "tolerance", "pass"), _check_rows(comparison), numeric=(1, 2, 3))
-    for line in h.get("warnings") or []:  # What the reference said before the run (hil_run.load_warnings).
+    for line in h.get("warnings") or []:  # What the reference said before the run (reference.load_warnings).
         body.append(f"<p class='fail'>Warned before the run: {esc(line)}</p>")
     status = run.summary.get("status")
     if status in ("interlock", "interrupted", "diverged"):

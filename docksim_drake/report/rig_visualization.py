@@ -109,7 +109,7 @@ def MakeRigScene(scenario, meshcat, period: Optional[float] = None) -> RigScene:
 
 
 class RigReplay:
-    """Draws a finished HIL run (a hil_run.HilRun) in a RigScene: called with a frame
+    """Draws a finished HIL run (a hil_results.HilRun) in a RigScene: called with a frame
     time [s], it shows the rig's state at the last loop step at or before it."""
 
     def __init__(self, scene: RigScene, hil):

@@ -112,8 +112,8 @@ def measure_loop_delay(hil, simulated_tip_velocity_D: np.ndarray, configured: di
     impact (module docstring), in samples and seconds, beside its configured value
     (`configured`: hil_scenario.loop_delay, seconds); None without an impact.
 
-    `hil` is a hil_run.HilRun; `simulated_tip_velocity_D` the simulated tip's velocity in
-    the drogue frame at every step (hil_run.simulated_tip_velocity_in_drogue)."""
+    `hil` is a hil_results.HilRun; `simulated_tip_velocity_D` the simulated tip's velocity in
+    the drogue frame at every step (hil_results.simulated_tip_velocity_in_drogue)."""
     rig, run, T = hil.rig, hil.run, hil.period
     penetration = rig["contact_geometry"][:, G["penetration"]]
     impacts = contact_intervals(penetration)

@@ -153,7 +153,7 @@ def hil_row(run, summary: dict) -> dict:
     out = summary_columns(summary)
     hil = summary["hil"]
     e = hil["restitution"]
-    e = e["hil"] if isinstance(e, dict) else e  # hil_run.summarize_hil: {"hil": [...], "reference": [...]}.
+    e = e["hil"] if isinstance(e, dict) else e  # hil_results.summarize_hil: {"hil": [...], "reference": [...]}.
     out["restitution"] = json.dumps([None if v is None else float(v) for v in e])
     energy = hil["loop_energy_J"]
     out["loop_energy_J"] = energy["final"] if isinstance(energy, dict) else energy  # {"final", "max"} there.
@@ -194,9 +194,9 @@ register_model(
 register_model(
     SweepModel(
         name="hil",
-        runner="docksim_drake.run.hil_run:HilSim",
+        runner="docksim_drake.run.hil_session:HilSession",  # The reference and the workspace check, then the loop.
         load="docksim_drake.model.hil_scenario:load_hil_scenario",
-        summarize="docksim_drake.run.hil_run:summarize_hil",
+        summarize="docksim_drake.run.hil_results:summarize_hil",
         row="docksim_drake.sweep.models:hil_row",
         scenario_file=("diagrams", "hil.yaml"),
         command="hil",

@@ -7,7 +7,7 @@ end is cheaper), and the compensation modes.  For every mode the search finds th
 fidelity boundary in the rig space: the most demanding corner first, then a bisection
 along each dimension from it, then a coarse grid refined where a cell's corners
 disagree (the capture envelope's refinement, docs/sweeps.md "Refinement", on the same
-dyadic lattice).  A rig passes when every case's verdict (hil_run.compare) is
+dyadic lattice).  A rig passes when every case's verdict (hil_results.compare) is
 `reproduced`.  Passing is assumed monotone in the demand order: a rig at least as
 demanding as a passing rig in every dimension is taken to pass, one at least as cheap
 as a failing rig to fail, and neither is run; only the points left unknown are.
@@ -669,7 +669,7 @@ class RigEvaluator:
         self.evaluation = evaluation
 
     def _reference(self, scenario):
-        from docksim_drake.run.hil_run import reference_from_run
+        from docksim_drake.run.reference import reference_from_run
         from docksim_drake.model.hil_scenario import numerical_part
         from docksim_drake.run.runner import DockingSim
         from docksim_drake.model.scenario import dump_scenario
@@ -689,7 +689,9 @@ class RigEvaluator:
         return self._references[key]
 
     def run(self, hooks=()) -> RigResult:
-        from docksim_drake.run.hil_run import HilSim, compare, summarize_hil
+        from docksim_drake.run.hil_results import compare, summarize_hil
+        from docksim_drake.run.hil_run import HilSim
+        from docksim_drake.run.hil_session import check_commanded_path
 
         start = time.perf_counter()
         records, status, message = [], "passed", ""
@@ -698,6 +700,9 @@ class RigEvaluator:
                 records.append({"case": label, "verdict": "skipped"})
                 continue
             reference = self._reference(scenario)
+            # A rig whose commanded path leaves its workspace is not run: the case is
+            # `invalid` (ScenarioError naming rig.hexapod.stroke), as `docksim hil` refuses it.
+            check_commanded_path(scenario, reference)
             key = repr(HilSim.structure(scenario))
             if key not in self._hil:
                 self._hil[key] = HilSim(scenario)
