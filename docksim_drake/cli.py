@@ -14,6 +14,7 @@ shared helpers below (`load_from_args`, `claim_run_folder`, `write_outputs`,
 """
 
 import argparse
+import contextlib
 import os
 import sys
 import time
@@ -94,6 +95,51 @@ def _add_out_arguments(p: argparse.ArgumentParser, help_text: str) -> None:
 
 def _stderr(*parts) -> None:
     print(*parts, file=sys.stderr, flush=True)
+
+
+class _FirstRunCompile:
+    """A first run (README, "Performance"): when docksim's compiled functions are not in
+    the cache yet (jit.cold_kernels), `begin` says so before they compile, with the
+    estimate of jit.compile_estimate_s, and `end` how long the compile took (kept for
+    the next estimate).  The runners leave that time out of the real-time factor.  Also
+    a context manager (`end` only when the block succeeds)."""
+
+    def __init__(self, command: str):
+        self.command = command
+        self.clock = None
+        self._cold: list = []
+
+    def begin(self) -> "_FirstRunCompile":
+        from docksim_drake.jit import CompileClock, cold_kernels, compile_estimate_s
+
+        self._cold = cold_kernels()
+        if self._cold:
+            _stderr(f"docksim {self.command}: compiling kernels, once per install (≈ {compile_estimate_s(len(self._cold)):.0f} s; "
+                    "not counted in the real-time factor)")
+        self.clock = CompileClock().__enter__()
+        return self
+
+    def end(self) -> None:
+        from docksim_drake.jit import cold_kernels, record_compile
+
+        if self.clock is None:
+            return
+        self.clock.__exit__(None, None, None)
+        if self._cold and self.clock.compiles:
+            compiled = len(self._cold) - len(cold_kernels())
+            record_compile(self.clock.seconds, compiled)
+            _stderr(f"docksim {self.command}: {compiled} kernels compiled in {self.clock.seconds:.1f} s")
+        self.clock = None
+
+    def __enter__(self) -> "_FirstRunCompile":
+        return self.begin()
+
+    def __exit__(self, kind, *exc) -> None:
+        if kind is None:
+            self.end()
+        elif self.clock is not None:
+            self.clock.__exit__(None, None, None)
+            self.clock = None
 
 
 def _stdout(*parts) -> None:
@@ -226,7 +272,7 @@ def _simulate(args, scenario):
         hooks.append(LiveView(meshcat, scenario, sim.diagram, run_cameras(scenario)))
         if scenario.simulator_config.target_realtime_rate <= 0.0:
             sim.simulator.set_target_realtime_rate(1.0)  # Pacing only: the steps are the same.
-    with SimProgress(scenario.duration, enabled=not args.no_progress) as progress:
+    with _FirstRunCompile("numerical"), SimProgress(scenario.duration, enabled=not args.no_progress) as progress:
         hooks.append(progress)
         run = sim.run(hooks)
         with signals.deferred():
@@ -322,8 +368,10 @@ def cmd_hil(args) -> int:
         except (UserError, ValueError) as e:
             raise UsageError(f"--reference: {e}") from None
     with claim_run_folder(out, scenario, HIL_PRODUCTS, args.force):
+        compile_note = _FirstRunCompile("hil")
         try:
             _stderr(f"docksim hil: {args.scenario} from {args.scenario_file}")
+            compile_note.begin()
             if args.reference is not None:
                 _stderr(f"docksim hil: the numerical reference from {args.reference}")
             else:
@@ -347,7 +395,9 @@ def cmd_hil(args) -> int:
                 with signals.deferred():  # Only the loop itself is interruptible (runner.advance).
                     hil = sim.run([progress], realtime_rate=1.0 if args.realtime else 0.0)
                     progress.close(hil.run.t_step[-1] if len(hil.run.t_step) else None)
+            compile_note.end()
         except KeyboardInterrupt:
+            compile_note.__exit__(KeyboardInterrupt)
             _stderr(f"docksim hil: interrupted ({signals.received_name() or 'KeyboardInterrupt'}) before the HIL run; nothing written")
             return signals.exit_code(130)
         summary, comparison = write_outputs(out, write_hil_run, hil, reference, out)

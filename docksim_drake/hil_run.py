@@ -17,6 +17,7 @@ each centre of mass.  What the simulation receives instead is the measured wrenc
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 from pathlib import Path
@@ -28,6 +29,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from docksim_drake.events import contact_intervals, impact_restitutions
+from docksim_drake.jit import CompileClock
 from docksim_drake.hil_diagram import (
     MakeHilDiagram,
     contact_point_parameters,
@@ -70,7 +72,7 @@ from docksim_drake.scenario import X_CP, X_TD, drogue_profile, dump_scenario
 from docksim_drake.contact_point import ESTIMATED_CONTACT
 from docksim_drake.delay_budget import measure_loop_delay
 from docksim_drake.reference import Reference
-from docksim_drake.pacing import LatenessMonitor
+from docksim_drake.pacing import DeadlinePacer, gc_paused
 from docksim_drake.systems.contact_point_estimator import estimate_rows
 from docksim_drake.systems.force_torque_table import LatchForceTorqueTable, set_bias
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
@@ -114,7 +116,7 @@ class HilSim:
         self.scenario: Optional[HilScenario] = None
         self.scenario_name = ""
         self._tripped = False
-        self.lateness: Optional[LatenessMonitor] = None  # The running paced run's lateness, for a progress display.
+        self.lateness: Optional[DeadlinePacer] = None  # The running paced run's pacer, for a progress display.
 
     @staticmethod
     def structure(scenario: HilScenario):
@@ -195,21 +197,26 @@ class HilSim:
         """Simulates the scenario of the last `reset` until docked, escaped, its
         duration or an interlock trip; Ctrl-C or a failure keep everything simulated (see
         runner.advance).  `realtime_rate` > 0 paces the loop at that multiple of the wall
-        clock (Drake's `set_target_realtime_rate`) and measures each step's lateness
-        (`HilRun.timing`, docksim_drake/pacing.py).  After an interlock trip the rig stays
-        stopped: a new run needs a `reset`."""
+        clock (a monotonic deadline per loop step, with the garbage collector paused for
+        the loop: docs/hil_rig.md "Real-time pacing", docksim_drake/pacing.py) and
+        measures each loop step's lateness (`HilRun.timing`).  After an interlock trip
+        the rig stays stopped: a new run needs a `reset`."""
         if self.scenario is None:
             raise RuntimeError("HilSim.run: call reset(scenario) first")
         if self._tripped:
             raise RuntimeError("HilSim.run: the interlock tripped in the last run; reset(scenario) first")
         scenario, b = self.scenario, self.built
         lateness = self.lateness = None
+        clock = CompileClock()
+        paused = contextlib.nullcontext()
         if realtime_rate > 0.0:
-            lateness = self.lateness = LatenessMonitor(self.simulator, realtime_rate)
-            hooks = [lateness, *hooks]
-            self.simulator.set_target_realtime_rate(realtime_rate)
+            lateness = self.lateness = DeadlinePacer(b.period, realtime_rate, clock=clock)
+            hooks = [*hooks, lateness]  # Last: the other hooks' time is part of the step.
+            self.simulator.set_target_realtime_rate(0.0)  # The pacer holds the deadlines, not Drake's sleep.
+            paused = gc_paused()
         try:
-            status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks)
+            with paused:
+                status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks, clock=clock)
         finally:
             self.simulator.set_target_realtime_rate(scenario.simulator_config.target_realtime_rate)
         reason, value, limit = b.interlock.status(b.interlock.GetMyContextFromRoot(self.context))
@@ -244,6 +251,7 @@ class HilSim:
             geometry_step=geometry_W,
             force_step=force_W,
             wall_time_s=wall,
+            compile_time_s=clock.seconds,
             steps=max(n - 1, 0),
             body_layout=dict(self.body_layout),
             mass=mass,

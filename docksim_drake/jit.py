@@ -17,17 +17,25 @@ The directory is ``$DOCKSIM_CACHE_DIR`` (default ``$XDG_CACHE_HOME/docksim-drake
 else ``~/.cache/docksim-drake``) ``/numba-<hash>``; when it cannot be written, numba
 falls back to its own locations.  Other numba users in the process keep their settings.
 Directories of other sources unused for `STALE_DAYS` are removed.
+
+A first run (README, "Performance"): `cold_kernels` names the functions whose cache
+index is missing (they compile at their first call), `compile_estimate_s` how long that
+took last time, and `CompileClock` measures the time numba spends compiling (its
+``numba:compile`` events) while it runs, so that the runners keep it out of a run's wall
+time and real-time factor and report it apart.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shutil
 import time
 from pathlib import Path
 
 import numba
+from numba.core import event as numba_event
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -82,8 +90,86 @@ def njit(function=None, **options):
         saved = numba.config.CACHE_DIR
         numba.config.CACHE_DIR = _CACHE_DIR
         try:
-            return numba.njit(cache=True, **options)(f)
+            dispatcher = numba.njit(cache=True, **options)(f)
         finally:
             numba.config.CACHE_DIR = saved
+        KERNELS.append(dispatcher)
+        return dispatcher
 
     return decorate if function is None else decorate(function)
+
+
+KERNELS: list = []  # Every function `njit` compiled (a plain function under NUMBA_DISABLE_JIT=1).
+
+
+def cold_kernels() -> list[str]:
+    """The names of docksim's compiled functions (of the modules imported so far) that
+    have no index in the on-disk cache: they compile at their first call.  Empty when
+    everything loads from the cache, or under NUMBA_DISABLE_JIT=1."""
+    cold = []
+    for kernel in KERNELS:
+        cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
+        index = getattr(cache_file, "_index_path", None)
+        if index is not None and not os.path.exists(index):
+            cold.append(getattr(kernel, "__qualname__", repr(kernel)))
+    return cold
+
+
+COMPILE_RECORD = "compile_seconds.json"  # Beside the numba-<hash> directories: the last compile's time.
+DEFAULT_COMPILE_S_PER_KERNEL = 0.15  # [s] The estimate before any compile was recorded (measured: 0.1–0.2 s).
+
+
+def compile_estimate_s(kernels: int) -> float:
+    """How long compiling `kernels` functions should take [s]: the last recorded
+    compile's time per function (`record_compile`), else DEFAULT_COMPILE_S_PER_KERNEL."""
+    per_kernel = DEFAULT_COMPILE_S_PER_KERNEL
+    try:
+        record = json.loads((Path(_CACHE_DIR).parent / COMPILE_RECORD).read_text())
+        if record["kernels"] > 0 and record["seconds"] > 0.0:
+            per_kernel = float(record["seconds"]) / int(record["kernels"])
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    return kernels * per_kernel
+
+
+def record_compile(seconds: float, kernels: int) -> None:
+    """Keeps a compile's time and number of functions for `compile_estimate_s`."""
+    if kernels <= 0 or not seconds > 0.0:
+        return
+    try:
+        (Path(_CACHE_DIR).parent / COMPILE_RECORD).write_text(json.dumps({"seconds": seconds, "kernels": kernels}))
+    except OSError:
+        pass
+
+
+class CompileClock(numba_event.Listener):
+    """The wall time numba spends compiling while the clock runs (a context manager;
+    nested compiles counted once), in `seconds`.  Loading a function from the cache is
+    not compiling.  `on_start`, if given, is called when the first compile begins."""
+
+    def __init__(self, on_start=None):
+        self.seconds = 0.0
+        self.compiles = 0
+        self._on_start = on_start
+        self._depth = 0
+        self._since = 0.0
+
+    def on_start(self, event) -> None:
+        if self._depth == 0:
+            if self.compiles == 0 and self._on_start is not None:
+                self._on_start()
+            self._since = time.perf_counter()
+        self._depth += 1
+
+    def on_end(self, event) -> None:
+        self._depth -= 1
+        if self._depth == 0:
+            self.seconds += time.perf_counter() - self._since
+            self.compiles += 1
+
+    def __enter__(self) -> "CompileClock":
+        numba_event.register("numba:compile", self)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        numba_event.unregister("numba:compile", self)

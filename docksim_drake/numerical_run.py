@@ -41,7 +41,7 @@ class NumericalRun:
     x_step: np.ndarray  # (K, 26) plant state at the steps.
     geometry_step: np.ndarray  # (K, CONTACT_GEOMETRY.size) the contact unit's contact_geometry.
     force_step: np.ndarray  # (K, CONTACT_FORCE.size) the contact unit's contact_force.
-    wall_time_s: float  # Wall time of the simulation loop [s].
+    wall_time_s: float  # Wall time of the simulation loop [s], without the JIT compile.
     steps: int  # Integrator steps taken.
     body_layout: dict  # name -> (q_start, v_start) in the plant state.
     mass: dict  # name -> mass [kg], from the plant's Context.
@@ -59,6 +59,7 @@ class NumericalRun:
     probe_ends: Optional[dict] = None  # Flexible probe: its pieces' {linear, angular, kinetic, potential} at the first and last step.
     loads_step: dict = dataclasses.field(default_factory=dict)  # body_axis_loads at the steps.
     samples: dict = dataclasses.field(default_factory=dict)  # The arrays of timeseries.npz.
+    compile_time_s: float = 0.0  # [s] JIT compile during the loop (a first run's), not in wall_time_s.
 
 
 def finish_run(run: NumericalRun, loads: Optional[dict] = None) -> NumericalRun:
@@ -355,6 +356,7 @@ def summarize(run: NumericalRun) -> dict:
         "sim_time_s": sim_time,
         "wall_time_s": run.wall_time_s,
         "realtime_factor": sim_time / run.wall_time_s if run.wall_time_s > 0 else math.inf,
+        "compile_time_s": run.compile_time_s,
         "steps": run.steps,
     }
     if run.shaft_geometry_step is not None:

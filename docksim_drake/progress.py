@@ -1,4 +1,6 @@
-"""A progress bar in simulated time, as a step hook of the runners."""
+"""A progress bar in simulated time, as a step hook of the runners.  It ends at the run's
+end: a run that docks (or stops) before its duration ends its bar there, full
+(README, "Running a scenario")."""
 
 from __future__ import annotations
 
@@ -44,9 +46,21 @@ class SimProgress:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    @property
+    def position(self) -> float:
+        """The simulated time the bar shows [s]."""
+        return self._shown
+
     def close(self, t_end: float | None = None) -> None:
+        """Ends the bar; `t_end`, the run's end time, becomes its total and its
+        position (full, also when the run ended before `total`)."""
+        if t_end is not None:
+            self.total = float(t_end)
         if self._bar is not None:
-            if t_end is not None and t_end > self._shown:
-                self._bar.update(t_end - self._shown)
+            if t_end is not None:
+                self._bar.total = self.total
+                self._bar.update(self.total - self._shown)
             self._bar.close()
             self._bar = None
+        if t_end is not None:
+            self._shown = self.total

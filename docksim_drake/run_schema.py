@@ -59,6 +59,7 @@ SUMMARY_SCHEMA: dict[str, Any] = {
 }
 OPTIONAL_SUMMARY_KEYS = {
     "reason": "text or null",
+    "compile_time_s": _NUMBER,  # The JIT compile during the loop, not in wall_time_s (README "Performance").
     # Runs with the shaft as a contact (docs/physics.md §10.2).
     "shaft_contacts": {
         "impacts": _COUNT,

@@ -25,6 +25,7 @@ from pydrake.systems.framework import EventStatus
 import numpy as np
 
 from docksim_drake import signals
+from docksim_drake.jit import CompileClock
 from docksim_drake.numerical_diagram import (
     MakeNumericalDiagram,
     body_layout,
@@ -80,6 +81,7 @@ class DockingSim:
         self.appendages = bool(appendages(self.plant))
         self.scenario: Optional[NumericalScenario] = None
         self.scenario_name = ""
+        self.compile_time_s = 0.0  # The JIT compile time of the last `advance` (not in its wall time).
 
     @staticmethod
     def structure(scenario: NumericalScenario):
@@ -176,7 +178,11 @@ class DockingSim:
             raise RuntimeError("DockingSim.advance: call reset(scenario) first")
         self.arm_watchdog()
         scenario = self.scenario
-        return advance(self.simulator, self.monitor, scenario.duration, scenario.log_period, hooks, watchdog=self.watchdog)
+        clock = CompileClock()
+        try:
+            return advance(self.simulator, self.monitor, scenario.duration, scenario.log_period, hooks, watchdog=self.watchdog, clock=clock)
+        finally:
+            self.compile_time_s = clock.seconds
 
     def _run(self, hooks: Sequence[StepHook]) -> NumericalRun:
         scenario = self.scenario
@@ -203,6 +209,7 @@ class DockingSim:
             geometry_step=geometry_step,
             force_step=force_step,
             wall_time_s=wall,
+            compile_time_s=self.compile_time_s,
             steps=self.simulator.get_integrator().get_num_steps_taken(),
             body_layout=dict(self.body_layout),
             mass=mass,
@@ -255,7 +262,7 @@ class DockingSim:
 
 
 def advance(
-    simulator, monitor, duration: float, log_period: float, hooks: Sequence[StepHook] = (), watchdog=None
+    simulator, monitor, duration: float, log_period: float, hooks: Sequence[StepHook] = (), watchdog=None, clock=None
 ) -> tuple[str, str, float]:
     """Runs `simulator` from its Context's state until `monitor` (a DockingMonitor in its
     diagram) ends the run or `duration` is reached, then on to the next multiple of
@@ -264,7 +271,9 @@ def advance(
     (docksim_drake.signals: only `AdvanceTo` is interruptible; Ctrl-C's KeyboardInterrupt
     without its handlers); "diverged" with the reason when `watchdog` (a PhysicsWatchdog
     in the diagram) stopped the run, or on an integrator or system failure; everything
-    simulated until then stays in the Context's logs."""
+    simulated until then stays in the Context's logs.  The wall time leaves out what the
+    JIT compiler took meanwhile (a first run's compile, README "Performance"), measured
+    by `clock` (a jit.CompileClock, its `seconds` then that time; a new one if None)."""
     context = simulator.get_context()
     if hooks:
 
@@ -282,8 +291,11 @@ def advance(
         return watchdog.reason(watchdog_context) if watchdog is not None else ""
 
     status, message = "timeout", ""
+    clock = CompileClock() if clock is None else clock
+    compiled_before = clock.seconds
     wall_start = time.perf_counter()
     try:
+        clock.__enter__()
         # Initialization (which logs the initial state) is never cut short; a signal that
         # arrives during it stops the run right after.
         simulator.Initialize()
@@ -312,7 +324,9 @@ def advance(
             status, message = "interrupted", f"interrupted by {signals.received_name()}"
         else:
             status, message = "diverged", (str(e).splitlines() or [type(e).__name__])[0]
-    wall = time.perf_counter() - wall_start
+    finally:
+        clock.__exit__(None, None, None)
+    wall = time.perf_counter() - wall_start - (clock.seconds - compiled_before)
     simulator.clear_monitor()
     return status, message, wall
 
