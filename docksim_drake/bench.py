@@ -404,7 +404,10 @@ def sweep_available() -> Optional[str]:
 
 def bench_sweep(repeat: int, samples: int = SWEEP_SAMPLES, workers: Sequence[int] = SWEEP_WORKERS, log: Log = lambda line: None) -> dict:
     """Cases per minute of the packaged Monte Carlo sweep (`samples` draws) with each
-    worker count, median of `repeat` runs, each into a fresh database."""
+    worker count, median of `repeat` runs, each into a fresh database.  The worker
+    processes are kept from run to run (run_sweep(keep_workers=True)), as the in-process
+    runner of one worker is: the first run of each count pays the start-up
+    (`first_cases_per_minute`), the later ones find their runners warm."""
     reason = sweep_available()
     if reason is not None:
         return {"available": False, "message": reason}
@@ -412,7 +415,7 @@ def bench_sweep(repeat: int, samples: int = SWEEP_SAMPLES, workers: Sequence[int
     from pathlib import Path
 
     from docksim_drake.resources import data_path
-    from docksim_drake.sweep import load_sweep_spec, run_sweep
+    from docksim_drake.sweep import load_sweep_spec, run_sweep, shutdown_pools
 
     spec, _, text = load_sweep_spec(data_path("diagrams", "sweeps/monte_carlo.yaml"))
     spec.samples = samples
@@ -421,10 +424,15 @@ def bench_sweep(repeat: int, samples: int = SWEEP_SAMPLES, workers: Sequence[int
         for k in range(repeat):
             _stop_if_interrupted()
             for n in workers:
-                result = run_sweep(spec, Path(tmp) / f"w{n}-{k}.sqlite", base_text=text, workers=n, progress=False)
+                try:
+                    result = run_sweep(spec, Path(tmp) / f"w{n}-{k}.sqlite", base_text=text, workers=n, progress=False, keep_workers=True)
+                except BaseException:
+                    shutdown_pools()
+                    raise
                 rates[n].append(result.cases_per_min)
                 log(f"  sweep {spec.name}: {n} worker(s): {result.cases_run} cases in {result.wall_time_s:.1f} s "
                     f"({result.cases_per_min:.1f} cases/min)")  # fmt: skip
+    shutdown_pools()
     per_min = {str(n): statistics.median(v) for n, v in rates.items()}
     base = str(workers[0])
     return {
@@ -432,6 +440,7 @@ def bench_sweep(repeat: int, samples: int = SWEEP_SAMPLES, workers: Sequence[int
         "spec": spec.name,
         "cases": samples,
         "cases_per_minute": per_min,
+        "first_cases_per_minute": {str(n): v[0] for n, v in rates.items() if v},
         "speedup": {str(n): per_min[str(n)] / per_min[base] for n in workers[1:]},
     }
 

@@ -221,6 +221,53 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # The main process handles Ctrl-C.
 
 
+def _warm(warm: tuple = ()) -> None:
+    """Builds the runner of each task of `warm` (the first case of each model) in this
+    worker's cache and initializes its simulator once, so that the imports, the compiled
+    kernels' loading and the diagram build are paid once per worker, before its first
+    case (docs/sweeps.md "Execution").  A warm-up that fails is left for the case itself
+    to report."""
+    for task in warm:
+        scenario = None
+        try:
+            scenario = _load(task)
+            if task.to_reference:
+                scenario = resolve(task.to_reference)(scenario)
+            runner, _ = _runner(task.model, scenario)
+            runner.reset(scenario, task.case_id)
+            simulator = getattr(runner, "simulator", None)
+            if simulator is not None:
+                simulator.Initialize()  # The kernels of the first evaluations, loaded.
+        except Exception:  # noqa: BLE001 - the case that needs it reports the error.
+            if scenario is not None:
+                _drop_runner(task.model, scenario)
+
+
+def _warm_worker(warm: tuple = ()) -> None:
+    """A local worker's initializer: SIGINT ignored (the main process handles Ctrl-C),
+    then `_warm`, in parallel with the other workers' start-up."""
+    _ignore_sigint()
+    _warm(warm)
+
+
+def warm_tasks(tasks) -> tuple:
+    """The first task of each model among `tasks`: what a worker warms up on."""
+    first: dict = {}
+    for task in tasks:
+        first.setdefault(task.model.runner, task)
+    return tuple(first.values())
+
+
+_POOLS: dict = {}  # workers → a kept ProcessPoolExecutor (LocalExecutor(keep=True)), for this process's later sweeps.
+
+
+def shutdown_pools() -> None:
+    """Ends the worker pools kept for later sweeps (LocalExecutor(keep=True))."""
+    while _POOLS:
+        _, pool = _POOLS.popitem()
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 class SerialExecutor:
     description = "in process"
 
@@ -233,15 +280,27 @@ class SerialExecutor:
 
 
 class LocalExecutor:
-    """A standard-library process pool (spawned workers, which ignore SIGINT)."""
+    """A standard-library process pool (spawned workers, which ignore SIGINT and warm up
+    on `warm`, see _warm_worker) whose workers take cases until the sweep ends.  With
+    `keep`, the pool outlives `close()` for this process's later sweeps of the same
+    worker count (their runners and kernels stay warm; `shutdown_pools` ends it), unless
+    the sweep was cancelled."""
 
-    def __init__(self, workers: int):
+    def __init__(self, workers: int, warm: tuple = (), keep: bool = False):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
         self.workers = workers
+        self.keep = keep
         self.description = f"{workers} local worker processes"
-        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_sigint)
+        pool = _POOLS.pop(workers, None) if keep else None
+        if pool is not None and getattr(pool, "_broken", False):
+            pool.shutdown(wait=False, cancel_futures=True)
+            pool = None
+        if pool is None:
+            pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                       initializer=_warm_worker, initargs=(tuple(warm),))
+        self.pool = pool
 
     def map(self, tasks):
         from concurrent.futures import as_completed
@@ -256,6 +315,9 @@ class LocalExecutor:
 
     def close(self, cancel: bool = False) -> None:
         if not cancel:
+            if self.keep and not getattr(self.pool, "_broken", False):
+                _POOLS[self.workers] = self.pool  # Idle now: the next sweep's.
+                return
             self.pool.shutdown(wait=True)
             return
         terminate = getattr(self.pool, "terminate_workers", None)  # Python ≥ 3.14.
@@ -267,11 +329,29 @@ class LocalExecutor:
         # a cancelled pool's workers would finish their case before the process can exit.
         processes = list((getattr(self.pool, "_processes", None) or {}).values())
         self.pool.shutdown(wait=False, cancel_futures=True)
-        for p in processes:
-            if p.is_alive():
-                p.terminate()
-        for p in processes:
-            p.join(timeout=10)
+        _end_processes(processes)
+
+
+def _end_processes(processes, grace_s: float = 2.0) -> None:
+    """Ends worker processes now: SIGTERM, then SIGKILL for those still running after
+    `grace_s` (a worker in a case defers SIGTERM to the case's end, docksim_drake.signals).
+    Their ends are read from each process's sentinel: the pool's manager thread may reap
+    them first, after which `Process.is_alive()` cannot tell."""
+    from multiprocessing.connection import wait
+
+    def running(ps):
+        ended = set(wait([p.sentinel for p in ps], timeout=0)) if ps else set()
+        return [p for p in ps if p.sentinel not in ended]
+
+    for signal_them in (lambda p: p.terminate(), lambda p: p.kill()):
+        left = running(processes)
+        for p in left:
+            try:
+                signal_them(p)
+            except (OSError, ValueError):  # Already reaped, or closed.
+                pass
+        if left:
+            wait([p.sentinel for p in left], timeout=grace_s)
 
 
 class DaskExecutor:
@@ -293,6 +373,11 @@ class DaskExecutor:
     def map(self, tasks):
         from distributed import as_completed
 
+        tasks = list(tasks)
+        try:  # Each worker process loads the modules and kernels once (their threads then build their runners).
+            self.client.run(_warm, warm_tasks(tasks), wait=False)
+        except Exception:  # noqa: BLE001 - a warm-up is an optimisation; the cases report their own errors.
+            pass
         futures = {}
         for t in tasks:
             futures[self.client.submit(run_task, t, pure=False, key=f"docksim-case-{t.case_id}-{os.urandom(4).hex()}")] = t
@@ -456,12 +541,15 @@ def run_sweep(
     progress: bool = True,
     log: typing.Callable[[str], None] = lambda line: None,
     executor=None,
+    keep_workers: bool = False,
 ) -> SweepResult:
     """Runs the cases of `spec` missing from the database `db` (created if new), with
     `workers` local processes (default: the core count; 1: in this process) or on the
     dask scheduler at `scheduler`; refinement rounds follow the grid.  Ctrl-C ends the
     sweep with status `interrupted`, every finished row kept.  `executor`: one already
-    connected (DaskExecutor), used instead of making one.  Everything is checked before
+    connected (DaskExecutor), used instead of making one.  `keep_workers`: the local
+    worker processes are kept for this process's later sweeps (LocalExecutor(keep=True),
+    warm).  Everything is checked before
     anything is created (check_workers, check_database, the scheduler's connection).
     Raises SweepSpecError, SweepError."""
     if base_text is None:
@@ -498,6 +586,11 @@ def run_sweep(
         todo = [item for item in _rows_for(spec, cases) if item[0].case_id not in done]
         if not todo:
             return
+        columns_of = {}
+        tasks = []
+        for case, columns, model, to_reference in todo:
+            columns_of[case.case_id] = columns
+            tasks.append(Task(case.case_id, model, entry, spec.base_name, base_text, case.params, to_reference))
         if executor is None:
             if scheduler:
                 executor = DaskExecutor(scheduler)
@@ -505,16 +598,11 @@ def run_sweep(
                 executor = SerialExecutor()
             else:  # No more workers than cases, unless refinement rounds will bring more.
                 n = workers or default_workers()
-                executor = LocalExecutor(n if spec.refine else min(n, len(todo)))
+                executor = LocalExecutor(n if spec.refine else min(n, len(todo)), warm=warm_tasks(tasks), keep=keep_workers)
         if not announced:
             announced.append(True)
             log(f"docksim sweep: {spec.name}: running on {executor.description}")
         bar.add(len(todo))
-        columns_of = {}
-        tasks = []
-        for case, columns, model, to_reference in todo:
-            columns_of[case.case_id] = columns
-            tasks.append(Task(case.case_id, model, entry, spec.base_name, base_text, case.params, to_reference))
         for task, row, error in executor.map(tasks):
             if row is None:
                 lost += 1
