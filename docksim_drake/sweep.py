@@ -161,14 +161,41 @@ def _drop_runner(model: SweepModel, scenario) -> None:
         pass
 
 
-def _load(task: Task):
+# Loaders that are `scenario.load_scenario` (the base entry, then `with_overrides` of the
+# case's values): for them a worker loads the base once and applies each case's values.
+_OVERRIDE_LOADERS = ("docksim_drake.scenario:load_scenario", "docksim_drake.hil_scenario:load_hil_scenario")
+_bases: dict = {}  # Per worker process: (loader, base name, base text) → the base scenario, loaded once.
+
+
+def _load_text(task: Task, params):
     fd, name = tempfile.mkstemp(prefix="docksim-sweep-", suffix=".yaml")
     try:
         with os.fdopen(fd, "w") as f:
             f.write(task.base_text)
-        return resolve(task.loader.load)(Path(name), task.base_name, list(task.params))
+        return resolve(task.loader.load)(Path(name), task.base_name, list(params))
     finally:
         os.unlink(name)
+
+
+def _load(task: Task):
+    """The case's scenario.  The base scenario is parsed once per worker (docs/sweeps.md
+    "Execution") when the loader allows it; a base that does not load alone (a case's
+    values may make it valid) is loaded with each case's values, as before."""
+    if task.loader.load not in _OVERRIDE_LOADERS:
+        return _load_text(task, task.params)
+    from docksim_drake.scenario import with_overrides
+
+    key = (task.loader.load, task.base_name, task.base_text)
+    base = _bases.get(key)
+    if base is None:
+        try:
+            base = _load_text(task, ())
+        except ScenarioError:
+            return _load_text(task, task.params)
+        if len(_bases) >= 8:
+            _bases.clear()
+        _bases[key] = base
+    return with_overrides(base, task.params)
 
 
 def run_task(task: Task) -> dict:
