@@ -14,7 +14,6 @@ shared helpers below (`load_from_args`, `claim_run_folder`, `write_outputs`,
 """
 
 import argparse
-import contextlib
 import os
 import sys
 import time
