@@ -11,6 +11,7 @@ summary.json, comparison.json and the time series.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from typing import Optional, Sequence
 
@@ -49,7 +50,8 @@ from docksim_drake.run.numerical_run import (
 from docksim_drake.run.runner import StepHook, StructureError, advance
 from docksim_drake.model.scenario import drogue_profile
 from docksim_drake.run.hil_results import HilRun, lab_to_world, rig_loads
-from docksim_drake.run.pacing import LatenessMonitor
+from docksim_drake.core.jit import CompileClock
+from docksim_drake.run.pacing import DeadlinePacer, gc_paused
 from docksim_drake.systems.contact_point_estimator import estimate_rows
 from docksim_drake.systems.force_torque_table import LatchForceTorqueTable, set_bias
 from docksim_drake.systems.sensor_link import BIAS_STEP, DROPOUT, LATENCY_SPIKE, NAN_SAMPLE, fault_vector
@@ -90,7 +92,7 @@ class HilSim:
         self.scenario: Optional[HilScenario] = None
         self.scenario_name = ""
         self._tripped = False
-        self.lateness: Optional[LatenessMonitor] = None  # The running paced run's lateness, for a progress display.
+        self.lateness: Optional[DeadlinePacer] = None  # The running paced run's pacer, for a progress display.
 
     @staticmethod
     def structure(scenario: HilScenario):
@@ -171,21 +173,26 @@ class HilSim:
         """Simulates the scenario of the last `reset` until docked, escaped, its
         duration or an interlock trip; Ctrl-C or a failure keep everything simulated (see
         runner.advance).  `realtime_rate` > 0 paces the loop at that multiple of the wall
-        clock (Drake's `set_target_realtime_rate`) and measures each step's lateness
-        (`HilRun.timing`, docksim_drake/run/pacing.py).  After an interlock trip the rig stays
-        stopped: a new run needs a `reset`."""
+        clock (a monotonic deadline per loop step, with the garbage collector paused for
+        the loop: docs/hil_rig.md "Real-time pacing", docksim_drake/run/pacing.py) and
+        measures each loop step's lateness (`HilRun.timing`).  After an interlock trip
+        the rig stays stopped: a new run needs a `reset`."""
         if self.scenario is None:
             raise RuntimeError("HilSim.run: call reset(scenario) first")
         if self._tripped:
             raise RuntimeError("HilSim.run: the interlock tripped in the last run; reset(scenario) first")
         scenario, b = self.scenario, self.built
         lateness = self.lateness = None
+        clock = CompileClock()
+        paused = contextlib.nullcontext()
         if realtime_rate > 0.0:
-            lateness = self.lateness = LatenessMonitor(self.simulator, realtime_rate)
-            hooks = [lateness, *hooks]
-            self.simulator.set_target_realtime_rate(realtime_rate)
+            lateness = self.lateness = DeadlinePacer(b.period, realtime_rate, clock=clock)
+            hooks = [*hooks, lateness]  # Last: the other hooks' time is part of the step.
+            self.simulator.set_target_realtime_rate(0.0)  # The pacer holds the deadlines, not Drake's sleep.
+            paused = gc_paused()
         try:
-            status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks)
+            with paused:
+                status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks, clock=clock)
         finally:
             self.simulator.set_target_realtime_rate(scenario.simulator_config.target_realtime_rate)
         reason, value, limit = b.interlock.status(b.interlock.GetMyContextFromRoot(self.context))
@@ -220,6 +227,7 @@ class HilSim:
             geometry_step=geometry_W,
             force_step=force_W,
             wall_time_s=wall,
+            compile_time_s=clock.seconds,
             steps=max(n - 1, 0),
             body_layout=dict(self.body_layout),
             mass=mass,
