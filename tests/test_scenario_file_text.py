@@ -38,7 +38,9 @@ def test_plain_names_stay_plain():
 
 
 def test_the_run_folders_scenario_yaml(tmp_path):
-    from docksim_drake.run.hil_run import HilSim, reference_from_run, write_hil_run
+    from docksim_drake.run.hil_results import write_hil_run
+    from docksim_drake.run.hil_run import HilSim
+    from docksim_drake.run.reference import reference_from_run
     from docksim_drake.run.numerical_run import write_run
     from docksim_drake.run.runner import simulate
 

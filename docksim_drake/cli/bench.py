@@ -394,12 +394,15 @@ def bench_hil(scenario_file, names: Iterable[str], repeat: int, log: Log = lambd
 
 def bench_sweep(repeat: int, samples: int = SWEEP_SAMPLES, workers: Sequence[int] = SWEEP_WORKERS, log: Log = lambda line: None) -> dict:
     """Cases per minute of the packaged Monte Carlo sweep (`samples` draws) with each
-    worker count, median of `repeat` runs, each into a fresh database."""
+    worker count, median of `repeat` runs, each into a fresh database.  The worker
+    processes are kept from run to run (run_sweep(keep_workers=True)), as the in-process
+    runner of one worker is: the first run of each count pays the start-up
+    (`first_cases_per_minute`), the later ones find their runners warm."""
     import tempfile
     from pathlib import Path
 
     from docksim_drake.core.resources import data_path
-    from docksim_drake.sweep.campaign import load_sweep_spec, run_sweep
+    from docksim_drake.sweep.campaign import load_sweep_spec, run_sweep, shutdown_pools
 
     spec, _, text = load_sweep_spec(data_path("diagrams", "sweeps/monte_carlo.yaml"))
     spec.samples = samples
@@ -408,16 +411,22 @@ def bench_sweep(repeat: int, samples: int = SWEEP_SAMPLES, workers: Sequence[int
         for k in range(repeat):
             _stop_if_interrupted()
             for n in workers:
-                result = run_sweep(spec, Path(tmp) / f"w{n}-{k}.sqlite", base_text=text, workers=n, progress=False)
+                try:
+                    result = run_sweep(spec, Path(tmp) / f"w{n}-{k}.sqlite", base_text=text, workers=n, progress=False, keep_workers=True)
+                except BaseException:
+                    shutdown_pools()
+                    raise
                 rates[n].append(result.cases_per_min)
                 log(f"  sweep {spec.name}: {n} worker(s): {result.cases_run} cases in {result.wall_time_s:.1f} s "
                     f"({result.cases_per_min:.1f} cases/min)")  # fmt: skip
+    shutdown_pools()
     per_min = {str(n): statistics.median(v) for n, v in rates.items()}
     base = str(workers[0])
     return {
         "spec": spec.name,
         "cases": samples,
         "cases_per_minute": per_min,
+        "first_cases_per_minute": {str(n): v[0] for n, v in rates.items() if v},
         "speedup": {str(n): per_min[str(n)] / per_min[base] for n in workers[1:]},
     }
 

@@ -96,6 +96,51 @@ def _stderr(*parts) -> None:
     print(*parts, file=sys.stderr, flush=True)
 
 
+class _FirstRunCompile:
+    """A first run (README, "Performance"): when docksim's compiled functions are not in
+    the cache yet (jit.cold_kernels), `begin` says so before they compile, with the
+    estimate of jit.compile_estimate_s, and `end` how long the compile took (kept for
+    the next estimate).  The runners leave that time out of the real-time factor.  Also
+    a context manager (`end` only when the block succeeds)."""
+
+    def __init__(self, command: str):
+        self.command = command
+        self.clock = None
+        self._cold: list = []
+
+    def begin(self) -> "_FirstRunCompile":
+        from docksim_drake.core.jit import CompileClock, cold_kernels, compile_estimate_s
+
+        self._cold = cold_kernels()
+        if self._cold:
+            _stderr(f"docksim {self.command}: compiling kernels, once per install (≈ {compile_estimate_s(len(self._cold)):.0f} s; "
+                    "not counted in the real-time factor)")
+        self.clock = CompileClock().__enter__()
+        return self
+
+    def end(self) -> None:
+        from docksim_drake.core.jit import cold_kernels, record_compile
+
+        if self.clock is None:
+            return
+        self.clock.__exit__(None, None, None)
+        if self._cold and self.clock.compiles:
+            compiled = len(self._cold) - len(cold_kernels())
+            record_compile(self.clock.seconds, compiled)
+            _stderr(f"docksim {self.command}: {compiled} kernels compiled in {self.clock.seconds:.1f} s")
+        self.clock = None
+
+    def __enter__(self) -> "_FirstRunCompile":
+        return self.begin()
+
+    def __exit__(self, kind, *exc) -> None:
+        if kind is None:
+            self.end()
+        elif self.clock is not None:
+            self.clock.__exit__(None, None, None)
+            self.clock = None
+
+
 def _stdout(*parts) -> None:
     """print() to stdout that survives a closed pipe (`docksim ... | head`)."""
     try:
@@ -226,7 +271,7 @@ def _simulate(args, scenario):
         hooks.append(LiveView(meshcat, scenario, sim.diagram, run_cameras(scenario)))
         if scenario.simulator_config.target_realtime_rate <= 0.0:
             sim.simulator.set_target_realtime_rate(1.0)  # Pacing only: the steps are the same.
-    with SimProgress(scenario.duration, enabled=not args.no_progress) as progress:
+    with _FirstRunCompile("numerical"), SimProgress(scenario.duration, enabled=not args.no_progress) as progress:
         hooks.append(progress)
         run = sim.run(hooks)
         with signals.deferred():
@@ -299,55 +344,47 @@ def cmd_bench(args) -> int:
 
 
 def cmd_hil(args) -> int:
-    from docksim_drake.run.hil_run import (
-        HilSim,
-        load_warnings,
-        reference_from_folder,
-        reference_from_run,
-        reference_platform_path,
-        write_hil_run,
-    )
-    from docksim_drake.model.hil_scenario import HilScenario, numerical_part, stewart_geometry
-    from docksim_drake.run.numerical_run import result_table
     from docksim_drake.core.progress import SimProgress
-    from docksim_drake.run.runner import simulate
-    from docksim_drake.model.scenario import ScenarioError
-    from docksim_drake.physics.stewart import check_path
+    from docksim_drake.model.hil_scenario import HilScenario
+    from docksim_drake.run.hil_results import write_hil_run
+    from docksim_drake.run.reference import load_reference as reference_from_folder
+    from docksim_drake.run.hil_session import HilSession
+    from docksim_drake.run.numerical_run import result_table
 
     out = out_folder(args, args.scenario)
     scenario = load_from_args(args, schema=HilScenario)
+    reference = None
     if args.reference is not None:
         try:
             reference = reference_from_folder(args.reference, scenario)
         except (UserError, ValueError) as e:
             raise UsageError(f"--reference: {e}") from None
     with claim_run_folder(out, scenario, HIL_PRODUCTS, args.force):
+        compile_note = _FirstRunCompile("hil")
         try:
             _stderr(f"docksim hil: {args.scenario} from {args.scenario_file}")
+            compile_note.begin()
             if args.reference is not None:
                 _stderr(f"docksim hil: the numerical reference from {args.reference}")
-            else:
-                reference_run = simulate(numerical_part(scenario), args.scenario)
-                if reference_run.status == "interrupted":
-                    raise KeyboardInterrupt
-                reference = reference_from_run(reference_run)
-                _stderr(f"docksim hil: numerical reference {reference.summary['status']} in {reference_run.wall_time_s:.2f} s")
-            for line in load_warnings(scenario, reference):
+            # The reference (run now unless given), its warnings, the commanded path
+            # checked against the hexapod's workspace: all in the library's session.
+            session = HilSession(scenario)
+            session.reset(scenario, args.scenario, reference)
+            reference = session.reference
+            if session.reference_wall_time_s is not None:
+                _stderr(f"docksim hil: numerical reference {reference.summary['status']} in {session.reference_wall_time_s:.2f} s")
+            for line in session.warnings:
                 _stderr(f"docksim hil: warning: {line}")
-            # The path the rig will be commanded along, checked against the hexapod's workspace first.
-            path, times = reference_platform_path(scenario, reference.samples)
-            check = check_path(stewart_geometry(scenario), path, scenario.rig.hexapod.stroke, times=times)
-            if not check.ok:
-                raise ScenarioError("rig.hexapod.stroke", f"the reference path leaves the hexapod's workspace: {check.message}")
-            sim = HilSim(scenario)
-            sim.reset(scenario, args.scenario)
+            sim = session.sim
             status = (lambda: sim.lateness.status() if sim.lateness is not None else "") if args.realtime else None
             label = "HIL" + (" real time" if args.realtime else "")
             with SimProgress(scenario.duration, label=label, enabled=not args.no_progress, status=status) as progress:
                 with signals.deferred():  # Only the loop itself is interruptible (runner.advance).
                     hil = sim.run([progress], realtime_rate=1.0 if args.realtime else 0.0)
                     progress.close(hil.run.t_step[-1] if len(hil.run.t_step) else None)
+            compile_note.end()
         except KeyboardInterrupt:
+            compile_note.__exit__(KeyboardInterrupt)
             _stderr(f"docksim hil: interrupted ({signals.received_name() or 'KeyboardInterrupt'}) before the HIL run; nothing written")
             return signals.exit_code(130)
         summary, comparison = write_outputs(out, write_hil_run, hil, reference, out)
