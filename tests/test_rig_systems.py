@@ -19,7 +19,7 @@ from docksim_drake.model.numerical_diagram import add_spacecraft_pair, body_layo
 from docksim_drake.run.numerical_run import body_columns, momentum
 from docksim_drake.physics.rig_kinematics import PLATFORM_COMMAND as PC
 from docksim_drake.physics.rig_kinematics import platform_command, sensor_wrench_to_bodies
-from docksim_drake.model.scenario import load_scenario
+from docksim_drake.model.scenario import initial_state, load_scenario
 from docksim_drake.systems.fixed_frame import FixedFrame
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE
 from docksim_drake.systems.measured_wrench_applier import MeasuredWrenchApplier
@@ -144,7 +144,7 @@ def wrench_driven_pair(time_step: float):
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
-    set_spacecraft(plant, plant_context, scenario)
+    set_spacecraft(plant, plant_context, scenario, initial_state(scenario))
     simulator = Simulator(diagram, context)
     if time_step == 0.0:
         ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-12, max_step_size=1e-3), simulator)

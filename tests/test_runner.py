@@ -32,7 +32,7 @@ def assert_identical(a, b):
         np.testing.assert_array_equal(x, y)
     sa, sb = summarize(a), summarize(b)
     for key in sa:
-        if key not in ("wall_time_s", "realtime_factor"):
+        if key not in ("wall_time_s", "realtime_factor", "compile_time_s"):  # Measured, not simulated.
             assert sa[key] == sb[key], key
 
 

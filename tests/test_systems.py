@@ -24,7 +24,7 @@ from docksim_drake.physics.geometry import (
 )
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.systems.cone_collision_detector import ConeCollisionDetector
-from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED, RUNNING, DockingMonitor
+from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED, RUNNING, DockingMonitor, MonitorParameters
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
 from docksim_drake.systems.hunt_crossley_contact import HuntCrossleyContact
 from docksim_drake.physics.vectors import pose_vector
@@ -244,7 +244,7 @@ def monitor_context(monitor, p_DP):
 
 
 def test_monitor_outcomes():
-    monitor = DockingMonitor(mouth_x=0.225, escape_distance=0.05)
+    monitor = DockingMonitor(MonitorParameters(escape_x=0.275, stop_on_docking=True))
     assert monitor.outcome(monitor_context(monitor, (0.245, 0.0, 0.0))) == RUNNING
     assert monitor.outcome(monitor_context(monitor, (0.0255, 0.0, 0.0))) == DOCKED
     # Far out but never touched: still running (a run may start far away).
@@ -252,22 +252,23 @@ def test_monitor_outcomes():
 
 
 def test_monitor_stops_the_simulator_on_docking():
-    monitor = DockingMonitor(mouth_x=0.225, escape_distance=0.05, stop_on_docking=True)
+    monitor = DockingMonitor(MonitorParameters(escape_x=0.275, stop_on_docking=True))
     simulator = Simulator(monitor, monitor_context(monitor, (0.0255, 0.0, 0.0)))
     status = simulator.AdvanceTo(1.0)
     assert status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
     assert simulator.get_context().get_time() < 1.0
-    keep_going = DockingMonitor(mouth_x=0.225, escape_distance=0.05, stop_on_docking=False)
+    keep_going = DockingMonitor(MonitorParameters(escape_x=0.275, stop_on_docking=False))
     simulator = Simulator(keep_going, monitor_context(keep_going, (0.0255, 0.0, 0.0)))
     assert simulator.AdvanceTo(1.0).reason() == SimulatorStatus.ReturnReason.kReachedBoundaryTime
     # The same choice as a numeric parameter of the Context.
     ctx = monitor_context(monitor, (0.0255, 0.0, 0.0))
-    monitor.SetParameters(ctx, 0.225, 0.05, stop_on_docking=False)
+    monitor.SetParams(ctx, MonitorParameters(escape_x=0.275, stop_on_docking=False))
+    assert monitor.GetParams(ctx) == MonitorParameters(0.275, False)
     assert Simulator(monitor, ctx).AdvanceTo(1.0).reason() == SimulatorStatus.ReturnReason.kReachedBoundaryTime
 
 
 def test_monitor_escape_needs_a_contact_first_held_in_the_context():
-    monitor = DockingMonitor(mouth_x=0.225, escape_distance=0.05)
+    monitor = DockingMonitor(MonitorParameters(escape_x=0.275, stop_on_docking=True))
     ctx = monitor_context(monitor, (0.150, 0.0, -0.0826))  # Touching the cone wall.
     assert eval_geometry((0.150, 0.0, -0.0826))[G["penetration"]] > 0
     simulator = Simulator(monitor, ctx)
@@ -281,7 +282,7 @@ def test_monitor_escape_needs_a_contact_first_held_in_the_context():
 
 
 def test_monitor_fails_the_step_on_a_non_finite_state():
-    monitor = DockingMonitor(mouth_x=0.225, escape_distance=0.05)
+    monitor = DockingMonitor(MonitorParameters(escape_x=0.275, stop_on_docking=True))
     ctx = monitor.CreateDefaultContext()
     g = eval_geometry((0.1, 0.0, 0.0))
     g[G["penetration"]] = math.nan

@@ -50,7 +50,7 @@ from docksim_drake.model.hil_scenario import (
 from docksim_drake.model.latency import AddLatency
 from docksim_drake.model.numerical_diagram import add_spacecraft_pair, contact_coefficients, contact_laws
 from docksim_drake.model.scenario import X_CP, X_TD, drogue_profile
-from docksim_drake.systems.docking_monitor import DockingMonitor
+from docksim_drake.systems.docking_monitor import DockingMonitor, MonitorParameters
 from docksim_drake.systems.fixed_frame import FixedFrame
 from docksim_drake.systems.force_torque_table import MakeForceTorqueTable
 from docksim_drake.systems.measured_wrench_applier import MeasuredWrenchApplier
@@ -287,12 +287,7 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
 
     monitor = builder.AddNamedSystem(
         "docking_monitor",
-        DockingMonitor(
-            mouth_x=drogue_profile(scenario).depth,
-            escape_distance=scenario.escape_distance,
-            stop_on_docking=scenario.stop_on_docking,
-            period=period,
-        ),
+        DockingMonitor(MonitorParameters(drogue_profile(scenario).depth + scenario.escape_distance, scenario.stop_on_docking), period=period),
     )
     builder.Connect(contact.GetOutputPort("contact_geometry"), monitor.get_contact_geometry_input_port())
     with_legs = not rig.hexapod.ideal  # An ideal hexapod computes no leg state per step.

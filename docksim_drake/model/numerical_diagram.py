@@ -51,8 +51,10 @@ from pydrake.systems.primitives import (
 )
 
 from docksim_drake.physics.contact_law import ContactCoefficients, ContactLaws
+from docksim_drake.physics.geometry import DrogueProfile
 from docksim_drake.model.docking_contact import AddDockingContact, DockingContact, DockingContactParameters
 from docksim_drake.model.scenario import (
+    InitialState,
     NumericalScenario,
     Spacecraft,
     X_CP,
@@ -74,7 +76,7 @@ from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, HuntCross
 from docksim_drake.systems.shaft_collision_detector import ShaftCollisionDetector
 from docksim_drake.physics.vectors import pose_vector
 from docksim_drake.systems.spatial_wrench_applier import SpatialWrenchApplier
-from docksim_drake.systems.docking_monitor import DockingMonitor
+from docksim_drake.systems.docking_monitor import DockingMonitor, MonitorParameters
 from docksim_drake.systems.physics_watchdog import PhysicsWatchdog
 from docksim_drake.physics.vectors import FRAME_KINEMATICS
 from docksim_drake.physics.watchdog import WatchdogLimits
@@ -103,19 +105,53 @@ def contact_coefficients(scenario: NumericalScenario) -> ContactCoefficients:
     )
 
 
-def docking_contact_parameters(scenario: NumericalScenario) -> DockingContactParameters:
+class NumericalParameters(NamedTuple):
+    """Every number the numerical diagram's systems take from a scenario, derived once
+    per scenario (`numerical_parameters`): the defaults `MakeNumericalDiagram` builds
+    with and what `DockingSim.reset` writes into the Context, one record per system."""
+
+    initial: InitialState  # The bodies' poses and velocities at t = 0 (set_spacecraft).
+    contact: DockingContactParameters  # The contact unit's.
+    monitor: MonitorParameters  # The DockingMonitor's.
+    watchdog: np.ndarray  # The PhysicsWatchdog's default (re-armed from the Context before each run).
+    shaft_detector: Optional[np.ndarray]  # The ShaftCollisionDetector's SHAFT_PARAMETERS (None: no shaft contact).
+    shaft_coefficients: Optional[ContactCoefficients]  # The shaft's contact law's.
+    latch: Optional[np.ndarray]  # The CaptureLatch's LATCH_PARAMETERS (None: no latches).
+
+
+def numerical_parameters(scenario: NumericalScenario) -> NumericalParameters:
+    """The scenario's numbers for the numerical diagram: the drogue profile and the
+    contact coefficients (the Hertz stiffness) derived once, and every system's record
+    from them."""
+    profile = drogue_profile(scenario)
+    coefficients = contact_coefficients(scenario)
+    shaft = scenario.probe.shaft
+    return NumericalParameters(
+        initial=initial_state(scenario, profile),
+        contact=docking_contact_parameters(scenario, profile, coefficients),
+        monitor=MonitorParameters(profile.depth + scenario.escape_distance, monitor_stops_on_docking(scenario)),
+        watchdog=watchdog_parameters(scenario, coefficients.stiffness),
+        shaft_detector=None if shaft is None else shaft_parameters(scenario, profile),
+        # The shaft's contact law: the tip's coefficients (docs/physics.md §10.2), its
+        # penetration bounded by the shaft radius.
+        shaft_coefficients=None if shaft is None else coefficients._replace(max_penetration=shaft.radius),
+        latch=None if scenario.capture is None else latch_parameters(scenario),
+    )
+
+
+def docking_contact_parameters(scenario: NumericalScenario, profile: DrogueProfile, coefficients: ContactCoefficients) -> DockingContactParameters:
     """The contact unit's numbers for the spacecraft pair: the tip P in the chaser C
     (in the flexible probe's tip segment, docs/physics.md §10), the drogue D in the
     target T."""
     chain = probe_chain_of(scenario)
     p_AP = tuple(X_CP(scenario).translation()) if chain is None else (chain.tip_offset, 0.0, 0.0)
     return DockingContactParameters(
-        profile=drogue_profile(scenario),
+        profile=profile,
         tip_radius=scenario.probe.tip_radius,
         docking_tolerance=scenario.contact.docking_tolerance,
         p_AP=p_AP,
         X_BD=X_TD(scenario) if scenario.drogue.mount is None else RigidTransform(),
-        coefficients=contact_coefficients(scenario),
+        coefficients=coefficients,
     )
 
 
@@ -125,11 +161,10 @@ def monitor_stops_on_docking(scenario: NumericalScenario) -> bool:
     return scenario.stop_on_docking and scenario.capture is None
 
 
-def shaft_parameters(scenario: NumericalScenario) -> np.ndarray:
+def shaft_parameters(scenario: NumericalScenario, profile: DrogueProfile) -> np.ndarray:
     """The shaft detector's SHAFT_PARAMETERS (docs/physics.md §10.2): the shaft from the
     probe base Pb to the back of the tip hemisphere, in the chaser C; the drogue D in
     the target T."""
-    profile = drogue_profile(scenario)
     p_CP = X_CP(scenario).translation()
     vector = np.concatenate((
         (profile.mouth_radius, profile.face_radius, profile.depth, scenario.probe.shaft.radius),
@@ -141,26 +176,21 @@ def shaft_parameters(scenario: NumericalScenario) -> np.ndarray:
     return vector
 
 
-def shaft_coefficients(scenario: NumericalScenario) -> ContactCoefficients:
-    """The shaft's contact law: the tip's coefficients (docs/physics.md §10.2), its
-    penetration bounded by the shaft radius."""
-    return contact_coefficients(scenario)._replace(max_penetration=scenario.probe.shaft.radius)
-
-
 def watchdog_limits(scenario: NumericalScenario) -> WatchdogLimits:
     w = scenario.watchdog
     return WatchdogLimits(w.energy_tolerance, w.energy_floor, w.max_penetration_fraction)
 
 
-def watchdog_parameters(scenario: NumericalScenario) -> np.ndarray:
-    """The PhysicsWatchdog's parameter vector from the scenario's numbers (the default
-    of its Context; the runner rewrites it from the Contexts before each run)."""
+def watchdog_parameters(scenario: NumericalScenario, stiffness: float) -> np.ndarray:
+    """The PhysicsWatchdog's parameter vector from the scenario's numbers and the contact
+    stiffness K_c (the default of its Context; the runner rewrites it from the Contexts
+    before each run)."""
     return PhysicsWatchdog.parameter_vector(
         scenario.chaser.mass,
         scenario.chaser.inertia,
         scenario.target.mass,
         scenario.target.inertia,
-        contact_stiffness(scenario),
+        stiffness,
         scenario.contact.exponent,
         scenario.probe.tip_radius,
         watchdog_limits(scenario),
@@ -260,7 +290,7 @@ def set_flexible_probe(plant: MultibodyPlant, plant_context, chain: ProbeChain, 
     plant.GetFrameByName("probe_tip_flexible").SetPoseInParentFrame(plant_context, RigidTransform([chain.tip_offset, 0.0, 0.0]))
 
 
-def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScenario) -> None:
+def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScenario, initial: InitialState) -> None:
     """Writes a scenario's spacecraft into a plant Context built by `add_spacecraft_pair`:
     masses, inertias, the fixed frames' offsets and the free bodies' initial states
     (and the flexible probe's numbers, straight and at rest in the chaser)."""
@@ -271,7 +301,7 @@ def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScen
         body.SetSpatialInertiaInBodyFrame(plant_context, M)
     for frame_name, X in (("probe_base", X_CPb(scenario)), ("probe_tip", X_CP(scenario)), ("drogue_base", X_TD(scenario))):
         plant.GetFrameByName(frame_name).SetPoseInParentFrame(plant_context, X)
-    s = initial_state(scenario)
+    s = initial
     for name, X_WB, w, v in (("chaser", s.X_WC, s.w_WC, s.v_WC), ("target", s.X_WT, s.w_WT, s.v_WT)):
         body = plant.GetBodyByName(name)
         plant.SetFreeBodyPose(plant_context, body, X_WB)
@@ -468,6 +498,7 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     "applied_wrenches", "docking_monitor", "physics_watchdog" and three loggers that
     record every integrator step.  Exported outputs: plant_state, contact_geometry,
     contact_force."""
+    p = numerical_parameters(scenario)
     builder = DiagramBuilder()
     plant = builder.AddNamedSystem("plant", MultibodyPlant(time_step=0.0))
     chaser, target = add_spacecraft_pair(plant, scenario)
@@ -479,7 +510,7 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
 
     carried = (chaser, target) if drogue is None else (chaser, target, drogue)
     kinematics = builder.AddNamedSystem("frame_kinematics", frame_kinematics_selector(plant, carried))
-    contact = AddDockingContact(builder, contact_laws(scenario), docking_contact_parameters(scenario))
+    contact = AddDockingContact(builder, contact_laws(scenario), p.contact)
     if drogue is not None:
         add_mounted_drogue_wrenches(builder, plant, contact, kinematics, chaser, target, drogue)
     elif tip_segment is None:
@@ -491,10 +522,10 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
             builder.Connect(contact.GetOutputPort(port), wrenches.get_input_port(i))
         extra = []  # Generalized forces of the shaft and the latches, beside the tip's.
         if scenario.probe.shaft is not None:
-            shaft_systems = add_shaft_contact(builder, scenario, kinematics, order)
+            shaft_systems = add_shaft_contact(builder, contact_laws(scenario), p, kinematics, order)
             extra.append(shaft_systems[2])
         if scenario.capture is not None:
-            latch = add_capture_latch(builder, scenario, kinematics, order)
+            latch = add_capture_latch(builder, p.latch, kinematics, order)
             extra.append(latch_wrenches_port(builder, latch, order))
         if not extra:
             builder.Connect(wrenches.get_output_port(), plant.get_applied_generalized_force_input_port())
@@ -519,17 +550,10 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
         builder.Connect(wrenches.get_forces_output_port(), plant.get_applied_spatial_force_input_port())
     if drogue is None:
         builder.Connect(kinematics.GetOutputPort("target_kinematics"), contact.GetInputPort("drogue_kinematics"))
-    monitor = builder.AddNamedSystem(
-        "docking_monitor",
-        DockingMonitor(
-            mouth_x=drogue_profile(scenario).depth,
-            escape_distance=scenario.escape_distance,
-            stop_on_docking=monitor_stops_on_docking(scenario),
-        ),
-    )
+    monitor = builder.AddNamedSystem("docking_monitor", DockingMonitor(p.monitor))
     builder.Connect(plant.get_state_output_port(), kinematics.get_input_port())
     builder.Connect(contact.GetOutputPort("contact_geometry"), monitor.get_contact_geometry_input_port())
-    watchdog = builder.AddNamedSystem("physics_watchdog", PhysicsWatchdog(watchdog_parameters(scenario)))
+    watchdog = builder.AddNamedSystem("physics_watchdog", PhysicsWatchdog(p.watchdog))
     builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), watchdog.get_chaser_kinematics_input_port())
     builder.Connect(kinematics.GetOutputPort("target_kinematics"), watchdog.get_target_kinematics_input_port())
     builder.Connect(contact.GetOutputPort("contact_geometry"), watchdog.get_contact_geometry_input_port())
@@ -592,9 +616,9 @@ def _wrench_selection(size: int, layout, order) -> np.ndarray:
     return select
 
 
-def add_capture_latch(builder: DiagramBuilder, scenario: NumericalScenario, kinematics, order) -> CaptureLatch:
+def add_capture_latch(builder: DiagramBuilder, parameters: np.ndarray, kinematics, order) -> CaptureLatch:
     """Adds the CaptureLatch (docs/physics.md §10.3) on the chaser and target kinematics."""
-    latch = builder.AddNamedSystem("capture_latch", CaptureLatch(latch_parameters(scenario)))
+    latch = builder.AddNamedSystem("capture_latch", CaptureLatch(parameters))
     builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), latch.get_probe_kinematics_input_port())
     builder.Connect(kinematics.GetOutputPort("target_kinematics"), latch.get_drogue_kinematics_input_port())
     return latch
@@ -620,12 +644,12 @@ def latch_parameters(scenario: NumericalScenario) -> np.ndarray:
     return vector
 
 
-def add_shaft_contact(builder: DiagramBuilder, scenario: NumericalScenario, kinematics, order):
+def add_shaft_contact(builder: DiagramBuilder, laws: ContactLaws, p: NumericalParameters, kinematics, order):
     """Adds the shaft detector and its contact law (docs/physics.md §10.2) on the chaser
     and target kinematics.  Returns (detector, contact law, the port of their
     generalized forces in the plant's velocity `order`)."""
-    detector = builder.AddNamedSystem("shaft_collision_detector", ShaftCollisionDetector(shaft_parameters(scenario)))
-    contact = builder.AddNamedSystem("shaft_contact", HuntCrossleyContact(contact_laws(scenario), shaft_coefficients(scenario)))
+    detector = builder.AddNamedSystem("shaft_collision_detector", ShaftCollisionDetector(p.shaft_detector))
+    contact = builder.AddNamedSystem("shaft_contact", HuntCrossleyContact(laws, p.shaft_coefficients))
     builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), detector.get_probe_kinematics_input_port())
     builder.Connect(kinematics.GetOutputPort("target_kinematics"), detector.get_drogue_kinematics_input_port())
     builder.Connect(detector.get_contact_geometry_output_port(), contact.get_contact_geometry_input_port())

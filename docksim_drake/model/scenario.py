@@ -274,8 +274,9 @@ class InitialState(typing.NamedTuple):
     w_WT: np.ndarray
 
 
-def initial_state(scenario: NumericalScenario) -> InitialState:
-    """World poses and spatial velocities of both bodies at t = 0."""
+def initial_state(scenario: NumericalScenario, profile: typing.Optional[DrogueProfile] = None) -> InitialState:
+    """World poses and spatial velocities of both bodies at t = 0 (`profile`: the
+    scenario's drogue profile where the caller has derived it already)."""
     init = scenario.initial
     if isinstance(init, WorldPoses):
         c, t = init.chaser, init.target
@@ -287,7 +288,7 @@ def initial_state(scenario: NumericalScenario) -> InitialState:
         X_WT = t.X_W.GetDeterministicValue()
         X_WD = X_WT @ X_TD(scenario)
         R_DC = R_DC_ALIGNED @ RotationMatrix(RollPitchYaw(np.radians(init.misalignment_deg)))
-        p_DP = [drogue_profile(scenario).depth + init.axial_gap, *init.lateral_offset]
+        p_DP = [(profile or drogue_profile(scenario)).depth + init.axial_gap, *init.lateral_offset]
         X_DP = RigidTransform(R_DC, p_DP)  # P is parallel to C.
         X_WC = X_WD @ X_DP @ X_CP(scenario).inverse()
         R_WD = X_WD.rotation()

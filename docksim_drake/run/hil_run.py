@@ -48,10 +48,11 @@ from docksim_drake.run.numerical_run import (
     finish_run,
 )
 from docksim_drake.run.runner import StepHook, StructureError, advance
-from docksim_drake.model.scenario import drogue_profile
+from docksim_drake.model.scenario import drogue_profile, initial_state
 from docksim_drake.run.hil_results import HilRun, lab_to_world, rig_loads
 from docksim_drake.core.jit import CompileClock
 from docksim_drake.run.pacing import DeadlinePacer, gc_paused
+from docksim_drake.systems.docking_monitor import MonitorParameters
 from docksim_drake.systems.contact_point_estimator import estimate_rows
 from docksim_drake.systems.force_torque_table import LatchForceTorqueTable, set_bias
 from docksim_drake.systems.sensor_link import BIAS_STEP, DROPOUT, LATENCY_SPIKE, NAN_SAMPLE, fault_vector
@@ -111,15 +112,13 @@ class HilSim:
         self.diagram.SetDefaultContext(context)
         self.diagram.SetRandomContext(context, RandomGenerator(scenario.rig.seed))  # First: it resets the states.
         context.SetTime(0.0)
-        set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario)
+        set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario, initial_state(scenario))
         frames = LabFrames(scenario)
         b.plant.GetFrameByName("sensor").SetPoseInParentFrame(self.plant.GetMyMutableContextFromRoot(context), frames.X_TS)
         b.contact.SetParameters(context, rig_contact_parameters(scenario))
-        b.monitor.SetParameters(
+        b.monitor.SetParams(
             b.monitor.GetMyMutableContextFromRoot(context),
-            drogue_profile(scenario).depth,
-            scenario.escape_distance,
-            scenario.stop_on_docking,
+            MonitorParameters(drogue_profile(scenario).depth + scenario.escape_distance, scenario.stop_on_docking),
         )
         command_context = b.platform_command.GetMyMutableContextFromRoot(context)
         b.platform_command.SetParameters(command_context, platform_command_parameters(scenario))

@@ -30,21 +30,17 @@ from docksim_drake.model.numerical_diagram import (
     MakeNumericalDiagram,
     body_layout,
     body_properties_in,
-    contact_laws,
-    docking_contact_parameters,
-    latch_parameters,
-    monitor_stops_on_docking,
     appendages,
+    contact_laws,
+    numerical_parameters,
     probe_mechanics,
     probe_segments,
     set_spacecraft,
-    shaft_coefficients,
-    shaft_parameters,
     watchdog_limits,
 )
 from docksim_drake.run.numerical_run import NumericalRun, finish_run
 from docksim_drake.physics.relative_kinematics import DETECTOR_PARAMETERS
-from docksim_drake.model.scenario import NumericalScenario, drogue_profile
+from docksim_drake.model.scenario import NumericalScenario
 from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED
 from docksim_drake.systems.physics_watchdog import PhysicsWatchdog
 
@@ -114,19 +110,15 @@ class DockingSim:
         context, plant = self.context, self.plant
         self.diagram.SetDefaultContext(context)
         context.SetTime(0.0)
-        set_spacecraft(plant, plant.GetMyMutableContextFromRoot(context), scenario)
-        self.contact.SetParameters(context, docking_contact_parameters(scenario))
-        self.monitor.SetParameters(
-            self.monitor.GetMyMutableContextFromRoot(context),
-            drogue_profile(scenario).depth,
-            scenario.escape_distance,
-            monitor_stops_on_docking(scenario),
-        )
+        p = numerical_parameters(scenario)  # Every system's numbers, derived once.
+        set_spacecraft(plant, plant.GetMyMutableContextFromRoot(context), scenario, p.initial)
+        self.contact.SetParameters(context, p.contact)
+        self.monitor.SetParams(self.monitor.GetMyMutableContextFromRoot(context), p.monitor)
         if self.shaft is not None:
-            self.shaft.detector.SetParameters(self.shaft.detector.GetMyMutableContextFromRoot(context), shaft_parameters(scenario))
-            self.shaft.contact.SetCoefficients(self.shaft.contact.GetMyMutableContextFromRoot(context), shaft_coefficients(scenario))
+            self.shaft.detector.SetParameters(self.shaft.detector.GetMyMutableContextFromRoot(context), p.shaft_detector)
+            self.shaft.contact.SetCoefficients(self.shaft.contact.GetMyMutableContextFromRoot(context), p.shaft_coefficients)
         if self.latch is not None:
-            self.latch[0].SetParameters(self.latch[0].GetMyMutableContextFromRoot(context), latch_parameters(scenario))
+            self.latch[0].SetParameters(self.latch[0].GetMyMutableContextFromRoot(context), p.latch)
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)  # A new integrator.
         self.simulator.ResetStatistics()
         extra_loggers = (self.shaft.geometry_logger, self.shaft.force_logger) if self.shaft is not None else ()

@@ -1,6 +1,7 @@
 """DockingMonitor: ends the simulation when the probe has docked or escaped."""
 
 import math
+from typing import NamedTuple
 
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
@@ -18,6 +19,19 @@ MONITOR_PARAMETERS = VectorLayout(
         ("stop_on_docking", 1),  # 1.0: end the run when docked.
     ],
 )
+
+
+class MonitorParameters(NamedTuple):
+    """The DockingMonitor's numbers (SI units)."""
+
+    escape_x: float  # x_D beyond which a probe that has touched has escaped: the mouth plane plus the escape distance [m].
+    stop_on_docking: bool  # End the run when docked.
+
+    def vector(self) -> list[float]:
+        """The MONITOR_PARAMETERS vector."""
+        return [self.escape_x, 1.0 if self.stop_on_docking else 0.0]
+
+
 _PENETRATION = CONTACT_GEOMETRY["penetration"]
 _DOCKED = CONTACT_GEOMETRY["docked"]
 _X_D = CONTACT_GEOMETRY["p_DP_D"].start
@@ -35,8 +49,9 @@ class DockingMonitor(LeafSystem):
         - outcome
 
     ``outcome`` is RUNNING, DOCKED or ESCAPED.  The probe has escaped when, after at
-    least one contact, its tip centre is more than ``escape_distance`` in front of the
-    mouth plane (x_D > ``mouth_x`` + ``escape_distance``).  A per-step publish returns
+    least one contact, its tip centre is beyond the escape plane in front of the mouth
+    (x_D > ``escape_x``, the mouth plane plus the scenario's escape distance:
+    `MonitorParameters`).  A per-step publish returns
     ``EventStatus.ReachedTermination`` on DOCKED when ``stop_on_docking`` and always on
     ESCAPED, so ``Simulator.AdvanceTo`` returns early.  Whether a contact has happened
     is discrete state (updated every step), not a Python attribute; the escape plane
@@ -46,11 +61,9 @@ class DockingMonitor(LeafSystem):
     run them.
     """
 
-    def __init__(self, mouth_x: float, escape_distance: float, stop_on_docking: bool = True, period: float | None = None):
+    def __init__(self, parameters: MonitorParameters, period: float | None = None):
         super().__init__()
-        self._parameters_index = self.DeclareNumericParameter(
-            BasicVector(self.parameter_vector(mouth_x, escape_distance, stop_on_docking))
-        )
+        self._parameters_index = self.DeclareNumericParameter(BasicVector(parameters.vector()))
         self._geometry_input = self.DeclareVectorInputPort("contact_geometry", CONTACT_GEOMETRY.size)
         self._contact_seen_index = self.DeclareDiscreteState(1)
         self._outcome_output = self.DeclareVectorOutputPort(
@@ -70,15 +83,14 @@ class DockingMonitor(LeafSystem):
             self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update_contact_seen)
             self.DeclarePeriodicPublishEvent(period, 0.0, self._check_termination)
 
-    @staticmethod
-    def parameter_vector(mouth_x: float, escape_distance: float, stop_on_docking: bool):
-        return [mouth_x + escape_distance, 1.0 if stop_on_docking else 0.0]
+    def SetParams(self, context, parameters: MonitorParameters) -> None:
+        """Writes `parameters` into `context` (this system's context)."""
+        context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(parameters.vector())
 
-    def SetParameters(self, context, mouth_x: float, escape_distance: float, stop_on_docking: bool) -> None:
-        """Writes the monitor's parameters into `context` (this system's context)."""
-        context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(
-            self.parameter_vector(mouth_x, escape_distance, stop_on_docking)
-        )
+    def GetParams(self, context) -> MonitorParameters:
+        """The parameters in `context` (this system's context)."""
+        escape_x, stop = context.get_numeric_parameter(self._parameters_index).get_value()
+        return MonitorParameters(float(escape_x), bool(stop > 0.5))
 
     def get_contact_geometry_input_port(self):
         return self._geometry_input

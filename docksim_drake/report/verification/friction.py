@@ -18,7 +18,7 @@ from docksim_drake.physics import geometry
 from docksim_drake.physics.contact_law import ContactLaws
 from docksim_drake.model.docking_contact import DockingContact
 from docksim_drake.report.html_report import SERIES_COLORS, new_figure, png
-from docksim_drake.model.numerical_diagram import docking_contact_parameters
+from docksim_drake.model.numerical_diagram import numerical_parameters
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G_
 from docksim_drake.model.scenario import R_DC_ALIGNED, X_CP, X_TD, drogue_profile, initial_state
 from docksim_drake.systems.contact_work import ContactWork
@@ -95,7 +95,7 @@ def case_friction(quick: bool) -> CaseResult:
         slide = builder.AddNamedSystem(
             "driven_slide", DrivenSlide(X_WT, X_TD(sc), R_WC, X_CP(sc).translation(), [x_D, rho, s_max, t_ramp])
         )
-        unit = builder.AddSystem(DockingContact(ContactLaws(c.damping, law), docking_contact_parameters(sc)))
+        unit = builder.AddSystem(DockingContact(ContactLaws(c.damping, law), numerical_parameters(sc).contact))
         work = builder.AddNamedSystem("friction_work", ContactWork())
         for port in ("probe_kinematics", "drogue_kinematics"):
             builder.Connect(slide.GetOutputPort(port), unit.GetInputPort(port))

@@ -13,7 +13,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from docksim_drake.physics import geometry
 from docksim_drake.report.html_report import SERIES_COLORS, new_figure, png
-from docksim_drake.model.numerical_diagram import docking_contact_parameters
+from docksim_drake.model.numerical_diagram import numerical_parameters
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G_
 from docksim_drake.model.scenario import X_CP, X_TD, drogue_profile
 from docksim_drake.systems.cone_collision_detector import ConeCollisionDetector
@@ -137,7 +137,7 @@ def case_geometry(quick: bool) -> CaseResult:
 
     # The LeafSystem, at random poses of both bodies: FixValue(body_poses) → Eval.
     X_CP_, X_TD_ = X_CP(sc), X_TD(sc)
-    detector = ConeCollisionDetector(docking_contact_parameters(sc).detector_vector())
+    detector = ConeCollisionDetector(numerical_parameters(sc).contact.detector_vector())
     context = detector.CreateDefaultContext()
     probe_port, drogue_port = detector.get_probe_kinematics_input_port(), detector.get_drogue_kinematics_input_port()
     out = detector.get_contact_geometry_output_port()

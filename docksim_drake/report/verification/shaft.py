@@ -15,7 +15,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from docksim_drake.report.html_report import SERIES_COLORS, new_figure, png
-from docksim_drake.model.numerical_diagram import shaft_parameters
+from docksim_drake.model.numerical_diagram import numerical_parameters
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G_
 from docksim_drake.model.scenario import X_TD, drogue_profile
 from docksim_drake.physics.shaft_geometry import SHAFT_PARAMETERS, ZONE_SHAFT_FACE, ZONE_SHAFT_MOUTH_LIP
@@ -75,7 +75,7 @@ def case_shaft(quick: bool) -> CaseResult:
     a_D, b_D = _shaft_poses(profile, length, n, rng)
     reference = reference_distances(profile.mouth_radius, profile.face_radius, profile.depth, a_D, b_D)
 
-    base = shaft_parameters(scenario)
+    base = numerical_parameters(scenario).shaft_detector
     detector = ShaftCollisionDetector(base)
     context = detector.CreateDefaultContext()
     X_BD = X_TD(scenario)

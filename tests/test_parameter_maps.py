@@ -1,0 +1,63 @@
+"""One scenario-to-parameters map per diagram (docs/architecture.md §6): a reset
+derives the scenario's values (the drogue profile, the contact stiffness, the lab
+frames) once, and writes every system's record from them.  Counted with a profiler
+hook on the functions' code objects, so a call through any import counts."""
+
+from __future__ import annotations
+
+import sys
+from collections import Counter
+from contextlib import contextmanager
+
+import pytest
+
+from docksim_drake.core.resources import data_path
+from docksim_drake.model import scenario as scenario_module
+from docksim_drake.model.scenario import load_scenario
+from docksim_drake.run.runner import DockingSim
+
+WATCHED = {
+    scenario_module.drogue_profile.__code__: "drogue_profile",
+    scenario_module.contact_stiffness.__code__: "contact_stiffness",
+}
+
+
+@contextmanager
+def counting(watched: dict):
+    calls = Counter()
+
+    def profile(frame, event, arg):
+        if event == "call" and frame.f_code in watched:
+            calls[watched[frame.f_code]] += 1
+
+    previous = sys.getprofile()
+    sys.setprofile(profile)
+    try:
+        yield calls
+    finally:
+        sys.setprofile(previous)
+
+
+def test_counting_sees_a_call():
+    # The counter itself: one direct call is one count.
+    scenario = load_scenario(data_path("diagrams", "numerical.yaml"), "ThesisWorstCase")
+    with counting(WATCHED) as calls:
+        scenario_module.drogue_profile(scenario)
+    assert calls == {"drogue_profile": 1}
+
+
+def test_a_numerical_reset_derives_the_profile_and_the_stiffness_once():
+    scenario = load_scenario(data_path("diagrams", "numerical.yaml"), "ThesisWorstCase")
+    sim = DockingSim(scenario)
+    with counting(WATCHED) as calls:
+        sim.reset(scenario, "ThesisWorstCase")
+    assert calls == {"drogue_profile": 1, "contact_stiffness": 1}
+
+
+@pytest.mark.parametrize("name", ["ShaftStrike", "HeadOnCapture", "CompliantMountThesis"])
+def test_a_numerical_reset_with_the_extensions_derives_them_once(name):
+    scenario = load_scenario(data_path("diagrams", "numerical.yaml"), name)
+    sim = DockingSim(scenario)
+    with counting(WATCHED) as calls:
+        sim.reset(scenario, name)
+    assert calls == {"drogue_profile": 1, "contact_stiffness": 1}
