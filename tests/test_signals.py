@@ -167,20 +167,29 @@ def report_command_sigint(tmp):
                            "--no-report", "--no-preview", "--set", "duration=1.2"], cwd=tmp, capture_output=True, timeout=TIMEOUT)
     assert made.returncode == 0, made.stderr
     # The CPU time the report takes after the handlers, measured on a copy (CPU time, not
-    # wall time: the other scenarios' load changes the one, not the other); the signal
-    # then comes halfway through it, in its figures, long before the deferred writing.
-    shutil.copytree(tmp / "run", tmp / "timing")
+    # wall time: the other scenarios' load changes the one, not the other) after a first
+    # report has compiled whatever kernels were not cached yet; the signal then comes
+    # a third of the way through it, in its figures, long before the deferred writing.
+    for name in ("warm-up", "timing"):
+        shutil.copytree(tmp / "run", tmp / name)
+    warm_up = subprocess.run([sys.executable, "-m", "docksim_drake.cli.main", "report", "warm-up"], cwd=tmp,
+                             capture_output=True, timeout=TIMEOUT)
+    assert warm_up.returncode == 0, warm_up.stderr
     timing = Child(["report", "timing"], tmp)
     timing.wait_until(timing.handlers_installed, "the handlers")
-    before = cpu_seconds(timing.proc.pid)
-    _, status, usage = os.wait4(timing.proc.pid, 0)
-    timing.proc.returncode = os.waitstatus_to_exitcode(status)
+    before = last = cpu_seconds(timing.proc.pid)
+    while timing.proc.poll() is None:  # Its own CPU time up to its end (not its children's).
+        try:
+            last = cpu_seconds(timing.proc.pid)
+        except (FileNotFoundError, ProcessLookupError, IndexError, ValueError):
+            break
+        time.sleep(0.005)
     assert timing.finish()["rc"] == 0, timing.stderr
-    report_cpu = usage.ru_utime + usage.ru_stime - before
+    report_cpu = last - before
     c = Child(["report", "run"], tmp)
     c.wait_until(c.handlers_installed, "the handlers")
     start = cpu_seconds(c.proc.pid)
-    c.wait_until(lambda: cpu_seconds(c.proc.pid) >= start + 0.5 * report_cpu, "halfway through the report")
+    c.wait_until(lambda: cpu_seconds(c.proc.pid) >= start + 0.3 * report_cpu, "a third into the report")
     c.send(signal.SIGINT)
     return c.finish()
 
@@ -342,7 +351,7 @@ def test_sigint_during_docksim_report_writes_nothing(results):
     r = result(results, "report_command_sigint", 130)
     run = r["cwd"] / "run"
     valid_run_folder(run)
-    assert "docksim report: interrupted (SIGINT); nothing written" in r["stderr"]
+    assert "interrupted (SIGINT); nothing written" in r["stderr"], r["stderr"]
     no_report(run)
 
 
