@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex, ValueProducer
 
-from docksim_drake.compensation import passivity_step
+from docksim_drake.compensation import passivity_step_into
 from docksim_drake.vectors import FRAME_KINEMATICS, POSE_SIZE, VectorLayout, WRENCH_SIZE
 
 PASSIVITY_PARAMETERS = VectorLayout("PassivityParameters", [("X_LS", POSE_SIZE), ("damping_limit", 1)])
@@ -18,7 +18,7 @@ PASSIVITY_STATE = VectorLayout("PassivityState", [("observed_energy", 1), ("diss
 
 class PassivityController(LeafSystem):
     """A time-domain passivity observer and controller on the wrench fed to the
-    simulation (docs/hil_rig.md, "Compensation"; `compensation.passivity_step`).
+    simulation (docs/hil_rig.md, "Compensation"; `compensation.passivity_step_into`).
 
     .. pydrake_system::
 
@@ -98,19 +98,20 @@ class PassivityController(LeafSystem):
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
 
     def _calc_step(self, context, value):
-        p = context.get_numeric_parameter(self._parameters_index).get_value().tolist()
+        p = context.get_numeric_parameter(self._parameters_index).get_value()
         energy = context.get_discrete_state(self._state_index).get_value()[0]
-        value.set_value(
-            passivity_step(
-                self._wrench_input.Eval(context).tolist(),
-                self._command_input.Eval(context).tolist(),
-                self._hardware_input.Eval(context).tolist(),
-                p[0:POSE_SIZE],
-                energy,
-                self._period,
-                p[POSE_SIZE],
-            )
+        wrench = np.empty(WRENCH_SIZE)
+        energy, dissipated, alpha = passivity_step_into(
+            wrench,
+            self._wrench_input.Eval(context),
+            self._command_input.Eval(context),
+            self._hardware_input.Eval(context),
+            p[0:POSE_SIZE],
+            energy,
+            self._period,
+            p[POSE_SIZE],
         )
+        value.set_value((wrench, energy, dissipated, alpha))
 
     def _update(self, context, discrete_state):
         _, energy, dissipated, _ = self._step_cache.Eval(context)

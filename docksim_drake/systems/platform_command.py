@@ -6,7 +6,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterI
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import ValueProducer
 
-from docksim_drake.compensation import extrapolate
+from docksim_drake.compensation import predicted_command_into
 from docksim_drake.rig_kinematics import (
     PLATFORM_COMMAND,
     PLATFORM_COMMAND_PARAMETERS,
@@ -35,7 +35,7 @@ class PlatformCommand(LeafSystem):
     (PLATFORM_COMMAND_PARAMETERS), `parameters` its defaults.
 
     With `predict` (the `prediction` compensation, docs/hil_rig.md "Compensation") the
-    command is led by its twist, acceleration and jerk (`compensation.extrapolate`, with
+    command is led by its twist, acceleration and jerk (`compensation.predicted_command_into`, with
     the leads (c₁ [s], c₂ [s²], c₃ [s³]) of `compensation.prediction_leads` a second
     numeric parameter, `SetLeads`).  The acceleration and the jerk are the backward
     differences of the twists of the last two loop periods (the acceleration carried on
@@ -112,14 +112,13 @@ class PlatformCommand(LeafSystem):
         )
 
     def _calc_predicted(self, context, output):
-        command = self._simulated_cache.Eval(context)
-        history = context.get_discrete_state(self._twist_index).get_value().tolist()
-        rate = 1.0 / self._period
-        half = 0.5 * self._period
-        jerk = [(v - 2.0 * p + q) * rate * rate for v, p, q in zip(command[7:13], history[0:6], history[6:12])]
-        acceleration = [(v - p) * rate + j * half for v, p, j in zip(command[7:13], history[0:6], jerk)]
-        leads = context.get_numeric_parameter(self._leads_index).get_value().tolist()
-        output.SetFromVector(np.array(extrapolate(command, acceleration, jerk, leads)))
+        predicted_command_into(
+            output.get_mutable_value(),
+            np.array(self._simulated_cache.Eval(context)),
+            context.get_discrete_state(self._twist_index).get_value(),
+            context.get_numeric_parameter(self._leads_index).get_value(),
+            self._period,
+        )
 
     def _store_twist(self, context, discrete_state):
         history = context.get_discrete_state(self._twist_index).get_value()

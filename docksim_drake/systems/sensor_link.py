@@ -9,6 +9,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex, ValueProducer
 
+from docksim_drake.jit import njit
 from docksim_drake.vectors import VectorLayout, WRENCH_SIZE
 
 # Fault kinds, as the parameter vector codes them.
@@ -21,17 +22,79 @@ KIND_NAMES = {DROPOUT: "sensor_dropout", NAN_SAMPLE: "nan_sample", BIAS_STEP: "b
 LINK_FAULT = VectorLayout("LinkFault", [("kind", 1), ("k0", 1), ("k1", 1), ("value", 6)])
 
 _SAMPLE = WRENCH_SIZE + 1  # A sample: the wrench, then its sensor sample time.
+LINK_FAULT_SIZE = LINK_FAULT.size
 
 
 def sample_time(t: float, period: float, sensor_period: Optional[float], latency_samples: int) -> float:
     """The sensor sample time of the reading the simulation receives at time t [s]: the
     loop sample `latency_samples` steps earlier, and within it the sensor's last own
     sample before it (a sample-and-hold at `sensor_period`; None: a new reading every
-    loop step)."""
+    loop step).  (`sample_time_of` on floats.)"""
+    return sample_time_of(float(t), float(period), -1.0 if sensor_period is None else float(sensor_period), int(latency_samples))
+
+
+@njit
+def sample_time_of(t, period, sensor_period, latency_samples) -> float:
+    """`sample_time`, compiled; `sensor_period` ≤ 0 stands for None."""
     u = (math.floor(t / period + 1e-6) - latency_samples) * period
-    if sensor_period is None:
+    if not sensor_period > 0.0:
         return u
     return math.floor(u / sensor_period - 1e-9) * sensor_period
+
+
+@njit
+def link_sample_into(sample, wrench, raw, reading, t, period, sensor_period, latency_samples, faults, num_faults, delivered, ring, history):
+    """The link's stage at time t, compiled: `raw` (7) the reading received now and its
+    sample time, `sample` (7) the sample delivered (a dropout's or a spike's instead),
+    `wrench` (6) what the simulation receives (with the bias steps, or NaN); `faults`
+    the LINK_FAULT rows, `delivered` and `ring` the link's state (SensorLink's
+    docstring).  The one implementation the SensorLink and the fused rig loop
+    (systems/rig_loop.py) both run."""
+    k = math.floor(t / period + 1e-6)
+    for n in range(WRENCH_SIZE):
+        raw[n] = reading[n]
+    raw[WRENCH_SIZE] = sample_time_of(t, period, sensor_period, latency_samples)
+    for n in range(_SAMPLE):
+        sample[n] = raw[n]
+    bias = np.zeros(WRENCH_SIZE)
+    biased = False
+    nan = False
+    size = LINK_FAULT_SIZE
+    for n in range(num_faults):
+        base = n * size
+        kind, k0, k1 = faults[base], faults[base + 1], faults[base + 2]
+        if not k0 <= k < k1:
+            continue
+        if kind == LATENCY_SPIKE:
+            written = int(ring[ring.size - 1])
+            m = min(int(faults[base + 3]), history)
+            slot = (written - m) % history
+            for i in range(_SAMPLE):
+                sample[i] = ring[slot * _SAMPLE + i]
+        elif kind == DROPOUT:
+            for i in range(_SAMPLE):
+                sample[i] = delivered[i]
+        elif kind == BIAS_STEP:
+            for i in range(WRENCH_SIZE):
+                bias[i] = faults[base + 3 + i] if not biased else bias[i] + faults[base + 3 + i]
+            biased = True
+        elif kind == NAN_SAMPLE:
+            nan = True
+    for i in range(WRENCH_SIZE):
+        wrench[i] = math.nan if nan else (sample[i] + bias[i] if biased else sample[i])
+
+
+@njit
+def link_update(delivered, ring, sample, raw, history) -> None:
+    """The link's periodic update, in place: the sample delivered is kept (for a
+    dropout), the reading received goes into the ring (for a spike)."""
+    for i in range(_SAMPLE):
+        delivered[i] = sample[i]
+    written = int(ring[ring.size - 1])
+    slot = written % history
+    for i in range(_SAMPLE):
+        ring[slot * _SAMPLE + i] = raw[i]
+    ring[ring.size - 1] = written + 1
 
 
 def fault_vector(faults: Sequence[tuple[int, int, int, Sequence[float]]]) -> np.ndarray:
@@ -156,41 +219,30 @@ class SensorLink(LeafSystem):
 
     def _calc_sample(self, context, value):
         """(raw sample, delivered wrench, active kinds as a bitmask) at the context's time."""
-        t = context.get_time()
-        k = math.floor(t / self._period + 1e-6)
-        raw = self._reading_input.Eval(context).tolist() + [sample_time(t, self._period, self._sensor_period, self._latency)]
-        sample = raw
-        faults = context.get_numeric_parameter(self._faults_index).get_value()
-        bias = None
-        nan = False
-        for n in range(self._num_faults):
-            kind, k0, k1, *v = faults[n * LINK_FAULT.size : (n + 1) * LINK_FAULT.size]
-            if not k0 <= k < k1:
-                continue
-            if kind == LATENCY_SPIKE:
-                ring = context.get_discrete_state(self._history_index).get_value()
-                written = int(ring[-1])
-                m = min(int(v[0]), self._history)
-                slot = (written - m) % self._history
-                sample = ring[slot * _SAMPLE : (slot + 1) * _SAMPLE].tolist()
-            elif kind == DROPOUT:
-                sample = context.get_discrete_state(self._delivered_index).get_value().tolist()
-            elif kind == BIAS_STEP:
-                bias = v if bias is None else [a + b for a, b in zip(bias, v)]
-            elif kind == NAN_SAMPLE:
-                nan = True
-        wrench = sample[:WRENCH_SIZE]
-        if bias is not None:
-            wrench = [a + b for a, b in zip(wrench, bias)]
-        if nan:
-            wrench = [math.nan] * WRENCH_SIZE
-        value.set_value((sample, np.array(wrench), raw))
+        sample, wrench, raw = np.empty(_SAMPLE), np.empty(WRENCH_SIZE), np.empty(_SAMPLE)
+        link_sample_into(
+            sample,
+            wrench,
+            raw,
+            self._reading_input.Eval(context),
+            context.get_time(),
+            self._period,
+            -1.0 if self._sensor_period is None else self._sensor_period,
+            self._latency,
+            context.get_numeric_parameter(self._faults_index).get_value(),
+            self._num_faults,
+            context.get_discrete_state(self._delivered_index).get_value(),
+            context.get_discrete_state(self._history_index).get_value(),
+            self._history,
+        )
+        value.set_value((sample, wrench, raw))
 
     def _update(self, context, discrete_state):
         sample, _, raw = self._sample_cache.Eval(context)
-        discrete_state.set_value(self._delivered_index, np.asarray(sample, dtype=float))
-        ring = discrete_state.get_mutable_vector(self._history_index).get_mutable_value()
-        written = int(ring[-1])
-        slot = written % self._history
-        ring[slot * _SAMPLE : (slot + 1) * _SAMPLE] = raw
-        ring[-1] = written + 1
+        link_update(
+            discrete_state.get_mutable_value(self._delivered_index),
+            discrete_state.get_mutable_value(self._history_index),
+            sample,
+            raw,
+            self._history,
+        )
