@@ -28,7 +28,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.plant import DiscreteContactApproximation, MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.symbolic import Variable, if_then_else
@@ -202,6 +202,9 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
     # first discrete stage downstream of it would read the new state: every delay in
     # the loop one sample short.
     plant.SetUseSampledOutputPorts(False)
+    # The lean plant: two free bodies and no contact in the plant, so TAMSI, which has no
+    # contact problem to build each step (SAP builds an empty one); exact alike here.
+    plant.set_discrete_contact_approximation(DiscreteContactApproximation.kTamsi)
     plant.Finalize()
     nq = plant.num_positions()
     layout = {
