@@ -163,6 +163,7 @@ def hil_structure(scenario: HilScenario) -> tuple:
         link_structure(scenario),
         r.compensation,
         measurement_delay_samples(scenario) if r.compensation == "passivity" else 0,
+        r.loop,  # The fused rig loop or the modular diagram (docs/architecture.md, "The fused rig loop").
     )
 
 

@@ -36,6 +36,7 @@ from docksim_drake.hil_diagram import (
     platform_command_parameters,
     rig_contact_parameters,
 )
+from docksim_drake.hil_fused_diagram import MakeFusedHilDiagram, fused_logs, reset_fused
 from docksim_drake.hil_scenario import (
     FAULT_KINDS,
     BiasStep,
@@ -103,10 +104,14 @@ class HilSim:
     """The HIL diagram, its Context and its Simulator, built once."""
 
     def __init__(self, scenario: HilScenario):
-        self.built = MakeHilDiagram(scenario)
+        # `rig.loop`: the fused rig loop (hil_fused_diagram) or the modular diagram of one
+        # system per stage (hil_diagram), the reference it is tested against.
+        self.fused = scenario.rig.loop == "fused"
+        self.built = MakeFusedHilDiagram(scenario) if self.fused else MakeHilDiagram(scenario)
         self.diagram = self.built.diagram
         self.plant = self.built.plant
-        self.monitor = self.built.monitor
+        self.monitor = self.built.rig_loop if self.fused else self.built.monitor
+        self.interlock = self.built.rig_loop if self.fused else self.built.interlock
         self.key = hil_structure(scenario)
         self.context = self.diagram.CreateDefaultContext()
         self.simulator = Simulator(self.diagram, self.context)
@@ -130,6 +135,10 @@ class HilSim:
         if not self.accepts(scenario):
             raise StructureError("the rig's structure (laws, loop rate, ideal parts, sensor stages, latencies) differs from the built diagram's")
         b, context = self.built, self.context
+        if self.fused:
+            reset_fused(b, context, scenario, loop_energy_parameters)
+            self._reset_simulator(scenario, name)
+            return
         self.diagram.SetDefaultContext(context)
         self.diagram.SetRandomContext(context, RandomGenerator(scenario.rig.seed))  # First: it resets the states.
         context.SetTime(0.0)
@@ -182,11 +191,14 @@ class HilSim:
                 size = delay_context.get_discrete_state_vector().size()
                 start = np.array(b.stewart.get_platform_kinematics_output_port().Eval(stewart_context))
                 delay_context.SetDiscreteState(np.tile(start, size // len(start)))
-        ApplySimulatorConfig(scenario.simulator_config, self.simulator)
-        self.simulator.ResetStatistics()
         for logger in b.loggers:
             if logger is not None:
                 logger.FindMutableLog(context).Clear()
+        self._reset_simulator(scenario, name)
+
+    def _reset_simulator(self, scenario: HilScenario, name: str) -> None:
+        ApplySimulatorConfig(scenario.simulator_config, self.simulator)
+        self.simulator.ResetStatistics()
         self.scenario = scenario
         self.scenario_name = name
         self._tripped = False
@@ -212,7 +224,7 @@ class HilSim:
             status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks)
         finally:
             self.simulator.set_target_realtime_rate(scenario.simulator_config.target_realtime_rate)
-        reason, value, limit = b.interlock.status(b.interlock.GetMyContextFromRoot(self.context))
+        reason, value, limit = self.interlock.status(self.interlock.GetMyContextFromRoot(self.context))
         interlock = None
         if reason == "loop_energy" and status in ("timeout", "docked", "escaped"):
             status, message = "diverged", (
@@ -226,12 +238,16 @@ class HilSim:
             shown = "—" if value is None else f"{value:.6g}"
             status, message = "interlock", f"{reason}: {shown} (limit {limit:.6g})"
             interlock = {"reason": reason, "time_s": self.context.get_time(), "value": value, "limit": limit}
-        logs = {name: logger.FindLog(self.context) for name, logger in zip(b.loggers._fields, b.loggers) if logger is not None}
-        n = min(log.num_samples() for log in logs.values())
-        t = logs["state"].sample_times()[:n].copy()
-        data = {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
+        if self.fused:
+            t, data = fused_logs(b, self.context, scenario)
+            n = len(t)
+        else:
+            logs = {name: logger.FindLog(self.context) for name, logger in zip(b.loggers._fields, b.loggers) if logger is not None}
+            n = min(log.num_samples() for log in logs.values())
+            t = logs["state"].sample_times()[:n].copy()
+            data = {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
         mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(self.context))
-        coefficients = b.contact.coefficients(self.context)
+        coefficients = rig_contact_parameters(scenario).coefficients if self.fused else b.contact.coefficients(self.context)
         frames = LabFrames(scenario)
         geometry_W, force_W = _lab_to_world(data["contact_geometry"], data["contact_force"], data["state"], self.body_layout, scenario, frames)
         run = NumericalRun(
@@ -261,7 +277,8 @@ class HilSim:
         # The contact-point estimator is memoryless: its output at every step is its
         # function of the sensor's reading then, computed here from the logged readings
         # rather than by Python at every loop step.
-        data["estimated_contact"] = estimate_rows(b.estimator.parameters(b.estimator.GetMyContextFromRoot(self.context)), data["sensor_reading_S"])
+        estimator = contact_point_parameters(scenario) if self.fused else b.estimator.parameters(b.estimator.GetMyContextFromRoot(self.context))
+        data["estimated_contact"] = estimate_rows(estimator, data["sensor_reading_S"])
         run = finish_run(run, loads=rig_loads(data["contact_force"], data["platform_kinematics"][:, :7], scenario, frames))
         return HilRun(
             scenario_name=self.scenario_name,

@@ -166,6 +166,7 @@ FAULT_KINDS = {SensorDropout: "sensor_dropout", NanSample: "nan_sample", BiasSte
 SENSOR_FAULTS = (SensorDropout, NanSample, BiasStep, LatencySpike)  # Injected by the sensor link.
 
 COMPENSATIONS = ("none", "passivity", "prediction")
+RIG_LOOPS = ("fused", "modular")  # rig.loop (docs/architecture.md, "The fused rig loop").
 FRICTION_RESOLUTIONS = ("implicit", "explicit")
 
 
@@ -205,6 +206,7 @@ class Rig:
     contact_point_threshold_N: float = 10.0  # The contact-point estimate is valid while the measured force exceeds this [N].
     friction_resolution: str = "implicit"  # The hardware contact's stiction over a loop period (docs/physics.md §6.7): implicit (capped at the force that stops the simulated slip in one period) | explicit (the law's slope as it is: chatters at 10 kHz) [-].
     tolerances: Tolerances = field(default_factory=Tolerances)
+    loop: str = "fused"  # How the loop is simulated: fused (one compiled rig step per loop period) | modular (one system per stage, the reference) [-].
 
     @property
     def period(self) -> float:
@@ -603,6 +605,8 @@ def validate_rig(s: HilScenario) -> None:
         raise ScenarioError("rig.contact_gate_N", f"must be a non-negative force, got {r.contact_gate_N} N")
     validate_interlocks(s)
     validate_faults(s)
+    if r.loop not in RIG_LOOPS:
+        raise ScenarioError("rig.loop", f"unknown loop {r.loop!r}; one of {', '.join(RIG_LOOPS)}")
     if r.compensation not in COMPENSATIONS:
         raise ScenarioError("rig.compensation", f"unknown compensation {r.compensation!r}; one of {', '.join(COMPENSATIONS)}")
     tuning = r.compensation_tuning

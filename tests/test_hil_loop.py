@@ -24,11 +24,25 @@ T = 1e-4  # The presets' loop period [s].
 HEAD_ON = ("initial.axial_gap=-0.19", "stop_on_docking=false", "duration=0.13", "rig.interlocks.contact_force_limit=null")
 
 
+LOOP = "fused"  # rig.loop of the module's current parameter (`loop`).
+
+
+@pytest.fixture(scope="module", params=["fused", "modular"], autouse=True)
+def loop(request):
+    """Every test of the assembled loop runs through both loops (docs/architecture.md,
+    "The fused rig loop"): the fused one and the modular diagram."""
+    global LOOP
+    LOOP = request.param
+    yield request.param
+    LOOP = "fused"
+
+
 def head_on(*overrides, name="IdealHeadOn"):
-    return load_hil_scenario(None, name, [parse_set(o) for o in (*HEAD_ON, *overrides)])
+    return load_hil_scenario(None, name, [parse_set(o) for o in (*HEAD_ON, *overrides, f"rig.loop={LOOP}")])
 
 
 def run(scenario):
+    assert scenario.rig.loop == LOOP
     sim = HilSim(scenario)
     sim.reset(scenario)
     hil = sim.run()
@@ -169,7 +183,7 @@ def contact_duration(summary_run) -> float:
 
 
 @pytest.fixture(scope="module")
-def undelayed():
+def undelayed(loop):
     """The head-on impact through the ideal rig with no latency: e₀ and T_c."""
     hil, summary = run(head_on("contact.friction=none"))
     return summary["hil"]["restitution"]["hil"][0], contact_duration(hil)

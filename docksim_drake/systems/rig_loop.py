@@ -1,0 +1,518 @@
+"""RigLoop: the whole HIL rig of one loop period as one system and one compiled call
+(docs/architecture.md, "The fused rig loop").
+
+The modular HIL diagram (hil_diagram.MakeHilDiagram) has one system per stage; this
+system runs the same stages, in the loop's order, in one numba call per loop step
+(`rig_loop_step`): the platform command (with its prediction), the command latency, the
+hexapod, the cone detector, the contact law (with its impact-speed latch), the wrench
+in sensor axes, the F/T table (gauges, noise, anti-alias filter, bias, the sensor's own
+sample-and-hold, ADC, saturation), the measurement latency, the sensor link's faults,
+the contact gate, the passivity controller, the wrench applier, the interlocks and the
+docking monitor.  Each stage calls the compiled function its modular system calls (the
+one implementation of its arithmetic); the stages that are Drake primitives in the
+modular diagram (the F/T table's, the contact gate, the L→S MatrixGain, the latencies)
+are written here with the primitives' own arithmetic, term by term in their order.
+
+Timing (docs/physics.md §6.6, unchanged): every stage of the modular diagram is a
+discrete update at t_k that reads the Context of t_k; here the output at t_k is computed
+from the plant's state and the rig's state of t_k and holds the rig's state for t_{k+1},
+which a ZeroOrderHold at the loop period feeds back (hil_fused_diagram).  The sensor's
+own sample times, Simulator stops of their own in the modular diagram, are emulated in
+the step: the hold's next sample time is rig state, advanced with Drake's own periodic
+event times (`next_sample_time`); a sample strictly between two loop samples takes the
+signal of the later one (at it the rig's state is already that of the later sample),
+and the impact-speed latch (a per-step update, so run at those stops too) is applied
+there as well.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
+
+from docksim_drake.compensation import passivity_step_into, predicted_command_into
+from docksim_drake.contact_law import MIN_IMPACT_SPEED
+from docksim_drake.jit import njit
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY, contact_geometry_into
+from docksim_drake.rig_kinematics import platform_command_into, sensor_wrench_into
+from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED, OUTCOME_NAMES, RUNNING
+from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, contact_force_into
+from docksim_drake.systems.rig_interlock import REASONS, interlock_step
+from docksim_drake.systems.sensor_link import link_sample_into, link_update
+from docksim_drake.systems.stewart_platform import LEG_STATE, stewart_update_into
+from docksim_drake.vectors import FRAME_KINEMATICS, WRENCH_SIZE
+
+_G_PENETRATION = CONTACT_GEOMETRY["penetration"]
+_G_RATE = CONTACT_GEOMETRY["penetration_rate"]
+_G_DOCKED = CONTACT_GEOMETRY["docked"]
+_G_X_D = CONTACT_GEOMETRY["p_DP_D"].start
+_K = FRAME_KINEMATICS.size
+_LEGS = LEG_STATE.size
+_FLAGS = LEG_STATE["limit_flags"].start  # The flags, then the following error (RigInterlock's legs).
+_LOOP_ENERGY = REASONS.index("loop_energy")
+
+# The configuration (ints) the kernel reads, by index.
+CONFIG = (
+    "predict", "ideal_hexapod", "command_samples", "measurement_samples", "impact_speed", "damping", "friction",
+    "ideal_sensor", "noise", "filter", "hold", "adc", "limited", "gate", "num_faults", "history", "passivity",
+    "hardware_samples", "qc", "vc", "qt", "vt", "v_chaser", "v_target", "nv", "nx",
+)  # fmt: skip
+# The numeric parameters, in the order of the parameter vector: (name, size) once the
+# sizes of the structure are known (`RigLoopLayout`).
+PARAMETERS = (
+    "command", "leads", "detector", "X_LS", "coefficients", "lab_to_sensor", "bias", "gauge_std", "pole",
+    "resolution", "full_scale", "gate", "sensor_period", "faults", "passivity", "X_TS", "stewart", "stuck",
+    "joints", "lab", "l0", "interlock", "loop_energy", "monitor", "period", "bodies",
+)  # fmt: skip
+# The rig's state, after the plant's: the discrete state of every modular stage.
+STATE = (
+    "twists", "command_delay", "kinematics", "legs", "impact_speed", "filter", "hold", "next_hold",
+    "measurement_delay", "delivered", "ring", "passivity", "hardware_delay", "contact_seen", "noise",
+)  # fmt: skip
+# What the loop logs every step (hil_diagram.HilLoggers' signals).
+RECORD = (
+    "state", "contact_geometry", "contact_force", "platform_command", "hexapod_command", "platform_kinematics",
+    "leg_state", "true_wrench_S", "filtered_wrench_S", "sensor_reading_S", "measured_wrench_S", "sensor_saturated",
+    "sample_age", "passivity_energy",
+)  # fmt: skip
+# The checks: the interlock's (reason, value, limit) and the monitor's outcome.
+CHECKS = ("reason", "value", "limit", "outcome")
+
+
+class Segments:
+    """Named slices of a vector, laid out in order from (name, size) pairs."""
+
+    def __init__(self, pairs):
+        self.slices = {}
+        start = 0
+        for name, size in pairs:
+            self.slices[name] = slice(start, start + int(size))
+            start += int(size)
+        self.size = start
+
+    def __getitem__(self, name) -> slice:
+        return self.slices[name]
+
+    def offsets(self) -> np.ndarray:
+        """The start of every segment and the end of the last (int64, for the kernel)."""
+        return np.array([s.start for s in self.slices.values()] + [self.size], dtype=np.int64)
+
+
+class RigLoopLayout(NamedTuple):
+    config: np.ndarray  # CONFIG values (int64).
+    parameters: Segments  # PARAMETERS.
+    state: Segments  # STATE.
+    record: Segments  # RECORD.
+    output: Segments  # generalized_force, state, record, checks.
+
+
+def make_layout(config: dict, *, num_joints: int, history: int) -> RigLoopLayout:
+    """The layout of the parameter, state, record and output vectors for `config` (a
+    dict of CONFIG names)."""
+    c = config
+    Nc, Nm, D = c["command_samples"], c["measurement_samples"], c["hardware_samples"]
+    faults, nx, nv = c["num_faults"], c["nx"], c["nv"]
+    from docksim_drake.contact_law import ContactCoefficients
+    from docksim_drake.relative_kinematics import DETECTOR_PARAMETERS
+    from docksim_drake.systems.rig_interlock import INTERLOCK_PARAMETERS, LOOP_ENERGY_PARAMETERS
+    from docksim_drake.systems.sensor_link import LINK_FAULT
+
+    sizes = dict(
+        command=24, leads=3, detector=DETECTOR_PARAMETERS.size, X_LS=7, coefficients=len(ContactCoefficients._fields),
+        lab_to_sensor=36, bias=6, gauge_std=6, pole=1, resolution=6, full_scale=6, gate=1, sensor_period=1,
+        faults=faults * LINK_FAULT.size, passivity=8, X_TS=7, stewart=8, stuck=3, joints=num_joints, lab=16, l0=1,
+        interlock=INTERLOCK_PARAMETERS.size, loop_energy=LOOP_ENERGY_PARAMETERS.size, monitor=2, period=1, bodies=4,
+    )  # fmt: skip
+    state = dict(
+        twists=12, command_delay=Nc * _K, kinematics=_K, legs=_LEGS, impact_speed=1, filter=6, hold=6, next_hold=1,
+        measurement_delay=Nm * WRENCH_SIZE, delivered=WRENCH_SIZE + 1, ring=history * (WRENCH_SIZE + 1) + 1,
+        passivity=2, hardware_delay=D * _K, contact_seen=1, noise=6,
+    )  # fmt: skip
+    record = dict(
+        state=nx, contact_geometry=CONTACT_GEOMETRY.size, contact_force=CONTACT_FORCE.size, platform_command=_K,
+        hexapod_command=_K, platform_kinematics=_K, leg_state=_LEGS, true_wrench_S=6, filtered_wrench_S=6,
+        sensor_reading_S=6, measured_wrench_S=6, sensor_saturated=1, sample_age=1, passivity_energy=2,
+    )  # fmt: skip
+    state_segments = Segments((name, state[name]) for name in STATE)
+    record_segments = Segments((name, record[name]) for name in RECORD)
+    output = Segments(
+        (("generalized_force", nv), ("state", state_segments.size), ("record", record_segments.size), ("checks", len(CHECKS)))
+    )
+    return RigLoopLayout(
+        config=np.array([int(c[name]) for name in CONFIG], dtype=np.int64),
+        parameters=Segments((name, sizes[name]) for name in PARAMETERS),
+        state=state_segments,
+        record=record_segments,
+        output=output,
+    )
+
+
+# -- The stages that are Drake primitives in the modular diagram --------------------------
+
+
+@njit
+def next_sample_time(period, t) -> float:
+    """The next time after t of a periodic event of `period` and offset 0, as Drake's
+    LeafSystem computes it (the sensor's ZeroOrderHold in the modular diagram)."""
+    if t < 0.0:
+        return 0.0
+    k = math.ceil(t / period)
+    next_t = k * period
+    if next_t <= t:
+        next_t = (k + 1.0) * period
+    return next_t
+
+
+@njit
+def adc_into(out, signal, resolution, full_scale, limited) -> float:
+    """The F/T table's ADC (force_torque_table.MakeAdc) and its Saturation: each channel
+    rounded to its resolution (ties upward; 0: not rounded), the full-scale flag (1.0
+    when any rounded channel is at or beyond a finite range), then the clip to ±range
+    (`limited`); returns the flag."""
+    flag = 0.0
+    for i in range(WRENCH_SIZE):
+        r = resolution[i]
+        v = signal[i] if r == 0.0 else r * math.floor(signal[i] / r + 0.5)
+        s = full_scale[i]
+        if math.isfinite(s) and abs(v) >= s:
+            flag = 1.0
+        out[i] = v
+    if limited:
+        for i in range(WRENCH_SIZE):
+            s = full_scale[i]
+            out[i] = min(max(out[i], -s), s)
+    return flag
+
+
+@njit
+def _matrix_times(out, M, u) -> None:
+    """out = M · u for a 6×6 row-major M, summed in column order (Eigen's gemv)."""
+    for i in range(6):
+        total = 0.0
+        for j in range(6):
+            total += M[6 * i + j] * u[j]
+        out[i] = total
+
+
+@njit
+def _delay(out, buffer, value, size) -> None:
+    """A DiscreteTimeDelay of len(buffer) // size samples (AddLatency): `out` is the
+    oldest sample, and `buffer` (already the new state's copy) shifts and takes `value`."""
+    n = buffer.size // size
+    if n == 0:
+        for i in range(size):
+            out[i] = value[i]
+        return
+    for i in range(size):
+        out[i] = buffer[i]
+    for i in range(buffer.size - size):
+        buffer[i] = buffer[i + size]
+    for i in range(size):
+        buffer[buffer.size - size + i] = value[i]
+
+
+@njit
+def rig_loop_step(out, x, noise, previous, t, p, po, cfg, so, ro, oo, joints) -> None:
+    """One loop step of the rig into `out` (RigLoopLayout.output: the plant's applied
+    generalized force, the rig's state for the next step, the record, the checks) from
+    the plant's state `x`, the noise sample (6), the last step's output `previous`
+    (its state segment is the rig's state now) and the time t; `p` the parameters, and
+    the offsets of their segments `po`, of the state's `so`, of the record's `ro`, of
+    the output's `oo`; `cfg` the CONFIG ints; `joints` the hexapod's
+    StewartGeometry.joint_array (its `joints` parameter segment, as a matrix)."""
+    predict, ideal_hexapod, Nc, Nm = cfg[0], cfg[1], cfg[2], cfg[3]
+    latch, damping, friction = cfg[4], cfg[5], cfg[6]
+    ideal_sensor, has_noise, has_filter, has_hold, has_adc, limited, has_gate = cfg[7], cfg[8], cfg[9], cfg[10], cfg[11], cfg[12], cfg[13]
+    num_faults, history, passivity, D = cfg[14], cfg[15], cfg[16], cfg[17]
+    qc, vc, qt, vt, v_chaser, v_target = cfg[18], cfg[19], cfg[20], cfg[21], cfg[22], cfg[23]
+
+    def P(n):
+        return p[po[n] : po[n + 1]]
+
+    state = previous[oo[1] : oo[2]]
+    new = out[oo[1] : oo[2]]
+    new[:] = state
+    record = out[oo[2] : oo[3]]
+    checks = out[oo[3] : oo[4]]
+
+    def S(n):
+        return new[so[n] : so[n + 1]]
+
+    def R(n):
+        return record[ro[n] : ro[n + 1]]
+
+    period = p[po[24]]
+    record_state = R(0)
+    record_state[:] = x
+
+    # PlatformCommand (its prediction: the twists of the last two periods are state).
+    command = R(3)
+    platform_command_into(command, P(0), x, qc, vc, qt, vt)
+    if predict:
+        simulated = command.copy()
+        twists = S(0)
+        predicted_command_into(command, simulated, state[so[0] : so[1]], P(1), period)
+        twists[6:12] = twists[0:6]
+        twists[0:6] = simulated[7:13]
+    # The command latency.
+    hexapod_command = R(4)
+    _delay(hexapod_command, S(1), command, _K)
+    # StewartPlatform.
+    kinematics = R(5)
+    legs = R(6)
+    if ideal_hexapod:  # No state; its legs are computed after the run (hil_run.ideal_leg_state).
+        kinematics[:] = hexapod_command
+        legs[:] = 0.0
+    else:
+        kinematics[:] = state[so[2] : so[3]]
+        legs[:] = state[so[3] : so[4]]
+        stewart_update_into(S(2), S(3), hexapod_command, P(16), joints, P(19), period, p[po[20]], P(17), t / period)
+    # The contact unit: the cone detector on the platform and the sensor frame.
+    geometry = R(1)
+    drogue = np.zeros(_K)
+    drogue[0:7] = P(3)
+    contact_geometry_into(geometry, P(2), kinematics, drogue)
+    # The sensor's own sample times since the last loop sample (Simulator stops in the
+    # modular diagram): the hold takes this sample's signal, the latch this geometry.
+    sensor_period = p[po[12]]
+    pending = False
+    next_hold = state[so[7]]
+    if has_hold:
+        while next_hold < t:
+            pending = True
+            next_hold = next_sample_time(sensor_period, next_hold)
+    impact_speed = state[so[4]]
+    if latch and pending and not geometry[_G_PENETRATION] > 0.0:
+        impact_speed = max(geometry[_G_RATE], MIN_IMPACT_SPEED)
+    force = R(2)
+    contact_force_into(force, damping, friction, P(4), geometry, impact_speed)
+    if latch and not geometry[_G_PENETRATION] > 0.0:
+        new[so[4]] = max(geometry[_G_RATE], MIN_IMPACT_SPEED)
+    else:
+        new[so[4]] = impact_speed
+    # The wrench on the drogue about S, in S axes.
+    true_S = R(7)
+    _matrix_times(true_S, P(5), force[6:12])
+    # The F/T table.
+    filtered = R(8)
+    reading = R(9)
+    saturated = R(11)
+    if ideal_sensor:
+        filtered[:] = true_S
+        reading[:] = true_S
+        saturated[0] = 0.0
+    else:
+        bias, gauge_std = P(6), P(7)
+        if has_filter:
+            f = state[so[5] : so[6]]
+            pole = p[po[8]]
+            gauges = np.empty(6)
+            for i in range(6):
+                gauges[i] = (0.0 + true_S[i]) + noise[i] * gauge_std[i] if has_noise else true_S[i]
+                filtered[i] = (0.0 + f[i]) + bias[i]
+            next_f = S(5)
+            for i in range(6):
+                next_f[i] = pole * f[i] + (1.0 - pole) * gauges[i]
+        else:
+            for i in range(6):
+                total = (0.0 + true_S[i]) + bias[i]
+                filtered[i] = total + noise[i] * gauge_std[i] if has_noise else total
+        held = reading
+        if has_hold:
+            hold = S(6)
+            if pending:
+                # At a stop between two loop samples the noise is still the last loop
+                # sample's (the RandomSource draws at the loop samples, before the updates).
+                hold[:] = filtered
+                if has_noise and not has_filter:
+                    last = state[so[14] : so[15]]
+                    for i in range(6):
+                        hold[i] = ((0.0 + true_S[i]) + bias[i]) + last[i] * gauge_std[i]
+            held[:] = hold
+            if next_hold == t:
+                hold[:] = filtered
+            new[so[7]] = next_sample_time(sensor_period, t)
+        else:
+            held[:] = filtered
+        saturated[0] = adc_into(reading, held, P(9), P(10), limited) if has_adc else 0.0
+    # The measurement latency, the sensor link, the contact gate.
+    measured = R(10)
+    _delay(measured, S(8), reading, WRENCH_SIZE)
+    age = R(12)
+    age[0] = 0.0
+    if num_faults > 0:
+        sample, wrench, raw = np.empty(WRENCH_SIZE + 1), np.empty(WRENCH_SIZE), np.empty(WRENCH_SIZE + 1)
+        link_sample_into(
+            sample, wrench, raw, measured.copy(), t, period, sensor_period, Nm, P(13), num_faults,
+            state[so[9] : so[10]], state[so[10] : so[11]], history,
+        )  # fmt: skip
+        link_update(S(9), S(10), sample, raw, history)
+        measured[:] = wrench
+        age[0] = t - sample[WRENCH_SIZE]
+    if has_gate:
+        threshold = p[po[11]]
+        on = 1.0 if measured[3] * measured[3] + measured[4] * measured[4] + measured[5] * measured[5] > threshold * threshold else 0.0
+        for i in range(6):
+            measured[i] = measured[i] * on
+    # PassivityController, on the hexapod's kinematics delayed by the measurement's delay.
+    to_simulation = measured
+    energy = R(13)
+    energy[:] = state[so[11] : so[12]]
+    if passivity:
+        hardware = np.empty(_K)
+        _delay(hardware, S(12), kinematics, _K)
+        to_simulation = np.empty(WRENCH_SIZE)
+        settings = P(14)
+        observed, dissipated, _ = passivity_step_into(to_simulation, measured, command, hardware, settings[0:7], energy[0], period, settings[7])
+        balance = S(11)
+        balance[0] = observed
+        balance[1] = energy[1] + dissipated
+    # MeasuredWrenchApplier.
+    sensor_wrench_into(out[oo[0] : oo[1]], P(15), to_simulation, x, qc, qt, v_chaser, v_target)
+    # RigInterlock and DockingMonitor.
+    bodies = P(25)
+    code, value, limit = interlock_step(
+        P(21), force, legs[_FLAGS : _FLAGS + 5], not ideal_hexapod, saturated, x, measured, age, num_faults > 0,
+        P(22), bodies.astype(np.int64),
+    )  # fmt: skip
+    checks[0], checks[1], checks[2] = code, value, limit
+    seen = state[so[13]] > 0.5
+    outcome = RUNNING
+    if geometry[_G_DOCKED] > 0.5:
+        outcome = DOCKED
+    elif (seen or geometry[_G_PENETRATION] > 0.0) and geometry[_G_X_D] > p[po[23]]:
+        outcome = ESCAPED
+    checks[3] = outcome
+    if geometry[_G_PENETRATION] > 0.0:
+        new[so[13]] = 1.0
+    new[so[14] : so[15]] = noise
+
+
+class RigLoop(LeafSystem):
+    """The HIL rig of one loop period, fused (module docstring; docs/architecture.md,
+    "The fused rig loop").
+
+    .. pydrake_system::
+
+        name: RigLoop
+        input_ports:
+        - plant_state
+        - loop_state
+        - noise
+        output_ports:
+        - loop
+
+    ``plant_state`` is the spacecraft plant's state; ``loop_state`` this system's last
+    output as a ZeroOrderHold at the loop period holds it (its ``state`` segment is the
+    rig's discrete state); ``noise`` the F/T gauges' unit Gaussian noise (a RandomSource
+    at the loop period; only for a sensor with noise).  ``loop`` is laid out as
+    `RigLoopLayout.output`: the plant's applied generalized force, the rig's state for
+    the next loop sample, the record (RECORD: what the modular diagram's HilLoggers
+    log), and the checks (the interlock's reason, value and limit, the monitor's
+    outcome).  Every number is one numeric parameter vector (`RigLoopLayout.parameters`).
+    A periodic publish at the loop period ends the simulation (ReachedTermination) on a
+    tripped interlock, on docking (with ``stop_on_docking``) or an escape, as the
+    RigInterlock and the DockingMonitor do.
+    """
+
+    def __init__(self, layout: RigLoopLayout, parameters, period: float, joints):
+        super().__init__()
+        self._layout = layout
+        self._joints = np.ascontiguousarray(joints, dtype=float)
+        self._config = layout.config
+        c = dict(zip(CONFIG, layout.config.tolist()))
+        self._po = layout.parameters.offsets()
+        self._so = layout.state.offsets()
+        self._ro = layout.record.offsets()
+        self._oo = layout.output.offsets()
+        self._period = float(period)
+        parameters = np.asarray(parameters, dtype=float)
+        if parameters.shape != (layout.parameters.size,):
+            raise ValueError(f"RigLoop: {layout.parameters.size} parameters expected, got {parameters.shape}")
+        self._parameters_index = self.DeclareNumericParameter(BasicVector(parameters))
+        self._state_input = self.DeclareVectorInputPort("plant_state", c["nx"])
+        self._loop_input = self.DeclareVectorInputPort("loop_state", layout.output.size)
+        self._noise_input = self.DeclareVectorInputPort("noise", WRENCH_SIZE) if c["noise"] else None
+        self._no_noise = np.zeros(WRENCH_SIZE)
+        prerequisites = {
+            self._state_input.ticket(),
+            self._loop_input.ticket(),
+            self.time_ticket(),
+            self.numeric_parameter_ticket(NumericParameterIndex(self._parameters_index)),
+        }
+        if self._noise_input is not None:
+            prerequisites.add(self._noise_input.ticket())
+        self._output = self.DeclareVectorOutputPort("loop", layout.output.size, self._calc, prerequisites_of_calc=prerequisites)
+        self.DeclarePeriodicPublishEvent(self._period, 0.0, self._check)
+
+    @property
+    def layout(self) -> RigLoopLayout:
+        return self._layout
+
+    def get_plant_state_input_port(self):
+        return self._state_input
+
+    def get_loop_state_input_port(self):
+        return self._loop_input
+
+    def get_noise_input_port(self):
+        return self._noise_input
+
+    def get_loop_output_port(self):
+        return self._output
+
+    def parameters(self, context) -> np.ndarray:
+        return context.get_numeric_parameter(self._parameters_index).get_value()
+
+    def SetParameters(self, context, parameters) -> None:
+        """Writes the parameter vector into `context` (this system's)."""
+        context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
+
+    def _calc(self, context, output):
+        # The loop's one Python callback per step: one compiled call, written in place.
+        noise = self._noise_input.Eval(context) if self._noise_input is not None else self._no_noise
+        rig_loop_step(
+            output.get_mutable_value(),
+            self._state_input.Eval(context),
+            noise,
+            self._loop_input.Eval(context),
+            context.get_time(),
+            context.get_numeric_parameter(self._parameters_index).get_value(),
+            self._po,
+            self._config,
+            self._so,
+            self._ro,
+            self._oo,
+            self._joints,
+        )
+
+    def checks(self, context) -> np.ndarray:
+        """(reason code, value, limit, outcome) now."""
+        return self._output.Eval(context)[self._oo[3] : self._oo[4]]
+
+    # The DockingMonitor's and the RigInterlock's interfaces, for hil_run and runner.advance.
+
+    def outcome(self, context) -> int:
+        return int(self.checks(context)[3])
+
+    def status(self, context) -> tuple[str, float, float]:
+        """(reason name, value, limit) now, as RigInterlock.status."""
+        code, value, limit, _ = self.checks(context)
+        return REASONS[int(code)], float(value), float(limit)
+
+    def _check(self, context):
+        out = self._output.Eval(context)
+        code, _, _, outcome = out[self._oo[3] : self._oo[4]]
+        if not math.isfinite(out[self._oo[2] + self._ro[1] + _G_PENETRATION]):
+            raise RuntimeError("the state is no longer finite: the integration diverged")  # As the DockingMonitor.
+        if code > 0:
+            return EventStatus.ReachedTermination(self, ("" if code == _LOOP_ENERGY else "interlock: ") + REASONS[int(code)])
+        if outcome == ESCAPED or (outcome == DOCKED and self._stop_on_docking(context)):
+            return EventStatus.ReachedTermination(self, OUTCOME_NAMES[int(outcome)])
+        return EventStatus.Succeeded()
+
+    def _stop_on_docking(self, context) -> bool:
+        return self.parameters(context)[self._po[23] + 1] > 0.5

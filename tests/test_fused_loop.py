@@ -1,0 +1,187 @@
+"""The fused rig loop against the modular HIL diagram, its reference (docs/architecture.md,
+"The fused rig loop"): the same scenario through both (`rig.loop`) gives the same
+outcome, status, interlock trip, events and peaks, and the same trajectories at every
+log sample (plant state, contact, wrenches, legs: 1e-12 relative).
+
+The presets run shortened past their first impact (--runslow: in full); the rig
+structures no preset has (sensor faults through the SensorLink, the passivity
+compensation, a sensor without filter or hold, a restitution-based law) run on a short
+approach that touches the cone at 0.12 s.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from docksim_drake.hil_run import HilSim, summarize_hil
+from docksim_drake.hil_scenario import HilScenario, load_hil_scenario
+from docksim_drake.scenario import load_scenario, parse_set
+
+# Past the first impact (the thesis approach touches at 1.09 s).
+PRESETS = {
+    "IdealThesis": ("duration=1.25",),
+    "DefaultThesis": ("duration=1.25",),  # Noise on: the seed's noise in both loops.
+    "CompensatedThesis": ("duration=1.2",),  # prediction.
+    "DefaultOffNominal": ("duration=0.6",),
+    "IdealOffNominal": ("duration=0.6",),
+    "DefaultHeadOn": (),  # Trips the force interlock.
+}
+
+# A quick first contact on the DefaultThesis rig (tests/test_hil_safety.py's), and the
+# structures no preset has.
+SCENARIOS = """
+Quick: &quick
+  duration: 0.15
+  initial: !Approach
+    axial_gap: 0.002
+    lateral_offset: [0.100, 0.0]
+    closing_speed: 0.1
+  rig: &quick_rig
+    name: Quick
+    seed: 7
+    hexapod:
+      ideal: false
+      servo: {natural_frequency_hz: 100.0, damping_ratio: 0.7}
+      velocity_limit: 0.5
+      acceleration_limit: 300.0
+    sensor:
+      ideal: false
+      bias: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0]
+      noise_std: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0]
+      cutoff_hz: 1000.0
+      sample_rate_hz: 7000.0
+      resolution: [0.05, 0.05, 0.05, 0.5, 0.5, 0.5]
+      range: [2000.0, 2000.0, 2000.0, 6000.0, 6000.0, 6000.0]
+    contact_gate_N: 10.0
+    latency: {command_samples: 1, measurement_samples: 1}
+QuickPassivity:
+  <<: *quick
+  rig: {<<: *quick_rig, compensation: passivity}
+QuickFaults:  # Every sensor fault, none of them tripping (the watchdogs off), and a stuck leg.
+  <<: *quick
+  rig:
+    <<: *quick_rig
+    interlocks: {stale_sensor: false, unexpected_force: false}
+    faults:
+      - !SensorDropout {start_s: 0.02, end_s: 0.03}
+      - !LatencySpike {start_s: 0.125, end_s: 0.13, samples: 20}
+      - !BiasStep {start_s: 0.12, end_s: 0.14, bias: [0, 0, 0, 30, 0, 0]}
+      - !LegStuck {leg: 2, start_s: 0.125, end_s: 0.127}
+QuickNan:  # A NaN sample trips the non-finite interlock.
+  <<: *quick
+  rig: {<<: *quick_rig, faults: [!NanSample {time_s: 0.02}]}
+QuickUnfiltered:  # Noise fed straight to a 9 kHz hold, no gate, no latency.
+  <<: *quick
+  contact: {damping: hunt_crossley}
+  rig:
+    <<: *quick_rig
+    sensor: {ideal: false, noise_std: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0], sample_rate_hz: 9000.0, bias: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0]}
+    contact_gate_N: 0.0
+    latency: {command_samples: 0, measurement_samples: 0}
+QuickSlowSensor:  # A 4 kHz hold behind 2 and 3 samples of latency, a restitution law.
+  <<: *quick
+  contact: {damping: hunt_crossley}
+  rig:
+    <<: *quick_rig
+    sensor: {ideal: false, cutoff_hz: 800.0, sample_rate_hz: 4000.0, noise_std: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0]}
+    latency: {command_samples: 2, measurement_samples: 3}
+"""
+
+RELATIVE = 1e-12
+
+
+@pytest.fixture(scope="module")
+def scenario_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("fused_loop") / "loops.yaml"
+    path.write_text(SCENARIOS)
+    return path
+
+
+def both_loops(load):
+    """(modular HilRun, fused HilRun, their summaries) of the scenario `load(loop)`."""
+    out = []
+    for loop in ("modular", "fused"):
+        scenario = load(loop)
+        assert scenario.rig.loop == loop
+        sim = HilSim(scenario)
+        sim.reset(scenario)
+        hil = sim.run()
+        out += [hil, summarize_hil(hil)]
+    return out
+
+
+def assert_same_run(modular, fused, modular_summary, fused_summary):
+    assert fused.status == modular.status
+    assert fused.run.message == modular.run.message
+    assert fused.interlock == modular.interlock
+    np.testing.assert_array_equal(fused.run.t_step, modular.run.t_step)
+    assert sorted(fused.rig) == sorted(modular.rig)
+    for name in sorted(modular.rig):
+        a, b = modular.rig[name], fused.rig[name]
+        assert a.shape == b.shape, name
+        scale = np.nanmax(np.abs(a), axis=0, initial=0.0) if a.size else 0.0
+        # Relative, each channel against its own largest value where it passes through zero.
+        np.testing.assert_allclose(b, a, rtol=RELATIVE, atol=0.0 if not a.size else 0.0 + RELATIVE * np.max(scale), equal_nan=True, err_msg=name)
+    for name in ("x_step", "geometry_step", "force_step"):
+        a, b = getattr(modular.run, name), getattr(fused.run, name)
+        np.testing.assert_allclose(b, a, rtol=RELATIVE, atol=RELATIVE * np.nanmax(np.abs(a), initial=0.0), equal_nan=True, err_msg=name)
+    for key in ("docking_time_s", "first_contact_time_s", "max_penetration_m", "docked"):
+        assert_close(fused_summary[key], modular_summary[key], key)
+    assert_close(fused_summary["peak_force_N"], modular_summary["peak_force_N"], "peak_force_N")
+    assert_close(fused_summary["hil"]["interlock"], modular_summary["hil"]["interlock"], "hil.interlock")
+    assert_close(fused_summary["hil"]["measured_peak_force_N"], modular_summary["hil"]["measured_peak_force_N"], "hil.measured_peak_force_N")
+    assert_close(fused_summary["hil"]["restitution"], modular_summary["hil"]["restitution"], "hil.restitution")
+
+
+def assert_close(a, b, where):
+    if isinstance(b, dict):
+        assert isinstance(a, dict) and sorted(a) == sorted(b), where
+        for key in b:
+            assert_close(a[key], b[key], f"{where}.{key}")
+    elif isinstance(b, (list, tuple)):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            assert_close(x, y, f"{where}[{i}]")
+    elif isinstance(b, float) and not isinstance(b, bool):
+        assert isinstance(a, float) and (a == b or math.isclose(a, b, rel_tol=RELATIVE) or (math.isnan(a) and math.isnan(b))), (where, a, b)
+    else:
+        assert a == b, (where, a, b)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_a_preset_runs_the_same_through_both_loops(name, runslow):
+    overrides = () if runslow else PRESETS[name]
+    runs = both_loops(lambda loop: load_hil_scenario(None, name, [parse_set(o) for o in (*overrides, f"rig.loop={loop}")]))
+    assert_same_run(*runs[0::2], *runs[1::2])
+
+
+@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickSlowSensor"])
+def test_every_rig_structure_runs_the_same_through_both_loops(name, scenario_file):
+    runs = both_loops(lambda loop: load_scenario(scenario_file, name, [parse_set(f"rig.loop={loop}")], schema=HilScenario))
+    assert_same_run(*runs[0::2], *runs[1::2])
+
+
+def test_the_default_loop_is_the_fused_one_and_a_reset_repeats_a_run():
+    scenario = load_hil_scenario(None, "DefaultThesis", [parse_set("duration=0.05")])
+    assert scenario.rig.loop == "fused"
+    sim = HilSim(scenario)
+    assert sim.fused and sim.diagram.get_name() == "hil_rig_fused"
+    sim.reset(scenario)
+    first = sim.run()
+    sim.reset(scenario)
+    second = sim.run()
+    for name in first.rig:
+        np.testing.assert_array_equal(second.rig[name], first.rig[name], err_msg=name)
+
+
+def test_the_loop_is_structure_and_an_unknown_one_is_refused():
+    from docksim_drake.typed_yaml import ScenarioError
+    from docksim_drake.hil_diagram import hil_structure
+
+    fused = load_hil_scenario(None, "IdealThesis")
+    modular = load_hil_scenario(None, "IdealThesis", [parse_set("rig.loop=modular")])
+    assert hil_structure(fused) != hil_structure(modular)
+    with pytest.raises(ScenarioError, match="rig.loop"):
+        load_hil_scenario(None, "IdealThesis", [parse_set("rig.loop=compiled")])
