@@ -10,9 +10,11 @@ Three benchmarks, each figure the median of `repeat` runs in one process:
   derivative evaluations, the post-processing that `DockingSim.run` adds, and the time
   per call of each Python system and of the plant's time derivatives;
 - **hil**: the HIL presets (default IdealThesis and DefaultThesis) unpaced through
-  `HilSim`: CPU and wall time per 10 kHz loop step, the real-time factor, the
-  post-processing of `HilSim.run`, and the same per-system breakdown (the plant's
-  discrete step instead of its derivatives);
+  `HilSim`, through both loops (`rig.loop`: the fused rig loop and the modular diagram,
+  docs/architecture.md "The fused rig loop") in one process: CPU and wall time per
+  10 kHz loop step, the real-time factor, the post-processing of `HilSim.run`, the same
+  per-system breakdown (the plant's discrete step instead of its derivatives; per stage
+  for the modular diagram), and the plant's own step on TAMSI and on SAP;
 - **sweep**: cases per minute of a Monte Carlo sweep with 1 and 2 worker processes and
   the speed-up, when `docksim sweep` is installed.
 
@@ -329,63 +331,113 @@ def _plant_step_time(sim, steps: int = 2000, rounds: int = 5) -> float:
     return statistics.median(results)
 
 
-def bench_hil(scenario_file, names: Iterable[str], repeat: int, log: Log = lambda line: None) -> dict:
-    """The HIL benchmark of the presets `names` of `scenario_file` (module docstring)."""
+HIL_LOOPS = ("fused", "modular")  # rig.loop: both, side by side (the first is the default).
+
+
+def _sap_plant_step_time(scenario, steps: int = 2000, rounds: int = 5) -> float:
+    """Seconds per discrete step of the HIL's spacecraft plant as it was before the lean
+    plant: the same two free bodies on Drake's default discrete solver (SAP, which builds
+    an empty contact problem every step), timed as `_plant_step_time`."""
+    from pydrake.multibody.plant import DiscreteContactApproximation, MultibodyPlant
+    from pydrake.systems.analysis import Simulator
+
+    from docksim_drake.numerical_diagram import add_spacecraft_pair, set_spacecraft
+
+    plant = MultibodyPlant(time_step=scenario.rig.period)
+    add_spacecraft_pair(plant, scenario)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    plant.set_discrete_contact_approximation(DiscreteContactApproximation.kSap)
+    plant.SetUseSampledOutputPorts(False)
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    set_spacecraft(plant, context, scenario)
+    plant.get_applied_generalized_force_input_port().FixValue(context, np.zeros(plant.num_velocities()))
+    simulator = Simulator(plant, context)
+    simulator.Initialize()
+    results = []
+    for _ in range(rounds):
+        start = time.thread_time()
+        simulator.AdvanceTo(context.get_time() + steps * scenario.rig.period)
+        results.append((time.thread_time() - start) / steps)
+    return statistics.median(results)
+
+
+def _bench_hil_loop(scenario, name: str, repeat: int, log: Log) -> dict:
+    """The HIL benchmark of one scenario through the loop its `rig.loop` names."""
     from docksim_drake.hil_run import HilSim
-    from docksim_drake.hil_scenario import HilScenario
     from docksim_drake.runner import advance
+
+    loop = scenario.rig.loop
+    sim = HilSim(scenario)
+    period = sim.built.period
+    cpu, wall = [], []
+    for i in range(repeat):
+        _stop_if_interrupted()
+        sim.reset(scenario, name)
+        _, c, w = _timed(lambda: advance(sim.simulator, sim.monitor, scenario.duration, period))
+        cpu.append(c)
+        wall.append(w)
+        log(f"  hil {name} ({loop}) {i + 1}/{repeat}: {sim.context.get_time():.4f} s simulated in {w:.2f} s (CPU {c:.2f} s)")
+    sim_time = sim.context.get_time()
+    loop_steps = int(round(sim_time / period))
+    simulator_steps = sim.simulator.get_num_steps_taken()
+    sim.reset(scenario, name)
+    hil, _, total = _timed(sim.run)  # Once more, for the outcome (the interlock) and the results.
+
+    timer = CallbackTimer()
+    with timer.wrapping():
+        probe = HilSim(scenario)
+    per_run = []
+    for _ in range(repeat):
+        _stop_if_interrupted()
+        probe.reset(scenario, name)
+        timer.reset()
+        advance(probe.simulator, probe.monitor, scenario.duration, period)
+        per_run.append(timer.stats())
+    plant_s = _plant_step_time(sim)
+    rows = _median_stats(per_run, sim.diagram.get_name())
+    plant_row = {"system": "plant", "callback": "discrete step (C++)", "calls_per_run": loop_steps,
+                 "us_per_call": plant_s * 1e6, "ms_per_run": plant_s * loop_steps * 1e3}  # fmt: skip
+    median_cpu = statistics.median(cpu)
+    return {
+        "loop": loop,
+        "status": hil.status,
+        "message": hil.run.message,
+        "sim_time_s": sim_time,
+        "loop_steps": loop_steps,
+        "simulator_steps": simulator_steps,
+        "wall_time_s": _spread(wall),
+        "cpu_time_s": _spread(cpu),
+        "us_per_loop_step": {"wall": statistics.median(wall) / loop_steps * 1e6, "cpu": median_cpu / loop_steps * 1e6},
+        "realtime_factor": {"wall": sim_time / statistics.median(wall), "cpu": sim_time / median_cpu},
+        "post_processing_s": max(total - hil.run.wall_time_s, 0.0),  # HilSim.run after the loop (one run).
+        "systems": [
+            dict(row, us_per_loop_step=row["ms_per_run"] * 1e3 / loop_steps)
+            for row in _breakdown(rows, plant_row, median_cpu)
+        ],
+    }
+
+
+def bench_hil(scenario_file, names: Iterable[str], repeat: int, log: Log = lambda line: None) -> dict:
+    """The HIL benchmark of the presets `names` of `scenario_file` (module docstring),
+    through both loops (HIL_LOOPS) in this process: each preset's figures are the fused
+    loop's, with the modular diagram's under `loops.modular` (both under `loops`), and
+    the plant's own step on TAMSI (the HIL plant) and on SAP (Drake's default) under
+    `plant_step_us`."""
+    from docksim_drake.hil_scenario import HilScenario
 
     out = {}
     for name in names:
-        scenario = load_scenario(scenario_file, name, schema=HilScenario)
-        sim = HilSim(scenario)
-        period = sim.built.period
-        cpu, wall = [], []
-        status = ""
-        for i in range(repeat):
-            _stop_if_interrupted()
-            sim.reset(scenario, name)
-            (status, _, _), c, w = _timed(lambda: advance(sim.simulator, sim.monitor, scenario.duration, period))
-            cpu.append(c)
-            wall.append(w)
-            log(f"  hil {name} {i + 1}/{repeat}: {sim.context.get_time():.4f} s simulated in {w:.2f} s (CPU {c:.2f} s)")
-        sim_time = sim.context.get_time()
-        loop_steps = int(round(sim_time / period))
-        simulator_steps = sim.simulator.get_num_steps_taken()
-        sim.reset(scenario, name)
-        hil, _, total = _timed(sim.run)  # Once more, for the outcome (the interlock) and the results.
-
-        timer = CallbackTimer()
-        with timer.wrapping():
-            probe = HilSim(scenario)
-        per_run = []
-        for _ in range(repeat):
-            _stop_if_interrupted()
-            probe.reset(scenario, name)
-            timer.reset()
-            advance(probe.simulator, probe.monitor, scenario.duration, period)
-            per_run.append(timer.stats())
-        plant_s = _plant_step_time(sim)
-        rows = _median_stats(per_run, sim.diagram.get_name())
-        plant_row = {"system": "plant", "callback": "discrete step (C++)", "calls_per_run": loop_steps,
-                     "us_per_call": plant_s * 1e6, "ms_per_run": plant_s * loop_steps * 1e3}  # fmt: skip
-        median_cpu = statistics.median(cpu)
-        out[name] = {
-            "status": hil.status,
-            "message": hil.run.message,
-            "sim_time_s": sim_time,
-            "loop_steps": loop_steps,
-            "simulator_steps": simulator_steps,
-            "wall_time_s": _spread(wall),
-            "cpu_time_s": _spread(cpu),
-            "us_per_loop_step": {"wall": statistics.median(wall) / loop_steps * 1e6, "cpu": median_cpu / loop_steps * 1e6},
-            "realtime_factor": {"wall": sim_time / statistics.median(wall), "cpu": sim_time / median_cpu},
-            "post_processing_s": max(total - hil.run.wall_time_s, 0.0),  # HilSim.run after the loop (one run).
-            "systems": [
-                dict(row, us_per_loop_step=row["ms_per_run"] * 1e3 / loop_steps)
-                for row in _breakdown(rows, plant_row, median_cpu)
-            ],
-        }
+        loops = {}
+        for loop in HIL_LOOPS:
+            scenario = load_scenario(scenario_file, name, [("rig.loop", loop)], schema=HilScenario)
+            loops[loop] = _bench_hil_loop(scenario, name, repeat, log)
+        plant = next(r for r in loops[HIL_LOOPS[0]]["systems"] if r["system"] == "plant")
+        out[name] = dict(
+            loops[HIL_LOOPS[0]],
+            loops=loops,
+            plant_step_us={"tamsi": plant["us_per_call"], "sap": _sap_plant_step_time(scenario) * 1e6},
+        )
     return out
 
 
@@ -533,10 +585,11 @@ def bench_table(result: dict) -> str:
         rows.append((f"numerical {n['scenario']}", n["status"], f"{n['sim_time_s']:.3f}", f"{n['steps']} steps",
                      f"{n['wall_time_s']['median'] * 1e3:.1f} ms", f"{n['cpu_time_s']['median'] * 1e3:.1f} ms",
                      f"{n['realtime_factor']['wall']:.1f}×", f"{n['realtime_factor']['cpu']:.1f}×"))  # fmt: skip
-    for name, h in (result.get("hil") or {}).items():
-        rows.append((f"hil {name}", h["status"], f"{h['sim_time_s']:.3f}", f"{h['loop_steps']} loop steps",
-                     f"{h['us_per_loop_step']['wall']:.1f} µs/step", f"{h['us_per_loop_step']['cpu']:.1f} µs/step",
-                     f"{h['realtime_factor']['wall']:.2f}×", f"{h['realtime_factor']['cpu']:.2f}×"))  # fmt: skip
+    for name, hil in (result.get("hil") or {}).items():
+        for loop, h in hil.get("loops", {"": hil}).items():
+            rows.append((f"hil {name}" + (f" ({loop})" if loop else ""), h["status"], f"{h['sim_time_s']:.3f}", f"{h['loop_steps']} loop steps",
+                         f"{h['us_per_loop_step']['wall']:.1f} µs/step", f"{h['us_per_loop_step']['cpu']:.1f} µs/step",
+                         f"{h['realtime_factor']['wall']:.2f}×", f"{h['realtime_factor']['cpu']:.2f}×"))  # fmt: skip
     if rows:
         parts.append(_table(("run", "outcome", "simulated [s]", "steps", "wall", "CPU", "real time (wall)", "real time (CPU)"), rows))
     if n:
@@ -545,12 +598,16 @@ def bench_table(result: dict) -> str:
         parts.append(_table(("system", "callback", "calls/run", "µs/call", "ms/run"),
                             [(r["system"], r["callback"], _f(r["calls_per_run"], 0) if r["calls_per_run"] is not None else "—",
                               _f(r["us_per_call"], 2), _f(r["ms_per_run"], 2)) for r in n["systems"]]))  # fmt: skip
-    for name, h in (result.get("hil") or {}).items():
-        parts.append(f"hil {name}: {h['loop_steps']} loop steps, {h['simulator_steps']} simulator steps; "
-                     f"post-processing {h['post_processing_s']:.2f} s")  # fmt: skip
-        parts.append(_table(("system", "callback", "calls/run", "µs/call", "µs/loop step"),
-                            [(r["system"], r["callback"], _f(r["calls_per_run"], 0) if r["calls_per_run"] is not None else "—",
-                              _f(r["us_per_call"], 2), _f(r["us_per_loop_step"], 2)) for r in h["systems"]]))  # fmt: skip
+    for name, hil in (result.get("hil") or {}).items():
+        for loop, h in hil.get("loops", {"": hil}).items():
+            parts.append(f"hil {name}" + (f" ({loop} loop)" if loop else "") + f": {h['loop_steps']} loop steps, "
+                         f"{h['simulator_steps']} simulator steps; post-processing {h['post_processing_s']:.2f} s")  # fmt: skip
+            parts.append(_table(("system", "callback", "calls/run", "µs/call", "µs/loop step"),
+                                [(r["system"], r["callback"], _f(r["calls_per_run"], 0) if r["calls_per_run"] is not None else "—",
+                                  _f(r["us_per_call"], 2), _f(r["us_per_loop_step"], 2)) for r in h["systems"]]))  # fmt: skip
+        if "plant_step_us" in hil:
+            p = hil["plant_step_us"]
+            parts.append(f"hil {name}: the plant's own step {p['tamsi']:.2f} µs on TAMSI (the HIL plant), {p['sap']:.2f} µs on SAP (Drake's default)")
     s = result.get("sweep")
     if s is not None:
         if not s["available"]:

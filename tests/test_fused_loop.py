@@ -185,3 +185,20 @@ def test_the_loop_is_structure_and_an_unknown_one_is_refused():
     assert hil_structure(fused) != hil_structure(modular)
     with pytest.raises(ScenarioError, match="rig.loop"):
         load_hil_scenario(None, "IdealThesis", [parse_set("rig.loop=compiled")])
+
+
+def test_the_hil_bench_times_both_loops_and_both_plants(scenario_file):
+    """`docksim bench --diagram hil`: both loops side by side, the modular one per stage,
+    and the plant's own step on TAMSI and SAP (no timing asserted)."""
+    from docksim_drake.bench import bench_hil, bench_table
+
+    out = bench_hil(scenario_file, ["Quick"], repeat=1)["Quick"]
+    assert sorted(out["loops"]) == ["fused", "modular"] and out["loop"] == "fused"
+    for loop, h in out["loops"].items():
+        assert h["loop"] == loop and h["status"] == out["loops"]["modular"]["status"] and h["loop_steps"] > 0
+    assert out["loops"]["fused"]["simulator_steps"] == out["loops"]["fused"]["loop_steps"]  # One stop per loop step.
+    assert {r["system"] for r in out["loops"]["modular"]["systems"]} >= {"stewart_platform", "rig_interlock", "plant"}
+    assert {r["system"] for r in out["loops"]["fused"]["systems"]} >= {"rig_loop", "plant"}
+    assert out["plant_step_us"]["tamsi"] > 0.0 and out["plant_step_us"]["sap"] > 0.0
+    table = bench_table({"machine": {"python": "", "drake": "", "numba": "", "cpus": 2, "load_average": None}, "repeat": 1, "hil": {"Quick": out}})
+    assert "hil Quick (fused)" in table and "hil Quick (modular)" in table and "on SAP" in table
