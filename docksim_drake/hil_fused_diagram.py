@@ -2,7 +2,7 @@
 plant and the whole rig as one RigLoop (systems/rig_loop.py), for `rig.loop: fused`.
 
     plant.state ──▶ rig_loop ──▶ loop_split ─▶ generalized force ──▶ plant
-        (noise ──▶)    ▲   │                 └▶ record ──▶ record_logger
+                       ▲   │                 └▶ record ──▶ record_logger
                        └── loop_state (ZeroOrderHold at the loop period) ◀┘
 
 The RigLoop runs, in one compiled call per loop step, the stages the modular diagram
@@ -18,11 +18,11 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.common import RandomDistribution, RandomGenerator
+from pydrake.common import RandomGenerator
 from pydrake.multibody.plant import DiscreteContactApproximation, MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, RandomSource, ZeroOrderHold
+from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, ZeroOrderHold
 
 from docksim_drake.contact_law import damping_code, friction_code, uses_impact_speed
 from docksim_drake.compensation import predicted_command_into
@@ -51,7 +51,7 @@ from docksim_drake.rig_kinematics import platform_command
 from docksim_drake.scenario import drogue_profile
 from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.systems.force_torque_table import ANTI_ALIAS_FILTER, MakeForceTorqueTable, lowpass_noise_ratio, lowpass_pole
-from docksim_drake.systems.rig_loop import RigLoop, RigLoopLayout, make_layout
+from docksim_drake.systems.rig_loop import RigLoop, RigLoopLayout, gaussian_samples_into, make_layout, seeded_random_state
 from docksim_drake.systems.sensor_link import SensorLink
 from docksim_drake.systems.stewart_platform import StewartPlatform
 from docksim_drake.vectors import WRENCH_SIZE, pose_vector, rigid_transform
@@ -139,11 +139,6 @@ def MakeFusedHilDiagram(scenario: HilScenario) -> FusedHilDiagram:
     builder.Connect(loop.get_loop_output_port(), hold.get_input_port())
     builder.Connect(loop.get_loop_output_port(), split.get_input_port())
     builder.Connect(split.get_output_port(0), plant.get_applied_generalized_force_input_port())
-    if config["noise"]:
-        # The gauges' noise: Drake's RandomSource, as in the modular table, so that a seed
-        # gives the same noise in both loops.
-        source = builder.AddNamedSystem("noise_source", RandomSource(RandomDistribution.kGaussian, WRENCH_SIZE, period))
-        builder.Connect(source.get_output_port(), loop.get_noise_input_port())
     logger = LogVectorOutput(split.get_output_port(2), builder, publish_period=period)
     logger.set_name("record_logger")
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
@@ -261,6 +256,12 @@ def reset_fused(built: FusedHilDiagram, context, scenario: HilScenario, loop_ene
         built.table.SetRandomContext(table_context, RandomGenerator(rig.seed))
         lowpass = built.table.GetSubsystemByName(ANTI_ALIAS_FILTER)
         state[L.state["filter"]] = built.table.GetSubsystemContext(lowpass, table_context).get_discrete_state_vector().CopyToVector()
+    if L.config[8]:  # The gauges' noise: the modular RandomSource's seed and its first sample.
+        random = seeded_random_state(rig.seed)
+        noise = np.empty(WRENCH_SIZE)
+        gaussian_samples_into(noise, random)
+        state[L.state["random"]] = random
+        state[L.state["noise"]] = noise
     delay = L.state["hardware_delay"]
     state[delay] = np.tile(start, (delay.stop - delay.start) // len(start))  # The hexapod's past motion: at rest on its start.
 

@@ -5,7 +5,7 @@ log sample (plant state, contact, wrenches, legs: 1e-12 relative).
 
 The presets run shortened past their first impact (--runslow: in full); the rig
 structures no preset has (sensor faults through the SensorLink, the passivity
-compensation, a sensor without filter or hold, a restitution-based law) run on a short
+compensation, a sensor without filter or hold, an impact-speed law) run on a short
 approach that touches the cone at 0.12 s.
 """
 
@@ -79,6 +79,13 @@ QuickUnfiltered:  # Noise fed straight to a 9 kHz hold, no gate, no latency.
     sensor: {ideal: false, noise_std: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0], sample_rate_hz: 9000.0, bias: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0]}
     contact_gate_N: 0.0
     latency: {command_samples: 0, measurement_samples: 0}
+QuickRaw:  # Noise straight into the reading (no filter, no hold) and on to the simulation.
+  <<: *quick
+  rig:
+    <<: *quick_rig
+    sensor: {ideal: false, noise_std: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0], resolution: [0.05, 0.05, 0.05, 0.5, 0.5, 0.5]}
+    contact_gate_N: 0.0
+    latency: {command_samples: 1, measurement_samples: 0}
 QuickSlowSensor:  # A 4 kHz hold behind 2 and 3 samples of latency, a restitution law.
   <<: *quick
   contact: {damping: hunt_crossley}
@@ -157,7 +164,7 @@ def test_a_preset_runs_the_same_through_both_loops(name, runslow):
     assert_same_run(*runs[0::2], *runs[1::2])
 
 
-@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickSlowSensor"])
+@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickRaw", "QuickSlowSensor"])
 def test_every_rig_structure_runs_the_same_through_both_loops(name, scenario_file):
     runs = both_loops(lambda loop: load_scenario(scenario_file, name, [parse_set(f"rig.loop={loop}")], schema=HilScenario))
     assert_same_run(*runs[0::2], *runs[1::2])

@@ -70,7 +70,7 @@ PARAMETERS = (
 # The rig's state, after the plant's: the discrete state of every modular stage.
 STATE = (
     "twists", "command_delay", "kinematics", "legs", "impact_speed", "filter", "hold", "next_hold",
-    "measurement_delay", "delivered", "ring", "passivity", "hardware_delay", "contact_seen", "noise",
+    "measurement_delay", "delivered", "ring", "passivity", "hardware_delay", "contact_seen", "noise", "random",
 )  # fmt: skip
 # What the loop logs every step (hil_diagram.HilLoggers' signals).
 RECORD = (
@@ -108,6 +108,14 @@ class RigLoopLayout(NamedTuple):
     record: Segments  # RECORD.
     output: Segments  # generalized_force, state, record, checks.
 
+    def meta(self) -> np.ndarray:
+        """`rig_loop_step`'s `meta`: a header of six offsets into it, then the
+        parameters' segment offsets, the CONFIG ints, and the state's, the record's and
+        the output's segment offsets (int64)."""
+        parts = [self.parameters.offsets(), self.config, self.state.offsets(), self.record.offsets(), self.output.offsets()]
+        starts = np.cumsum([6] + [len(part) for part in parts])
+        return np.concatenate([starts] + parts).astype(np.int64)
+
 
 def make_layout(config: dict, *, num_joints: int, history: int) -> RigLoopLayout:
     """The layout of the parameter, state, record and output vectors for `config` (a
@@ -129,7 +137,7 @@ def make_layout(config: dict, *, num_joints: int, history: int) -> RigLoopLayout
     state = dict(
         twists=12, command_delay=Nc * _K, kinematics=_K, legs=_LEGS, impact_speed=1, filter=6, hold=6, next_hold=1,
         measurement_delay=Nm * WRENCH_SIZE, delivered=WRENCH_SIZE + 1, ring=history * (WRENCH_SIZE + 1) + 1,
-        passivity=2, hardware_delay=D * _K, contact_seen=1, noise=6,
+        passivity=2, hardware_delay=D * _K, contact_seen=1, noise=6, random=RANDOM_STATE_SIZE if c["noise"] else 0,
     )  # fmt: skip
     record = dict(
         state=nx, contact_geometry=CONTACT_GEOMETRY.size, contact_force=CONTACT_FORCE.size, platform_command=_K,
@@ -151,6 +159,83 @@ def make_layout(config: dict, *, num_joints: int, history: int) -> RigLoopLayout
 
 
 # -- The stages that are Drake primitives in the modular diagram --------------------------
+
+
+# The gauges' noise, as Drake's RandomSource (kGaussian) draws it: a std::mt19937 seeded
+# from the diagram's RandomGenerator, through libstdc++'s std::normal_distribution (the
+# Marsaglia polar method on generate_canonical<double, 53>, its second value kept).
+# The state: the 624 words of the Mersenne twister, its position, then the normal
+# distribution's kept value and whether it has one.
+RANDOM_STATE_SIZE = 624 + 1 + 2
+
+
+@njit
+def _mt_next(words, state) -> int:
+    """The next 32-bit output of the Mersenne twister in `words` (uint64, 624), its
+    position in state[624] (updated)."""
+    index = int(state[624])
+    if index >= 624:
+        for i in range(624):
+            y = (words[i] & 0x80000000) | (words[(i + 1) % 624] & 0x7FFFFFFF)
+            v = words[(i + 397) % 624] ^ (y >> 1)
+            if y & 1:
+                v ^= 0x9908B0DF
+            words[i] = v
+        index = 0
+    y = words[index]
+    state[624] = index + 1
+    y ^= y >> 11
+    y ^= (y << 7) & 0x9D2C5680
+    y ^= (y << 15) & 0xEFC60000
+    y ^= y >> 18
+    return y & 0xFFFFFFFF
+
+
+@njit
+def _canonical(words, state) -> float:
+    """std::generate_canonical<double, 53> of two 32-bit outputs."""
+    a = _mt_next(words, state)
+    b = _mt_next(words, state)
+    r = (float(a) + float(b) * 4294967296.0) / 18446744073709551616.0
+    return r if r < 1.0 else 1.0 - 2.0**-53
+
+
+@njit
+def gaussian_samples_into(out, state) -> None:
+    """len(out) unit normal samples from the RandomSource state `state` (advanced)."""
+    words = state[0:624].astype(np.uint64)
+    for n in range(out.size):
+        if state[626] > 0.5:
+            state[626] = 0.0
+            out[n] = state[625]
+            continue
+        while True:
+            x = 2.0 * _canonical(words, state) - 1.0
+            y = 2.0 * _canonical(words, state) - 1.0
+            r2 = x * x + y * y
+            if not (r2 > 1.0 or r2 == 0.0):
+                break
+        m = math.sqrt(-2.0 * math.log(r2) / r2)
+        state[625] = x * m
+        state[626] = 1.0
+        out[n] = y * m
+    for i in range(624):
+        state[i] = float(words[i])
+
+
+def seeded_random_state(generator_seed: int) -> np.ndarray:
+    """The RandomSource state after `Diagram.SetRandomContext(context,
+    RandomGenerator(generator_seed))` when it is the first system to draw: its engine
+    seeded with the generator's first output."""
+    top = np.random.MT19937(0)
+    top._legacy_seeding(int(generator_seed))  # std::mt19937(seed).
+    engine = np.random.MT19937(0)
+    engine._legacy_seeding(int(top.random_raw()))
+    key = engine.state["state"]
+    out = np.zeros(RANDOM_STATE_SIZE)
+    out[0:624] = key["key"]
+    out[624] = key["pos"]
+    return out
 
 
 @njit
@@ -215,14 +300,49 @@ def _delay(out, buffer, value, size) -> None:
 
 
 @njit
-def rig_loop_step(out, x, noise, previous, t, p, po, cfg, so, ro, oo, joints) -> None:
+def rig_loop_step(out, x, previous, t, p, meta, joints, scratch) -> None:
     """One loop step of the rig into `out` (RigLoopLayout.output: the plant's applied
     generalized force, the rig's state for the next step, the record, the checks) from
-    the plant's state `x`, the noise sample (6), the last step's output `previous`
-    (its state segment is the rig's state now) and the time t; `p` the parameters, and
-    the offsets of their segments `po`, of the state's `so`, of the record's `ro`, of
-    the output's `oo`; `cfg` the CONFIG ints; `joints` the hexapod's
-    StewartGeometry.joint_array (its `joints` parameter segment, as a matrix)."""
+    the plant's state `x`, the last step's output `previous` (its state segment is the
+    rig's state now) and the time t; `p` the parameters; `meta` the offsets of the
+    parameters' segments, the CONFIG ints and the offsets of the state's, the record's
+    and the output's segments (`RigLoopLayout.meta`); `joints` the hexapod's
+    StewartGeometry.joint_array (its `joints` parameter segment, as a matrix);
+    `scratch` an output-sized work array.
+
+    The gauges' noise is drawn here, as the modular table's RandomSource draws it at
+    every loop sample, before the discrete updates: what the loop logs and checks at
+    t_k sees the sample drawn at t_{k−1}, the updates at t_k the new one.  Where the
+    noise reaches the reading at once (no filter, no hold) the step is computed with
+    each: the record and the checks with the old sample, the rest with the new."""
+    po = meta[meta[0] : meta[1]]
+    cfg = meta[meta[1] : meta[2]]
+    so = meta[meta[2] : meta[3]]
+    ro = meta[meta[3] : meta[4]]
+    oo = meta[meta[4] : meta[5]]
+    state = previous[oo[1] : oo[2]]
+    logged = state[so[14] : so[15]]
+    if not cfg[8]:  # No noise.
+        _rig_step(out, x, logged, logged, previous, t, p, po, cfg, so, ro, oo, joints)
+        return
+    random = state[so[15] : so[16]].copy()
+    now = np.empty(WRENCH_SIZE)
+    gaussian_samples_into(now, random)
+    if not cfg[9] and not cfg[10] and not cfg[7]:  # The noise feeds the reading through.
+        _rig_step(scratch, x, logged, logged, previous, t, p, po, cfg, so, ro, oo, joints)
+        _rig_step(out, x, now, now, previous, t, p, po, cfg, so, ro, oo, joints)
+        out[oo[2] : oo[4]] = scratch[oo[2] : oo[4]]
+    else:
+        _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints)
+    new = out[oo[1] : oo[2]]
+    new[so[14] : so[15]] = now
+    new[so[15] : so[16]] = random
+
+
+@njit
+def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) -> None:
+    """`rig_loop_step` with the noise samples given: `logged` for what is logged and
+    checked at t (the sample of the last loop sample), `now` for the updates at t."""
     predict, ideal_hexapod, Nc, Nm = cfg[0], cfg[1], cfg[2], cfg[3]
     latch, damping, friction = cfg[4], cfg[5], cfg[6]
     ideal_sensor, has_noise, has_filter, has_hold, has_adc, limited, has_gate = cfg[7], cfg[8], cfg[9], cfg[10], cfg[11], cfg[12], cfg[13]
@@ -311,7 +431,7 @@ def rig_loop_step(out, x, noise, previous, t, p, po, cfg, so, ro, oo, joints) ->
             pole = p[po[8]]
             gauges = np.empty(6)
             for i in range(6):
-                gauges[i] = (0.0 + true_S[i]) + noise[i] * gauge_std[i] if has_noise else true_S[i]
+                gauges[i] = (0.0 + true_S[i]) + now[i] * gauge_std[i] if has_noise else true_S[i]
                 filtered[i] = (0.0 + f[i]) + bias[i]
             next_f = S(5)
             for i in range(6):
@@ -319,21 +439,18 @@ def rig_loop_step(out, x, noise, previous, t, p, po, cfg, so, ro, oo, joints) ->
         else:
             for i in range(6):
                 total = (0.0 + true_S[i]) + bias[i]
-                filtered[i] = total + noise[i] * gauge_std[i] if has_noise else total
+                filtered[i] = total + logged[i] * gauge_std[i] if has_noise else total
         held = reading
         if has_hold:
             hold = S(6)
-            if pending:
-                # At a stop between two loop samples the noise is still the last loop
-                # sample's (the RandomSource draws at the loop samples, before the updates).
+            if pending:  # At a stop between two loop samples the noise is the last sample's.
+                hold[:] = filtered
+            held[:] = hold
+            if next_hold == t:  # Simultaneous with the loop's updates: this sample's noise.
                 hold[:] = filtered
                 if has_noise and not has_filter:
-                    last = state[so[14] : so[15]]
                     for i in range(6):
-                        hold[i] = ((0.0 + true_S[i]) + bias[i]) + last[i] * gauge_std[i]
-            held[:] = hold
-            if next_hold == t:
-                hold[:] = filtered
+                        hold[i] = ((0.0 + true_S[i]) + bias[i]) + now[i] * gauge_std[i]
             new[so[7]] = next_sample_time(sensor_period, t)
         else:
             held[:] = filtered
@@ -388,7 +505,6 @@ def rig_loop_step(out, x, noise, previous, t, p, po, cfg, so, ro, oo, joints) ->
     checks[3] = outcome
     if geometry[_G_PENETRATION] > 0.0:
         new[so[13]] = 1.0
-    new[so[14] : so[15]] = noise
 
 
 class RigLoop(LeafSystem):
@@ -401,14 +517,13 @@ class RigLoop(LeafSystem):
         input_ports:
         - plant_state
         - loop_state
-        - noise
         output_ports:
         - loop
 
     ``plant_state`` is the spacecraft plant's state; ``loop_state`` this system's last
     output as a ZeroOrderHold at the loop period holds it (its ``state`` segment is the
-    rig's discrete state); ``noise`` the F/T gauges' unit Gaussian noise (a RandomSource
-    at the loop period; only for a sensor with noise).  ``loop`` is laid out as
+    rig's discrete state, with the F/T gauges' noise generator: `rig_loop_step`).
+    ``loop`` is laid out as
     `RigLoopLayout.output`: the plant's applied generalized force, the rig's state for
     the next loop sample, the record (RECORD: what the modular diagram's HilLoggers
     log), and the checks (the interlock's reason, value and limit, the monitor's
@@ -425,9 +540,10 @@ class RigLoop(LeafSystem):
         self._config = layout.config
         c = dict(zip(CONFIG, layout.config.tolist()))
         self._po = layout.parameters.offsets()
-        self._so = layout.state.offsets()
         self._ro = layout.record.offsets()
         self._oo = layout.output.offsets()
+        self._meta = layout.meta()
+        self._scratch = np.zeros(layout.output.size)
         self._period = float(period)
         parameters = np.asarray(parameters, dtype=float)
         if parameters.shape != (layout.parameters.size,):
@@ -435,16 +551,12 @@ class RigLoop(LeafSystem):
         self._parameters_index = self.DeclareNumericParameter(BasicVector(parameters))
         self._state_input = self.DeclareVectorInputPort("plant_state", c["nx"])
         self._loop_input = self.DeclareVectorInputPort("loop_state", layout.output.size)
-        self._noise_input = self.DeclareVectorInputPort("noise", WRENCH_SIZE) if c["noise"] else None
-        self._no_noise = np.zeros(WRENCH_SIZE)
         prerequisites = {
             self._state_input.ticket(),
             self._loop_input.ticket(),
             self.time_ticket(),
             self.numeric_parameter_ticket(NumericParameterIndex(self._parameters_index)),
         }
-        if self._noise_input is not None:
-            prerequisites.add(self._noise_input.ticket())
         self._output = self.DeclareVectorOutputPort("loop", layout.output.size, self._calc, prerequisites_of_calc=prerequisites)
         self.DeclarePeriodicPublishEvent(self._period, 0.0, self._check)
 
@@ -458,9 +570,6 @@ class RigLoop(LeafSystem):
     def get_loop_state_input_port(self):
         return self._loop_input
 
-    def get_noise_input_port(self):
-        return self._noise_input
-
     def get_loop_output_port(self):
         return self._output
 
@@ -473,20 +582,15 @@ class RigLoop(LeafSystem):
 
     def _calc(self, context, output):
         # The loop's one Python callback per step: one compiled call, written in place.
-        noise = self._noise_input.Eval(context) if self._noise_input is not None else self._no_noise
         rig_loop_step(
             output.get_mutable_value(),
             self._state_input.Eval(context),
-            noise,
             self._loop_input.Eval(context),
             context.get_time(),
             context.get_numeric_parameter(self._parameters_index).get_value(),
-            self._po,
-            self._config,
-            self._so,
-            self._ro,
-            self._oo,
+            self._meta,
             self._joints,
+            self._scratch,
         )
 
     def checks(self, context) -> np.ndarray:
