@@ -27,7 +27,6 @@ from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, ZeroOrder
 from docksim_drake.contact_law import damping_code, friction_code, uses_impact_speed
 from docksim_drake.compensation import predicted_command_into
 from docksim_drake.hil_diagram import (
-    contact_point_parameters,
     lab_to_sensor_axes,
     link_structure,
     passivity_parameters,

@@ -125,20 +125,30 @@ def assert_same_run(modular, fused, modular_summary, fused_summary):
     np.testing.assert_array_equal(fused.run.t_step, modular.run.t_step)
     assert sorted(fused.rig) == sorted(modular.rig)
     for name in sorted(modular.rig):
-        a, b = modular.rig[name], fused.rig[name]
-        assert a.shape == b.shape, name
-        scale = np.nanmax(np.abs(a), axis=0, initial=0.0) if a.size else 0.0
-        # Relative, each channel against its own largest value where it passes through zero.
-        np.testing.assert_allclose(b, a, rtol=RELATIVE, atol=0.0 if not a.size else 0.0 + RELATIVE * np.max(scale), equal_nan=True, err_msg=name)
+        assert_same_samples(fused.rig[name], modular.rig[name], name)
     for name in ("x_step", "geometry_step", "force_step"):
-        a, b = getattr(modular.run, name), getattr(fused.run, name)
-        np.testing.assert_allclose(b, a, rtol=RELATIVE, atol=RELATIVE * np.nanmax(np.abs(a), initial=0.0), equal_nan=True, err_msg=name)
+        assert_same_samples(getattr(fused.run, name), getattr(modular.run, name), name)
     for key in ("docking_time_s", "first_contact_time_s", "max_penetration_m", "docked"):
         assert_close(fused_summary[key], modular_summary[key], key)
     assert_close(fused_summary["peak_force_N"], modular_summary["peak_force_N"], "peak_force_N")
     assert_close(fused_summary["hil"]["interlock"], modular_summary["hil"]["interlock"], "hil.interlock")
     assert_close(fused_summary["hil"]["measured_peak_force_N"], modular_summary["hil"]["measured_peak_force_N"], "hil.measured_peak_force_N")
     assert_close(fused_summary["hil"]["restitution"], modular_summary["hil"]["restitution"], "hil.restitution")
+
+
+def assert_same_samples(b, a, name):
+    """b equals a to RELATIVE at every sample, relative to the sample's own value (or,
+    where a channel passes through zero, to a millionth of its largest over the run);
+    NaN where a has NaN."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape, name
+    if not a.size:
+        return
+    scale = np.nanmax(np.abs(a.reshape(len(a), -1)), axis=0, initial=0.0).reshape(a.shape[1:])
+    np.testing.assert_array_equal(np.isnan(b), np.isnan(a), err_msg=name)
+    both = ~np.isnan(a)
+    excess = np.abs(b - a) - RELATIVE * np.maximum(np.abs(a), 1e-6 * scale)
+    assert not np.any(excess[both] > 0.0), f"{name}: differs by more than {RELATIVE:g} relative"
 
 
 def assert_close(a, b, where):

@@ -34,14 +34,14 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
 from docksim_drake.compensation import passivity_step_into, predicted_command_into
-from docksim_drake.contact_law import MIN_IMPACT_SPEED
+from docksim_drake.contact_law import MIN_IMPACT_SPEED, ContactCoefficients
 from docksim_drake.jit import njit
-from docksim_drake.relative_kinematics import CONTACT_GEOMETRY, contact_geometry_into
+from docksim_drake.relative_kinematics import CONTACT_GEOMETRY, DETECTOR_PARAMETERS, contact_geometry_into
 from docksim_drake.rig_kinematics import platform_command_into, sensor_wrench_into
 from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED, OUTCOME_NAMES, RUNNING
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, contact_force_into
-from docksim_drake.systems.rig_interlock import REASONS, interlock_step
-from docksim_drake.systems.sensor_link import link_sample_into, link_update
+from docksim_drake.systems.rig_interlock import INTERLOCK_PARAMETERS, LOOP_ENERGY_PARAMETERS, REASONS, interlock_step
+from docksim_drake.systems.sensor_link import LINK_FAULT, link_sample_into, link_update
 from docksim_drake.systems.stewart_platform import LEG_STATE, stewart_update_into
 from docksim_drake.vectors import FRAME_KINEMATICS, WRENCH_SIZE
 
@@ -123,10 +123,6 @@ def make_layout(config: dict, *, num_joints: int, history: int) -> RigLoopLayout
     c = config
     Nc, Nm, D = c["command_samples"], c["measurement_samples"], c["hardware_samples"]
     faults, nx, nv = c["num_faults"], c["nx"], c["nv"]
-    from docksim_drake.contact_law import ContactCoefficients
-    from docksim_drake.relative_kinematics import DETECTOR_PARAMETERS
-    from docksim_drake.systems.rig_interlock import INTERLOCK_PARAMETERS, LOOP_ENERGY_PARAMETERS
-    from docksim_drake.systems.sensor_link import LINK_FAULT
 
     sizes = dict(
         command=24, leads=3, detector=DETECTOR_PARAMETERS.size, X_LS=7, coefficients=len(ContactCoefficients._fields),
