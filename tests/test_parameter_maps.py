@@ -13,7 +13,9 @@ import pytest
 
 from docksim_drake.core.resources import data_path
 from docksim_drake.model import scenario as scenario_module
+from docksim_drake.model.hil_scenario import LabFrames, load_hil_scenario
 from docksim_drake.model.scenario import load_scenario
+from docksim_drake.run.hil_run import HilSim
 from docksim_drake.run.runner import DockingSim
 
 WATCHED = {
@@ -61,3 +63,18 @@ def test_a_numerical_reset_with_the_extensions_derives_them_once(name):
     with counting(WATCHED) as calls:
         sim.reset(scenario, name)
     assert calls == {"drogue_profile": 1, "contact_stiffness": 1}
+
+
+HIL_WATCHED = {**WATCHED, LabFrames.__init__.__code__: "LabFrames"}
+
+
+@pytest.mark.parametrize("name, loop", [("IdealThesis", "fused"), ("DefaultThesis", "fused"), ("DefaultThesis", "modular"),
+                                        ("CompensatedThesis", "modular")])  # fmt: skip
+def test_a_hil_reset_derives_the_lab_frames_and_the_profile_once(name, loop):
+    scenario = load_hil_scenario(data_path("diagrams", "hil.yaml"), name, [("rig.loop", loop)])
+    sim = HilSim(scenario)
+    with counting(HIL_WATCHED) as calls:
+        sim.reset(scenario, name)
+    assert calls == {"LabFrames": 1, "drogue_profile": 1, "contact_stiffness": 1}
+    # ... and the run's results read those frames, not new ones.
+    assert sim.parameters.frames is not None

@@ -28,33 +28,29 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.plant import DiscreteContactApproximation, MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.symbolic import Variable, if_then_else
 from pydrake.systems.primitives import LogVectorOutput, MatrixGain, SymbolicVectorSystem
 
-from docksim_drake.model.docking_contact import AddDockingContact, DockingContact, DockingContactParameters
+from docksim_drake.model.docking_contact import AddDockingContact, DockingContact
+from docksim_drake.model.hil_parameters import HilParameters, hil_parameters
 from docksim_drake.model.hil_scenario import (
     HilScenario,
-    LabFrames,
-    friction_damping_limit,
-    interlock_parameters,
     latency_spike_samples,
     measurement_delay_samples,
     sensor_faults,
     sensor_period,
     stewart_geometry,
-    stewart_parameters,
 )
 from docksim_drake.model.latency import AddLatency
-from docksim_drake.model.numerical_diagram import add_spacecraft_pair, contact_coefficients, contact_laws
-from docksim_drake.model.scenario import X_CP, X_TD, drogue_profile
-from docksim_drake.systems.docking_monitor import DockingMonitor, MonitorParameters
+from docksim_drake.model.numerical_diagram import add_spacecraft_pair, contact_laws
+from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.systems.fixed_frame import FixedFrame
 from docksim_drake.systems.force_torque_table import MakeForceTorqueTable
 from docksim_drake.systems.measured_wrench_applier import MeasuredWrenchApplier
-from docksim_drake.systems.contact_point_estimator import ContactPointEstimator, estimator_parameters
+from docksim_drake.systems.contact_point_estimator import ContactPointEstimator
 from docksim_drake.systems.passivity_controller import PassivityController
 from docksim_drake.systems.platform_command import PlatformCommand
 from docksim_drake.systems.rig_interlock import RigInterlock
@@ -63,43 +59,12 @@ from docksim_drake.systems.stewart_platform import LEG_STATE, StewartPlatform
 from docksim_drake.physics.vectors import WRENCH_SIZE, pose_vector
 
 
-def platform_command_parameters(scenario: HilScenario) -> np.ndarray:
-    """PlatformCommand's parameter vector: p_CP, X_TD, X_LD, X_PlP."""
-    frames = LabFrames(scenario)
-    return np.concatenate(
-        (X_CP(scenario).translation(), pose_vector(X_TD(scenario)), pose_vector(frames.X_LD), pose_vector(frames.X_PlP))
-    )
-
-
-def rig_contact_parameters(scenario: HilScenario) -> DockingContactParameters:
-    """The contact unit's numbers on the rig: the tip P on the platform at X_PlP, the
-    drogue D on the sensor at X_SD."""
-    frames = LabFrames(scenario)
-    return DockingContactParameters(
-        profile=drogue_profile(scenario),
-        tip_radius=scenario.probe.tip_radius,
-        docking_tolerance=scenario.contact.docking_tolerance,
-        p_AP=tuple(frames.X_PlP.translation()),
-        X_BD=frames.X_SD,
-        # The hardware's stiction resolved over the loop period (docs/physics.md §6.7).
-        coefficients=contact_coefficients(scenario)._replace(friction_damping_limit=friction_damping_limit(scenario)),
-    )
-
-
 def MakeContactGate(threshold: float) -> SymbolicVectorSystem:
     """Passes a wrench (WrenchVector) while its force exceeds `threshold` [N], else
     zero: the simulation's contact gate (C++: a SymbolicVectorSystem)."""
     u = np.array([Variable(f"u{i}") for i in range(WRENCH_SIZE)])
     on = if_then_else(u[3] * u[3] + u[4] * u[4] + u[5] * u[5] > threshold * threshold, 1.0, 0.0)
     return SymbolicVectorSystem(input=u, output=np.array([ui * on for ui in u]))
-
-
-def lab_to_sensor_axes(scenario: HilScenario) -> np.ndarray:
-    """The 6×6 matrix that re-expresses a wrench from L axes in S axes."""
-    R_SL = LabFrames(scenario).X_LS.rotation().inverse().matrix()
-    M = np.zeros((6, 6))
-    M[:3, :3] = M[3:, 3:] = R_SL
-    return M
 
 
 class HilLoggers(NamedTuple):
@@ -148,14 +113,13 @@ def hil_structure(scenario: HilScenario) -> tuple:
     sensor = (s.ideal,) if s.ideal else (
         s.ideal, tuple(s.noise_std), s.cutoff_hz, s.sample_rate_hz, tuple(s.resolution), None if s.range is None else tuple(s.range)
     )
-    lab = LabFrames(scenario)
     return (
         tuple(contact_laws(scenario)),
         r.rate_hz,
         r.hexapod.ideal,
         tuple(vars(r.hexapod.geometry).values()),
-        tuple(pose_vector(lab.X_LH)),
-        tuple(pose_vector(lab.X_LS)),  # The sensor frame's source and the L→S rotation.
+        tuple(pose_vector(r.lab.X_LH.GetDeterministicValue())),
+        tuple(pose_vector(r.lab.X_LS.GetDeterministicValue())),  # The sensor frame's source and the L→S rotation.
         sensor,
         r.latency.command_samples,
         r.latency.measurement_samples,
@@ -163,6 +127,7 @@ def hil_structure(scenario: HilScenario) -> tuple:
         link_structure(scenario),
         r.compensation,
         measurement_delay_samples(scenario) if r.compensation == "passivity" else 0,
+        r.loop,  # The fused rig loop or the modular diagram (docs/architecture.md, "The fused rig loop").
     )
 
 
@@ -173,28 +138,13 @@ def link_structure(scenario: HilScenario) -> tuple:
     return (len(faults), latency_spike_samples(scenario)) if faults else (0, 0)
 
 
-def passivity_parameters(scenario: HilScenario) -> np.ndarray:
-    """PassivityController's parameter vector: X_LS, the damping limit."""
-    return np.concatenate((pose_vector(LabFrames(scenario).X_LS), [scenario.rig.compensation_tuning.passivity_damping_limit]))
-
-
-def contact_point_parameters(scenario: HilScenario) -> np.ndarray:
-    """ContactPointEstimator's parameter vector: the profile, X_SD, the threshold."""
-    return estimator_parameters(drogue_profile(scenario), LabFrames(scenario).X_SD, scenario.rig.contact_point_threshold_N)
-
-
-def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
-    """Builds the HIL diagram, named "hil_rig", for the structure of `scenario`
-    (`hil_structure`); its numbers are the defaults of the Context, which
-    `docksim_drake.run.hil_run.HilSim.reset` rewrites for each scenario."""
-    rig = scenario.rig
-    period = rig.period
-    frames = LabFrames(scenario)
-    builder = DiagramBuilder()
-
-    plant = builder.AddNamedSystem("plant", MultibodyPlant(time_step=period))
+def AddSpacecraftPlant(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters) -> tuple[MultibodyPlant, dict]:
+    """The simulated spacecraft: a discrete plant at the loop period with the two free
+    bodies and the sensor frame S on the target; returns it and each body's (first
+    position, first velocity) index in its state (both HIL diagrams build it so)."""
+    plant = builder.AddNamedSystem("plant", MultibodyPlant(time_step=scenario.rig.period))
     chaser, target = add_spacecraft_pair(plant, scenario)
-    plant.AddFrame(FixedOffsetFrame("sensor", target.body_frame(), frames.X_TS))
+    plant.AddFrame(FixedOffsetFrame("sensor", target.body_frame(), p.frames.X_TS))
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     # The plant's step in the same discrete phase as every other stage of the loop
     # (docs/physics.md §6.6): with sampled output ports (Drake's default) the plant steps
@@ -202,63 +152,85 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
     # first discrete stage downstream of it would read the new state: every delay in
     # the loop one sample short.
     plant.SetUseSampledOutputPorts(False)
+    # The lean plant: two free bodies and no contact in the plant, so TAMSI, which has no
+    # SAP contact problem to build each step.
+    plant.set_discrete_contact_approximation(DiscreteContactApproximation.kTamsi)
     plant.Finalize()
     nq = plant.num_positions()
-    layout = {
-        body.name(): (body.floating_positions_start(), nq + body.floating_velocities_start_in_v()) for body in (chaser, target)
-    }
+    layout = {body.name(): (body.floating_positions_start(), nq + body.floating_velocities_start_in_v()) for body in (chaser, target)}
+    return plant, layout
 
+
+def AddPlatformCommand(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, plant, layout):
+    """The platform command from the simulated pair (with `prediction` built in) and the
+    command latency; returns (PlatformCommand, the port the hexapod receives)."""
+    rig = scenario.rig
     command = builder.AddNamedSystem(
         "platform_command",
         PlatformCommand(
-            platform_command_parameters(scenario),
+            p.platform_command,
             layout["chaser"],
             layout["target"],
             plant.num_multibody_states(),
             predict=rig.compensation == "prediction",
-            period=period,
+            period=rig.period,
         ),
     )
     builder.Connect(plant.get_state_output_port(), command.get_plant_state_input_port())
     # Python systems connect to each other directly: Drake's memoryless C++ primitives
     # (Demultiplexer, Multiplexer, ...) depend on time, and a system downstream of one is
     # evaluated again when the Simulator sets the time at the start of a step.
-    delayed = AddLatency(builder, command.get_platform_command_output_port(), rig.latency.command_samples, period, "command_latency")
+    delayed = AddLatency(builder, command.get_platform_command_output_port(), rig.latency.command_samples, rig.period, "command_latency")
+    return command, delayed
+
+
+def AddHexapod(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, command_port) -> StewartPlatform:
+    """The Stewart platform, driven by the delayed command (the `hexapod` section)."""
+    rig = scenario.rig
     stewart = builder.AddNamedSystem(
         "stewart_platform",
-        StewartPlatform(
-            geometry=stewart_geometry(scenario),
-            period=period,
-            X_LH=frames.X_LH,
-            ideal=rig.hexapod.ideal,
-            parameters=stewart_parameters(scenario),
-        ),
+        StewartPlatform(geometry=stewart_geometry(scenario), period=rig.period, X_LH=p.frames.X_LH, ideal=rig.hexapod.ideal, parameters=p.stewart),
     )
-    builder.Connect(delayed, stewart.get_platform_command_input_port())
-    sensor_frame = builder.AddNamedSystem("sensor_frame", FixedFrame(pose_vector(frames.X_LS)))
-    contact = AddDockingContact(builder, contact_laws(scenario), rig_contact_parameters(scenario))
+    builder.Connect(command_port, stewart.get_platform_command_input_port())
+    return stewart
+
+
+def AddHardwareContact(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, stewart) -> DockingContact:
+    """The contact unit between the hexapod's achieved platform and the sensor frame S,
+    fixed in the lab (the `lab` section)."""
+    sensor_frame = builder.AddNamedSystem("sensor_frame", FixedFrame(pose_vector(p.frames.X_LS)))
+    contact = AddDockingContact(builder, contact_laws(scenario), p.contact)
     builder.Connect(stewart.get_platform_kinematics_output_port(), contact.GetInputPort("probe_kinematics"))
     builder.Connect(sensor_frame.get_frame_kinematics_output_port(), contact.GetInputPort("drogue_kinematics"))
+    return contact
 
-    in_S = builder.AddNamedSystem("wrench_in_S", MatrixGain(lab_to_sensor_axes(scenario)))
+
+def AddForceTorqueSensor(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, contact):
+    """The drogue's wrench in S axes through the F/T table (the `sensor` section) and the
+    contact-point estimator on its reading; returns (the L→S gain, the table, the estimator)."""
+    in_S = builder.AddNamedSystem("wrench_in_S", MatrixGain(p.lab_to_sensor))
     builder.Connect(contact.GetOutputPort("drogue_wrench"), in_S.get_input_port())
-    table = builder.AddSystem(MakeForceTorqueTable(rig.sensor, period))
+    table = builder.AddSystem(MakeForceTorqueTable(scenario.rig.sensor, scenario.rig.period))
     builder.Connect(in_S.get_output_port(), table.GetInputPort("true_wrench_S"))
-    estimator = builder.AddNamedSystem("contact_point_estimator", ContactPointEstimator(contact_point_parameters(scenario)))
+    estimator = builder.AddNamedSystem("contact_point_estimator", ContactPointEstimator(p.estimator))
     builder.Connect(table.GetOutputPort("measured_wrench_S"), estimator.get_measured_wrench_input_port())
+    return in_S, table, estimator
+
+
+def AddMeasurementPath(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, table, command, stewart):
+    """From the sensor's reading to the simulation: the measurement latency, the sensor
+    link with its faults, the contact gate and the `passivity` compensation (the
+    `latency`, `faults`, `contact_gate_N` and `compensation` fields).  Returns (what the
+    simulation's measured wrench is, the port into the applier, the link, the controller)."""
+    rig = scenario.rig
+    period = rig.period
     measured = AddLatency(builder, table.GetOutputPort("measured_wrench_S"), rig.latency.measurement_samples, period, "measurement_latency")
     faults, history = link_structure(scenario)
     link = None
     if faults:
         link = builder.AddNamedSystem(
             "sensor_link",
-            SensorLink(
-                period,
-                sensor_period=sensor_period(scenario),
-                latency_samples=rig.latency.measurement_samples,
-                num_faults=faults,
-                history=history,
-            ),
+            SensorLink(period, sensor_period=sensor_period(scenario), latency_samples=rig.latency.measurement_samples, num_faults=faults, history=history),
         )
         builder.Connect(measured, link.get_reading_input_port())
         measured = link.get_measured_wrench_output_port()
@@ -269,7 +241,7 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
     to_simulation = measured
     passivity = None
     if rig.compensation == "passivity":
-        passivity = builder.AddNamedSystem("passivity_controller", PassivityController(passivity_parameters(scenario), period))
+        passivity = builder.AddNamedSystem("passivity_controller", PassivityController(p.passivity, period))
         builder.Connect(measured, passivity.get_measured_wrench_input_port())
         builder.Connect(command.get_platform_command_output_port(), passivity.get_platform_command_input_port())
         hardware = AddLatency(
@@ -277,30 +249,37 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
         )
         builder.Connect(hardware, passivity.get_hardware_kinematics_input_port())
         to_simulation = passivity.get_wrench_output_port()
+    return measured, to_simulation, link, passivity
+
+
+def AddMeasuredWrenchApplier(builder: DiagramBuilder, p: HilParameters, plant, layout, to_simulation) -> MeasuredWrenchApplier:
+    """The measured wrench on the simulated target at S, its negative on the chaser."""
     applier = builder.AddNamedSystem(
         "measured_wrench_applier",
-        MeasuredWrenchApplier(pose_vector(frames.X_TS), layout["chaser"], layout["target"], nq, plant.num_velocities()),
+        MeasuredWrenchApplier(p.X_TS, layout["chaser"], layout["target"], plant.num_positions(), plant.num_velocities()),
     )
     builder.Connect(to_simulation, applier.get_measured_wrench_input_port())
     builder.Connect(plant.get_state_output_port(), applier.get_plant_state_input_port())
     builder.Connect(applier.get_generalized_force_output_port(), plant.get_applied_generalized_force_input_port())
+    return applier
 
-    monitor = builder.AddNamedSystem(
-        "docking_monitor",
-        DockingMonitor(MonitorParameters(drogue_profile(scenario).depth + scenario.escape_distance, scenario.stop_on_docking), period=period),
-    )
+
+def AddSafety(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, plant, layout, contact, stewart, table, measured, link):
+    """The docking monitor and the rig's interlocks (the `interlocks` section)."""
+    rig = scenario.rig
+    monitor = builder.AddNamedSystem("docking_monitor", DockingMonitor(p.monitor, period=rig.period))
     builder.Connect(contact.GetOutputPort("contact_geometry"), monitor.get_contact_geometry_input_port())
     with_legs = not rig.hexapod.ideal  # An ideal hexapod computes no leg state per step.
     interlock = builder.AddNamedSystem(
         "rig_interlock",
         RigInterlock(
-            interlock_parameters(scenario),
+            p.interlock,
             leg_state_size=LEG_STATE.size,
             flags_slice=LEG_STATE["limit_flags"],
             state_size=plant.num_multibody_states(),
             with_legs=with_legs,
             with_link=link is not None,
-            period=period,
+            period=rig.period,
             bodies=(*layout["chaser"], *layout["target"]),
         ),
     )
@@ -312,15 +291,21 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
     builder.Connect(measured, interlock.GetInputPort("measured_wrench_S"))
     if link is not None:
         builder.Connect(link.get_sample_age_output_port(), interlock.GetInputPort("sensor_sample_age"))
+    return monitor, interlock
+
+
+def AddHilLoggers(builder: DiagramBuilder, scenario: HilScenario, plant, contact, command, delayed, stewart, in_S, table, measured, link, passivity) -> HilLoggers:
+    """One logger per signal of HilLoggers, at the loop period."""
+    rig = scenario.rig
 
     def log(port, name):
         # At the loop period, not per step: the sensor's own sample times (7 kHz) are
         # Simulator stops too, and a per-step logger would record them as well.
-        logger = LogVectorOutput(port, builder, publish_period=period)
+        logger = LogVectorOutput(port, builder, publish_period=rig.period)
         logger.set_name(f"{name}_logger")
         return logger
 
-    loggers = HilLoggers(
+    return HilLoggers(
         state=log(plant.get_state_output_port(), "state"),
         contact_geometry=log(contact.GetOutputPort("contact_geometry"), "contact_geometry"),
         contact_force=log(contact.GetOutputPort("contact_force"), "contact_force"),
@@ -338,6 +323,24 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
         sample_age=None if link is None else log(link.get_sample_age_output_port(), "sample_age"),
         passivity_energy=None if passivity is None else log(passivity.get_energy_output_port(), "passivity_energy"),
     )
+
+
+def MakeHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -> HilDiagram:
+    """Builds the modular HIL diagram, named "hil_rig", for the structure of `scenario`
+    (`hil_structure`), one step per rig section; its numbers (`p`, from
+    `hil_parameters(scenario)` unless given) are the defaults of the Context, which
+    `docksim_drake.run.hil_run.HilSim.reset` rewrites for each scenario."""
+    p = hil_parameters(scenario) if p is None else p
+    builder = DiagramBuilder()
+    plant, layout = AddSpacecraftPlant(builder, scenario, p)
+    command, delayed = AddPlatformCommand(builder, scenario, p, plant, layout)
+    stewart = AddHexapod(builder, scenario, p, delayed)
+    contact = AddHardwareContact(builder, scenario, p, stewart)
+    in_S, table, estimator = AddForceTorqueSensor(builder, scenario, p, contact)
+    measured, to_simulation, link, passivity = AddMeasurementPath(builder, scenario, p, table, command, stewart)
+    applier = AddMeasuredWrenchApplier(builder, p, plant, layout, to_simulation)
+    monitor, interlock = AddSafety(builder, scenario, p, plant, layout, contact, stewart, table, measured, link)
+    loggers = AddHilLoggers(builder, scenario, plant, contact, command, delayed, stewart, in_S, table, measured, link, passivity)
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(contact.GetOutputPort("contact_geometry"), "contact_geometry")
     builder.ExportOutput(contact.GetOutputPort("contact_force"), "contact_force")
@@ -348,5 +351,5 @@ def MakeHilDiagram(scenario: HilScenario) -> HilDiagram:
     diagram.set_name("hil_rig")
     delay = diagram.GetSubsystemByName("command_latency") if diagram.HasSubsystemNamed("command_latency") else None
     return HilDiagram(
-        diagram, plant, command, delay, stewart, contact, table, applier, monitor, interlock, loggers, period, estimator, link, passivity
+        diagram, plant, command, delay, stewart, contact, table, applier, monitor, interlock, loggers, scenario.rig.period, estimator, link, passivity
     )

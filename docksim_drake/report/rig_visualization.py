@@ -113,7 +113,6 @@ class RigReplay:
     time [s], it shows the rig's state at the last loop step at or before it."""
 
     def __init__(self, scene: RigScene, hil):
-        from docksim_drake.model.hil_scenario import LabFrames
 
         self.scene = scene
         self.context = scene.diagram.CreateDefaultContext()
@@ -121,7 +120,7 @@ class RigReplay:
         self._t = hil.run.t_step
         self._pose = rig["platform_kinematics"][:, :7]
         self._legs = rig["leg_state"][:, LEG_STATE["true_leg_lengths"]]
-        frames = LabFrames(hil.scenario)
+        frames = hil.frames
         R_LS = frames.X_LS.rotation().matrix()
         reading = rig["sensor_reading_S"]
         F_L = reading[:, 3:6] @ R_LS.T  # The force on the drogue, in L.

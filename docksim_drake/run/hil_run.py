@@ -21,26 +21,13 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from docksim_drake.model.hil_diagram import (
     MakeHilDiagram,
-    contact_point_parameters,
     hil_structure,
-    passivity_parameters,
-    platform_command_parameters,
-    rig_contact_parameters,
 )
+from docksim_drake.model.hil_parameters import HilParameters, hil_parameters
+from docksim_drake.model.hil_fused_diagram import MakeFusedHilDiagram, fused_logs, reset_fused
 from docksim_drake.model.hil_scenario import (
-    BiasStep,
     HilScenario,
-    LabFrames,
-    LatencySpike,
-    NanSample,
-    SensorDropout,
-    fault_window,
-    interlock_parameters,
-    leg_stuck_fault,
     numerical_part,
-    prediction_leads_of,
-    sensor_faults,
-    stewart_parameters,
 )
 from docksim_drake.model.numerical_diagram import body_layout, body_properties_in, set_spacecraft
 from docksim_drake.run.numerical_run import (
@@ -48,15 +35,12 @@ from docksim_drake.run.numerical_run import (
     finish_run,
 )
 from docksim_drake.run.runner import StepHook, StructureError, advance
-from docksim_drake.model.scenario import drogue_profile, initial_state
 from docksim_drake.run.hil_results import HilRun, lab_to_world, rig_loads
 from docksim_drake.core.jit import CompileClock
 from docksim_drake.run.pacing import DeadlinePacer, gc_paused
-from docksim_drake.systems.docking_monitor import MonitorParameters
 from docksim_drake.systems.contact_point_estimator import estimate_rows
 from docksim_drake.systems.force_torque_table import LatchForceTorqueTable, set_bias
-from docksim_drake.systems.sensor_link import BIAS_STEP, DROPOUT, LATENCY_SPIKE, NAN_SAMPLE, fault_vector
-from docksim_drake.physics.vectors import pose_vector, rigid_transform
+from docksim_drake.physics.vectors import rigid_transform
 
 
 # The loop-energy guard (README "When things go wrong"): the simulated pair is passive, so
@@ -82,10 +66,15 @@ class HilSim:
     """The HIL diagram, its Context and its Simulator, built once."""
 
     def __init__(self, scenario: HilScenario):
-        self.built = MakeHilDiagram(scenario)
+        # `rig.loop`: the fused rig loop (hil_fused_diagram) or the modular diagram of one
+        # system per stage (hil_diagram), the reference it is tested against.
+        self.fused = scenario.rig.loop == "fused"
+        self.parameters: HilParameters = hil_parameters(scenario)  # The build's numbers; each reset's after.
+        self.built = (MakeFusedHilDiagram if self.fused else MakeHilDiagram)(scenario, self.parameters)
         self.diagram = self.built.diagram
         self.plant = self.built.plant
-        self.monitor = self.built.monitor
+        self.monitor = self.built.rig_loop if self.fused else self.built.monitor
+        self.interlock = self.built.rig_loop if self.fused else self.built.interlock
         self.key = hil_structure(scenario)
         self.context = self.diagram.CreateDefaultContext()
         self.simulator = Simulator(self.diagram, self.context)
@@ -109,31 +98,31 @@ class HilSim:
         if not self.accepts(scenario):
             raise StructureError("the rig's structure (laws, loop rate, ideal parts, sensor stages, latencies) differs from the built diagram's")
         b, context = self.built, self.context
+        p = self.parameters = hil_parameters(scenario)  # Every system's numbers, derived once.
+        if self.fused:
+            reset_fused(b, context, scenario, p, loop_energy_parameters)
+            self._reset_simulator(scenario, name)
+            return
         self.diagram.SetDefaultContext(context)
         self.diagram.SetRandomContext(context, RandomGenerator(scenario.rig.seed))  # First: it resets the states.
         context.SetTime(0.0)
-        set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario, initial_state(scenario))
-        frames = LabFrames(scenario)
-        b.plant.GetFrameByName("sensor").SetPoseInParentFrame(self.plant.GetMyMutableContextFromRoot(context), frames.X_TS)
-        b.contact.SetParameters(context, rig_contact_parameters(scenario))
-        b.monitor.SetParams(
-            b.monitor.GetMyMutableContextFromRoot(context),
-            MonitorParameters(drogue_profile(scenario).depth + scenario.escape_distance, scenario.stop_on_docking),
-        )
+        set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario, p.initial)
+        b.plant.GetFrameByName("sensor").SetPoseInParentFrame(self.plant.GetMyMutableContextFromRoot(context), p.frames.X_TS)
+        b.contact.SetParameters(context, p.contact)
+        b.monitor.SetParams(b.monitor.GetMyMutableContextFromRoot(context), p.monitor)
         command_context = b.platform_command.GetMyMutableContextFromRoot(context)
-        b.platform_command.SetParameters(command_context, platform_command_parameters(scenario))
+        b.platform_command.SetParameters(command_context, p.platform_command)
         if scenario.rig.compensation == "prediction":
-            b.platform_command.SetLeads(command_context, prediction_leads_of(scenario))
+            b.platform_command.SetLeads(command_context, p.prediction_leads)
             b.platform_command.SetInitialTwist(command_context)
-        b.applier.SetX_TS(b.applier.GetMyMutableContextFromRoot(context), pose_vector(frames.X_TS))
+        b.applier.SetX_TS(b.applier.GetMyMutableContextFromRoot(context), p.X_TS)
         stewart_context = b.stewart.GetMyMutableContextFromRoot(context)
-        b.stewart.SetPlatformParameters(stewart_context, stewart_parameters(scenario))
-        stuck = leg_stuck_fault(scenario)
-        b.stewart.SetStuckLeg(stewart_context, *((stuck.leg, *fault_window(stuck, b.period)) if stuck is not None else (-1, 0, 0)))
+        b.stewart.SetPlatformParameters(stewart_context, p.stewart)
+        b.stewart.SetStuckLeg(stewart_context, *p.stuck_leg)
         interlock_context = b.interlock.GetMyMutableContextFromRoot(context)
-        b.interlock.SetParameters(interlock_context, interlock_parameters(scenario))
+        b.interlock.SetParameters(interlock_context, p.interlock)
         b.interlock.SetLoopEnergyParameters(interlock_context, loop_energy_parameters(self.plant, self.plant.GetMyContextFromRoot(context)))
-        b.estimator.SetParameters(b.estimator.GetMyMutableContextFromRoot(context), contact_point_parameters(scenario))
+        b.estimator.SetParameters(b.estimator.GetMyMutableContextFromRoot(context), p.estimator)
         # The rig starts where the simulation starts, moving as it moves: the hexapod on
         # the initial command, the command delay full of it (no start-up transient).
         kinematics = np.array(b.platform_command.get_platform_command_output_port().Eval(command_context))
@@ -149,21 +138,24 @@ class HilSim:
         LatchForceTorqueTable(table, table_context)
         if b.link is not None:
             link_context = b.link.GetMyMutableContextFromRoot(context)
-            b.link.SetFaults(link_context, link_faults(scenario, b.period))
+            b.link.SetFaults(link_context, p.link_faults)
             b.link.SetInitialState(link_context, b.link.get_reading_input_port().Eval(link_context))
         if b.passivity is not None:
-            b.passivity.SetParameters(b.passivity.GetMyMutableContextFromRoot(context), passivity_parameters(scenario))
+            b.passivity.SetParameters(b.passivity.GetMyMutableContextFromRoot(context), p.passivity)
             if self.diagram.HasSubsystemNamed("hardware_latency"):  # The hexapod's past motion: at rest on its start.
                 delay = self.diagram.GetSubsystemByName("hardware_latency")
                 delay_context = delay.GetMyMutableContextFromRoot(context)
                 size = delay_context.get_discrete_state_vector().size()
                 start = np.array(b.stewart.get_platform_kinematics_output_port().Eval(stewart_context))
                 delay_context.SetDiscreteState(np.tile(start, size // len(start)))
-        ApplySimulatorConfig(scenario.simulator_config, self.simulator)
-        self.simulator.ResetStatistics()
         for logger in b.loggers:
             if logger is not None:
                 logger.FindMutableLog(context).Clear()
+        self._reset_simulator(scenario, name)
+
+    def _reset_simulator(self, scenario: HilScenario, name: str) -> None:
+        ApplySimulatorConfig(scenario.simulator_config, self.simulator)
+        self.simulator.ResetStatistics()
         self.scenario = scenario
         self.scenario_name = name
         self._tripped = False
@@ -194,7 +186,7 @@ class HilSim:
                 status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks, clock=clock)
         finally:
             self.simulator.set_target_realtime_rate(scenario.simulator_config.target_realtime_rate)
-        reason, value, limit = b.interlock.status(b.interlock.GetMyContextFromRoot(self.context))
+        reason, value, limit = self.interlock.status(self.interlock.GetMyContextFromRoot(self.context))
         interlock = None
         if reason == "loop_energy" and status in ("timeout", "docked", "escaped"):
             status, message = "diverged", (
@@ -208,13 +200,18 @@ class HilSim:
             shown = "—" if value is None else f"{value:.6g}"
             status, message = "interlock", f"{reason}: {shown} (limit {limit:.6g})"
             interlock = {"reason": reason, "time_s": self.context.get_time(), "value": value, "limit": limit}
-        logs = {name: logger.FindLog(self.context) for name, logger in zip(b.loggers._fields, b.loggers) if logger is not None}
-        n = min(log.num_samples() for log in logs.values())
-        t = logs["state"].sample_times()[:n].copy()
-        data = {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
+        if self.fused:
+            t, data = fused_logs(b, self.context, scenario)
+            n = len(t)
+        else:
+            logs = {name: logger.FindLog(self.context) for name, logger in zip(b.loggers._fields, b.loggers) if logger is not None}
+            n = min(log.num_samples() for log in logs.values())
+            t = logs["state"].sample_times()[:n].copy()
+            data = {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
         mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(self.context))
-        coefficients = b.contact.coefficients(self.context)
-        frames = LabFrames(scenario)
+        p = self.parameters
+        coefficients = p.contact.coefficients if self.fused else b.contact.coefficients(self.context)
+        frames = p.frames
         geometry_W, force_W = lab_to_world(data["contact_geometry"], data["contact_force"], data["state"], self.body_layout, scenario, frames)
         run = NumericalRun(
             scenario_name=self.scenario_name,
@@ -239,12 +236,13 @@ class HilSim:
         if "hexapod_command" not in data:  # No command latency: the hexapod receives the command itself.
             data["hexapod_command"] = data["platform_command"]
         if "leg_state" not in data:
-            data["leg_state"] = b.stewart.ideal_leg_states(data["platform_kinematics"], stewart_parameters(scenario))
+            data["leg_state"] = b.stewart.ideal_leg_states(data["platform_kinematics"], p.stewart)
         data["leg_length_commands"] = b.stewart.leg_lengths_of(data["hexapod_command"])
         # The contact-point estimator is memoryless: its output at every step is its
         # function of the sensor's reading then, computed here from the logged readings
         # rather than by Python at every loop step.
-        data["estimated_contact"] = estimate_rows(b.estimator.parameters(b.estimator.GetMyContextFromRoot(self.context)), data["sensor_reading_S"])
+        estimator = p.estimator if self.fused else b.estimator.parameters(b.estimator.GetMyContextFromRoot(self.context))
+        data["estimated_contact"] = estimate_rows(estimator, data["sensor_reading_S"])
         run = finish_run(run, loads=rig_loads(data["contact_force"], data["platform_kinematics"][:, :7], scenario, frames))
         return HilRun(
             scenario_name=self.scenario_name,
@@ -255,19 +253,9 @@ class HilSim:
             interlock=interlock,
             timing=None if lateness is None else lateness.summary(),
             lateness=None if lateness is None else lateness.lateness,
+            frames=frames,
         )
 
 
-_LINK_KINDS = {SensorDropout: DROPOUT, NanSample: NAN_SAMPLE, BiasStep: BIAS_STEP, LatencySpike: LATENCY_SPIKE}
-
-
-def link_faults(scenario: HilScenario, period: float) -> np.ndarray:
-    """The SensorLink's parameter vector for the scenario's sensor faults."""
-    rows = []
-    for f in sensor_faults(scenario):
-        k0, k1 = fault_window(f, period)
-        values = f.bias if isinstance(f, BiasStep) else [float(f.samples)] if isinstance(f, LatencySpike) else []
-        rows.append((_LINK_KINDS[type(f)], k0, k1, values))
-    return fault_vector(rows)
 
 
