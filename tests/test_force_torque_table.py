@@ -24,14 +24,12 @@ from docksim_drake.systems.force_torque_table import (
     ANTI_ALIAS_FILTER,
     DIAGRAM_NAME,
     ForceTorqueSensor,
-    LatchForceTorqueTable,
     MakeAdc,
-    MakeForceTorqueTable,
+    ForceTorqueTable,
     at_full_scale,
     lowpass_noise_ratio,
     lowpass_pole,
     quantize,
-    set_bias,
 )
 
 T = 1e-4  # The HIL loop period, 10 kHz [s].
@@ -54,7 +52,7 @@ def simulate(sensor, source, duration, seed=None, latch=False):
     """Runs ``source`` → table for ``duration``; returns (times, true, measured, saturated)
     logged every loop step (what a discrete consumer updating at t_k reads)."""
     builder = DiagramBuilder()
-    table = builder.AddSystem(MakeForceTorqueTable(sensor, T))
+    table = builder.AddSystem(ForceTorqueTable(sensor, T))
     source = builder.AddSystem(source)
     builder.Connect(source.get_output_port(0), table.GetInputPort("true_wrench_S"))
     logs = [
@@ -67,7 +65,7 @@ def simulate(sensor, source, duration, seed=None, latch=False):
     if seed is not None:
         diagram.SetRandomContext(context, RandomGenerator(seed))
     if latch:
-        LatchForceTorqueTable(table, table.GetMyMutableContextFromRoot(context))
+        table.SetInitialState(table.GetMyMutableContextFromRoot(context))
     simulator.Initialize()
     simulator.AdvanceTo(duration)
     logs = [log.FindLog(context) for log in logs]
@@ -78,7 +76,7 @@ def simulate(sensor, source, duration, seed=None, latch=False):
 
 
 def filter_matrices(sensor):
-    table = MakeForceTorqueTable(sensor, T)
+    table = ForceTorqueTable(sensor, T)
     lowpass = table.GetSubsystemByName(ANTI_ALIAS_FILTER)
     assert isinstance(lowpass, LinearSystem)
     assert lowpass.time_period() == T
@@ -184,7 +182,7 @@ def test_filtered_noise_keeps_the_measured_std_and_is_stationary_from_the_start(
     # The filter shapes the noise: lag-1 correlation a (Bartlett: se √((1 − a²)/n)).
     assert np.all(np.abs(lag1_correlation(samples) - a) < 4.0 * math.sqrt((1.0 - a * a) / n))
     # Stationary from t = 0: the first reading, over many seeds, has std σ too.
-    table = MakeForceTorqueTable(ForceTorqueSensor(noise_std=SIGMA.tolist(), cutoff_hz=cutoff_hz), T)
+    table = ForceTorqueTable(ForceTorqueSensor(noise_std=SIGMA.tolist(), cutoff_hz=cutoff_hz), T)
     context = table.CreateDefaultContext()
     table.GetInputPort("true_wrench_S").FixValue(context, np.zeros(6))
     first = []
@@ -275,7 +273,7 @@ def adc_sensor():
 
 
 def test_quantisation_is_exact_within_range():
-    table = MakeForceTorqueTable(adc_sensor(), T)
+    table = ForceTorqueTable(adc_sensor(), T)
     rng = np.random.default_rng(0)
     for _ in range(200):
         u = rng.uniform(-0.95, 0.95, 6) * RANGE
@@ -287,7 +285,7 @@ def test_quantisation_is_exact_within_range():
 @pytest.mark.parametrize("channel", range(6))
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_saturation_clips_exactly_and_flags_exactly_then(channel, sign):
-    table = MakeForceTorqueTable(adc_sensor(), T)
+    table = ForceTorqueTable(adc_sensor(), T)
     inside = 0.5 * RANGE + 0.3 * RESOLUTION  # Well inside, not on a level.
     expected_inside = RESOLUTION * np.floor(inside / RESOLUTION + 0.5)
     measured, saturated = eval_table(table, inside)
@@ -312,7 +310,7 @@ def test_saturation_clips_exactly_and_flags_exactly_then(channel, sign):
 
 
 def test_range_alone_clips_and_flags_without_quantising():
-    table = MakeForceTorqueTable(ForceTorqueSensor(range=[1.0, 1.0, 1.0, math.inf, math.inf, 10.0]), T)
+    table = ForceTorqueTable(ForceTorqueSensor(range=[1.0, 1.0, 1.0, math.inf, math.inf, 10.0]), T)
     u = np.array([0.123456789, -0.5, 0.99, 1e9, -1e9, 9.87654321])
     measured, saturated = eval_table(table, u)
     np.testing.assert_array_equal(measured, u)
@@ -360,13 +358,13 @@ def test_without_latch_the_hold_reads_zero_until_its_first_sample():
 
 def test_bias_is_added_exactly_and_is_a_context_parameter():
     bias = np.array([0.1, -0.2, 0.3, 10.0, -20.0, 30.0])
-    table = MakeForceTorqueTable(ForceTorqueSensor(bias=bias.tolist()), T)
+    table = ForceTorqueTable(ForceTorqueSensor(bias=bias.tolist()), T)
     u = np.array([1.234567, -7.654321, 1e-9, 1234.5678, -0.001, 4.5e3])
     measured, saturated = eval_table(table, u)
     np.testing.assert_array_equal(measured, u + bias)
     assert saturated[0] == 0.0
     context = table.CreateDefaultContext()
-    set_bias(table, context, -2.0 * bias)
+    table.SetParams(context, -2.0 * bias)
     measured, _ = eval_table(table, u, context)
     np.testing.assert_array_equal(measured, u - 2.0 * bias)
 
@@ -383,7 +381,7 @@ def test_bias_through_the_filter_at_steady_state():
 def test_ideal_is_an_exact_pass_through():
     # Every other field is ignored, even those that would clip, quantise and delay.
     sensor = ForceTorqueSensor(ideal=True, bias=[1.0] * 6, noise_std=[1.0] * 6, cutoff_hz=10.0, sample_rate_hz=1.0, resolution=[1.0] * 6, range=[1.0] * 6)
-    table = MakeForceTorqueTable(sensor, T)
+    table = ForceTorqueTable(sensor, T)
     assert table.get_name() == DIAGRAM_NAME
     context = table.CreateDefaultContext()
     assert context.num_total_states() == 0
@@ -396,7 +394,7 @@ def test_ideal_is_an_exact_pass_through():
 
 
 def test_ports_and_their_sizes():
-    table = MakeForceTorqueTable(
+    table = ForceTorqueTable(
         ForceTorqueSensor(noise_std=SIGMA.tolist(), cutoff_hz=1000.0, sample_rate_hz=7000.0, resolution=RESOLUTION.tolist(), range=RANGE.tolist()),
         T,
     )
@@ -423,7 +421,7 @@ def test_ports_and_their_sizes():
 )
 def test_invalid_sensor_is_refused_naming_the_field(change, field):
     with pytest.raises(ValueError, match="^" + re.escape(field + ":")):
-        MakeForceTorqueTable(ForceTorqueSensor(**change), T)
+        ForceTorqueTable(ForceTorqueSensor(**change), T)
 
 
 def test_sensor_loads_from_yaml():
@@ -433,6 +431,6 @@ def test_sensor_loads_from_yaml():
     )
     assert sensor.cutoff_hz == 1000.0 and sensor.sample_rate_hz == 7000.0 and not sensor.ideal
     assert sensor.range[5] == math.inf and sensor.resolution == [0.0] * 6
-    MakeForceTorqueTable(sensor, T)
+    ForceTorqueTable(sensor, T)
     with pytest.raises(RuntimeError, match="unknown"):
         yaml_load_typed(schema=ForceTorqueSensor, data="{noise: [1, 1, 1, 1, 1, 1]}")

@@ -114,7 +114,7 @@ def link_run(faults, readings, *, sensor_period=None, latency=0, history=1):
     """Steps a SensorLink through `readings` (one per loop sample): [(wrench, age)]."""
     link = SensorLink(T, sensor_period=sensor_period, latency_samples=latency, num_faults=len(faults), history=history)
     context = link.CreateDefaultContext()
-    link.SetFaults(context, fault_vector(faults))
+    link.SetParams(context, fault_vector(faults))
     link.SetInitialState(context, readings[0])
     out = []
     for k, reading in enumerate(readings):

@@ -90,7 +90,7 @@ def test_platform_command_system_reads_the_plant_state_and_its_parameters():
     )
     other = parameters.copy()
     other[0] = 2.1  # A longer probe, set in the Context.
-    system.SetParameters(context, other)
+    system.SetParams(context, other)
     np.testing.assert_array_equal(
         system.get_platform_command_output_port().Eval(context), platform_command(other.tolist(), x.tolist(), CHASER, TARGET)
     )
@@ -120,7 +120,7 @@ def test_fixed_frame_is_at_rest_and_independent_of_time():
     np.testing.assert_array_equal(out[7:], np.zeros(6))
     assert not system.HasAnyDirectFeedthrough()
     other = random_pose()
-    system.SetPose(context, pose_vector(other))
+    system.SetParams(context, pose_vector(other))
     np.testing.assert_array_equal(system.get_frame_kinematics_output_port().Eval(context)[:7], pose_vector(other))
 
 
@@ -238,5 +238,5 @@ def test_interlock_stops_the_simulator_and_honours_disabled_checks():
     legs[LEG_STATE["limit_flags"].start] = 1.0
     system.GetInputPort("leg_state").FixValue(context, legs)
     assert system.status(context)[0] == "leg_stroke"
-    system.SetParameters(context, [4500.0, 0.0] + LIMITS[2:])
+    system.SetParams(context, [4500.0, 0.0] + LIMITS[2:])
     assert system.status(context)[0] == "none"

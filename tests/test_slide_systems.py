@@ -62,11 +62,11 @@ def test_driven_slide_puts_the_tip_on_its_circle_at_the_slip_speed():
 def test_driven_slide_reads_its_path_from_the_context():
     slide = DrivenSlide(X_WT, X_TD, R_WC, P_CP, PARAMETERS)
     context = slide.CreateDefaultContext()
-    np.testing.assert_array_equal(slide.parameters(context), PARAMETERS)
+    np.testing.assert_array_equal(slide.GetParams(context), PARAMETERS)
     wider = list(PARAMETERS)
     wider[SLIDE_PARAMETERS["rho"]] = 0.02
     wider[SLIDE_PARAMETERS["x_D"]] = 0.1
-    slide.SetParameters(context, wider)
+    slide.SetParams(context, wider)
     p_DP, _, _ = _probe_at(slide, context, 0.0)
     np.testing.assert_allclose(p_DP, [0.1, 0.02, 0.0], atol=1e-12)
     p_DP, _, _ = _probe_at(slide, slide.CreateDefaultContext(), 0.0)  # A fresh context has the defaults.

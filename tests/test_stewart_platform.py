@@ -112,7 +112,7 @@ def test_default_context_is_at_home_at_rest():
         out(system, context, "leg_lengths"), GEOMETRY.neutral_leg_length, atol=0.5e-6
     )  # The default 1 µm encoders.
     np.testing.assert_array_equal(out(system, context, "limit_flags"), np.zeros(4))
-    assert system.GetPlatformParameters(context) == StewartParameters()
+    assert system.GetParams(context) == StewartParameters()
 
 
 # -- Servo step response ---------------------------------------------------------------------
@@ -181,8 +181,8 @@ def test_changed_parameters_take_effect_without_a_rebuild():
     fast_parameters = StewartParameters(servo_frequency=300.0, encoder_resolution=0.0,
                                         velocity_limit=math.inf, acceleration_limit=math.inf)  # fmt: skip
     context = system.CreateDefaultContext()
-    system.SetPlatformParameters(context, fast_parameters)
-    assert system.GetPlatformParameters(context) == fast_parameters
+    system.SetParams(context, fast_parameters)
+    assert system.GetParams(context) == fast_parameters
     command(system, context, step_command())
     step(system, context, 20)
     fast = legs(system, context)[0]

@@ -119,7 +119,7 @@ def test_detector_parameters_live_in_the_context():
     det.get_drogue_kinematics_input_port().FixValue(ctx, kinematics(X_WT))
     before = det.get_contact_geometry_output_port().Eval(ctx)[G["distance"]]
     wider = DrogueProfile(0.035, 0.030, 0.195, 0.160, 0.86)
-    det.SetParameters(ctx, unit_parameters()._replace(profile=wider).detector_vector())
+    det.SetParams(ctx, unit_parameters()._replace(profile=wider).detector_vector())
     after = det.get_contact_geometry_output_port().Eval(ctx)[G["distance"]]
     assert after == pytest.approx(detect(wider, p_DP, R_P).distance, abs=1e-12)
     assert after > before
@@ -195,9 +195,9 @@ def test_contact_unit_parameters_change_in_the_context_not_the_defaults():
     ctx = unit_context(unit, p_DP)
     f0 = unit.GetOutputPort("contact_force").Eval(ctx)[F["normal_force"]]
     assert f0 == pytest.approx(K_C * 1e-4**1.5)
-    unit.SetParameters(ctx, unit_parameters(COEFFICIENTS._replace(stiffness=2.0 * K_C)))
+    unit.SetParams(ctx, unit_parameters(COEFFICIENTS._replace(stiffness=2.0 * K_C)))
     assert unit.GetOutputPort("contact_force").Eval(ctx)[F["normal_force"]] == pytest.approx(2.0 * f0)
-    assert unit.coefficients(ctx).stiffness == 2.0 * K_C
+    assert unit.GetParams(unit.GetMyContextFromRoot(ctx)).coefficients.stiffness == 2.0 * K_C
     fresh = unit_context(unit, p_DP)
     assert unit.GetOutputPort("contact_force").Eval(fresh)[F["normal_force"]] == pytest.approx(f0)
 

@@ -136,7 +136,7 @@ def test_system_ports_parameters_and_initial_energy():
     system, context = make_watchdog()
     assert [system.get_input_port(i).get_name() for i in range(3)] == ["chaser_kinematics", "target_kinematics", "contact_geometry"]
     assert system.get_status_output_port().size() == WATCHDOG_STATUS.size
-    assert len(system.parameters(context)) == WATCHDOG_PARAMETERS.size
+    assert len(system.GetParams(context)) == WATCHDOG_PARAMETERS.size
     fix(system, context, kinematics(), kinematics(v=(0, 0, 0)), geometry())
     status = system.status(context)
     assert math.isnan(status[WATCHDOG_STATUS["initial_energy"]])  # A fresh context knows no E0 ...

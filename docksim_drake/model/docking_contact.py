@@ -26,10 +26,10 @@ from pydrake.systems.primitives import Demultiplexer
 
 from docksim_drake.physics.contact_law import ContactCoefficients, ContactLaws
 from docksim_drake.physics.geometry import DrogueProfile
-from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
+from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY, DETECTOR_PARAMETERS
 from docksim_drake.systems.cone_collision_detector import ConeCollisionDetector
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, HuntCrossleyContact
-from docksim_drake.physics.vectors import WRENCH_SIZE, pose_vector
+from docksim_drake.physics.vectors import WRENCH_SIZE, pose_vector, rigid_transform
 
 
 class DockingContactParameters(NamedTuple):
@@ -65,7 +65,7 @@ class DockingContact(Diagram):
         - drogue_wrench
 
     `laws` (the damping and friction laws) decide its structure; `parameters` are the
-    defaults of its numeric parameters, which `SetParameters` rewrites in a Context.
+    defaults of its numeric parameters, which `SetParams` rewrites in a Context.
     """
 
     def __init__(self, laws: ContactLaws, parameters: DockingContactParameters, name: str = "docking_contact"):
@@ -94,19 +94,24 @@ class DockingContact(Diagram):
     def laws(self) -> ContactLaws:
         return self.contact.laws
 
-    def SetParameters(self, root_context, parameters: DockingContactParameters) -> None:
-        """Writes `parameters` into the unit's systems in `root_context` (the context of
-        the diagram that holds the unit)."""
-        self.detector.SetParameters(self.detector.GetMyMutableContextFromRoot(root_context), parameters.detector_vector())
-        self.contact.SetCoefficients(self.contact.GetMyMutableContextFromRoot(root_context), parameters.coefficients)
+    def SetParams(self, context, parameters: DockingContactParameters) -> None:
+        """Writes `parameters` into `context` (the unit's own, as for every system:
+        `unit.GetMyMutableContextFromRoot(root_context)`)."""
+        self.detector.SetParams(self.GetMutableSubsystemContext(self.detector, context), parameters.detector_vector())
+        self.contact.SetParams(self.GetMutableSubsystemContext(self.contact, context), parameters.coefficients)
 
-    def detector_parameters(self, root_context) -> np.ndarray:
-        """The DETECTOR_PARAMETERS vector in `root_context`."""
-        return self.detector.parameters(self.detector.GetMyContextFromRoot(root_context))
-
-    def coefficients(self, root_context) -> ContactCoefficients:
-        """The contact law's coefficients in `root_context`."""
-        return self.contact.coefficients(self.contact.GetMyContextFromRoot(root_context))
+    def GetParams(self, context) -> DockingContactParameters:
+        """The parameters in `context` (the unit's own)."""
+        v = self.detector.GetParams(self.GetSubsystemContext(self.detector, context))
+        P = DETECTOR_PARAMETERS
+        return DockingContactParameters(
+            profile=DrogueProfile(*(float(v[P[name]]) for name in DrogueProfile._fields)),
+            tip_radius=float(v[P["tip_radius"]]),
+            docking_tolerance=float(v[P["docking_tolerance"]]),
+            p_AP=tuple(float(x) for x in v[P["p_AP"]]),
+            X_BD=rigid_transform(v[P["X_BD"]]),
+            coefficients=self.contact.GetParams(self.GetSubsystemContext(self.contact, context)),
+        )
 
 
 def AddDockingContact(builder: DiagramBuilder, laws: ContactLaws, parameters: DockingContactParameters) -> DockingContact:

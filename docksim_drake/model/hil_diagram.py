@@ -48,7 +48,7 @@ from docksim_drake.model.latency import AddLatency
 from docksim_drake.model.numerical_diagram import add_spacecraft_pair, contact_laws
 from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.systems.fixed_frame import FixedFrame
-from docksim_drake.systems.force_torque_table import MakeForceTorqueTable
+from docksim_drake.systems.force_torque_table import ForceTorqueTable
 from docksim_drake.systems.measured_wrench_applier import MeasuredWrenchApplier
 from docksim_drake.systems.contact_point_estimator import ContactPointEstimator
 from docksim_drake.systems.passivity_controller import PassivityController
@@ -210,7 +210,7 @@ def AddForceTorqueSensor(builder: DiagramBuilder, scenario: HilScenario, p: HilP
     contact-point estimator on its reading; returns (the L→S gain, the table, the estimator)."""
     in_S = builder.AddNamedSystem("wrench_in_S", MatrixGain(p.lab_to_sensor))
     builder.Connect(contact.GetOutputPort("drogue_wrench"), in_S.get_input_port())
-    table = builder.AddSystem(MakeForceTorqueTable(scenario.rig.sensor, scenario.rig.period))
+    table = builder.AddSystem(ForceTorqueTable(scenario.rig.sensor, scenario.rig.period))
     builder.Connect(in_S.get_output_port(), table.GetInputPort("true_wrench_S"))
     estimator = builder.AddNamedSystem("contact_point_estimator", ContactPointEstimator(p.estimator))
     builder.Connect(table.GetOutputPort("measured_wrench_S"), estimator.get_measured_wrench_input_port())

@@ -38,7 +38,7 @@ from docksim_drake.model.hil_scenario import (
 )
 from docksim_drake.model.numerical_diagram import contact_laws, set_spacecraft
 from docksim_drake.physics.rig_kinematics import platform_command
-from docksim_drake.systems.force_torque_table import ANTI_ALIAS_FILTER, MakeForceTorqueTable, lowpass_noise_ratio, lowpass_pole
+from docksim_drake.systems.force_torque_table import ANTI_ALIAS_FILTER, ForceTorqueTable, lowpass_noise_ratio, lowpass_pole
 from docksim_drake.systems.rig_loop import RigLoop, RigLoopLayout, gaussian_samples_into, make_layout, seeded_random_state
 from docksim_drake.systems.sensor_link import SensorLink
 from docksim_drake.systems.stewart_platform import StewartPlatform
@@ -127,7 +127,7 @@ def MakeFusedHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -
     diagram.set_name("hil_rig_fused")
 
     stewart = StewartPlatform(geometry=geometry, period=period, X_LH=p.frames.X_LH, ideal=rig.hexapod.ideal, parameters=p.stewart)
-    table = MakeForceTorqueTable(rig.sensor, period)
+    table = ForceTorqueTable(rig.sensor, period)
     faults, history = link_structure(scenario)
     link = None
     if faults:
@@ -201,7 +201,7 @@ def reset_fused(built: FusedHilDiagram, context, scenario: HilScenario, p: HilPa
     plant.GetFrameByName("sensor").SetPoseInParentFrame(plant_context, p.frames.X_TS)
     loop_context = loop.GetMyMutableContextFromRoot(context)
     parameters = fused_parameters(built, scenario, p, loop_energy_of(plant, plant.GetMyContextFromRoot(context)))
-    loop.SetParameters(loop_context, parameters)
+    loop.SetParams(loop_context, parameters)
 
     state = np.zeros(L.state.size)
     x = plant.get_state_output_port().Eval(plant.GetMyContextFromRoot(context))
@@ -218,7 +218,7 @@ def reset_fused(built: FusedHilDiagram, context, scenario: HilScenario, p: HilPa
     if not rig.hexapod.ideal:
         stewart = built.stewart
         stewart_context = stewart.CreateDefaultContext()
-        stewart.SetPlatformParameters(stewart_context, p.stewart)
+        stewart.SetParams(stewart_context, p.stewart)
         stewart.SetInitialState(stewart_context, rigid_transform(kinematics[:7]), kinematics[7:13])
         groups = stewart.state_groups
         state[L.state["kinematics"]] = stewart_context.get_discrete_state(groups.kinematics).get_value()
@@ -248,7 +248,7 @@ def reset_fused(built: FusedHilDiagram, context, scenario: HilScenario, p: HilPa
 
     put(state)
     record_of = lambda: loop.get_loop_output_port().Eval(loop_context)[L.output["record"]]  # noqa: E731
-    if not s.ideal and s.sample_rate_hz is not None:  # LatchForceTorqueTable: the hold starts on the signal at t = 0.
+    if not s.ideal and s.sample_rate_hz is not None:  # ForceTorqueTable.SetInitialState: the hold starts on the signal at t = 0.
         state[L.state["hold"]] = record_of()[L.record["filtered_wrench_S"]]
         put(state)
     if built.link is not None:

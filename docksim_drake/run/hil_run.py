@@ -39,7 +39,6 @@ from docksim_drake.run.hil_results import HilRun, lab_to_world, rig_loads
 from docksim_drake.core.jit import CompileClock
 from docksim_drake.run.pacing import DeadlinePacer, gc_paused
 from docksim_drake.systems.contact_point_estimator import estimate_rows
-from docksim_drake.systems.force_torque_table import LatchForceTorqueTable, set_bias
 from docksim_drake.physics.vectors import rigid_transform
 
 
@@ -108,21 +107,21 @@ class HilSim:
         context.SetTime(0.0)
         set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario, p.initial)
         b.plant.GetFrameByName("sensor").SetPoseInParentFrame(self.plant.GetMyMutableContextFromRoot(context), p.frames.X_TS)
-        b.contact.SetParameters(context, p.contact)
+        b.contact.SetParams(b.contact.GetMyMutableContextFromRoot(context), p.contact)
         b.monitor.SetParams(b.monitor.GetMyMutableContextFromRoot(context), p.monitor)
         command_context = b.platform_command.GetMyMutableContextFromRoot(context)
-        b.platform_command.SetParameters(command_context, p.platform_command)
+        b.platform_command.SetParams(command_context, p.platform_command)
         if scenario.rig.compensation == "prediction":
             b.platform_command.SetLeads(command_context, p.prediction_leads)
             b.platform_command.SetInitialTwist(command_context)
-        b.applier.SetX_TS(b.applier.GetMyMutableContextFromRoot(context), p.X_TS)
+        b.applier.SetParams(b.applier.GetMyMutableContextFromRoot(context), p.X_TS)
         stewart_context = b.stewart.GetMyMutableContextFromRoot(context)
-        b.stewart.SetPlatformParameters(stewart_context, p.stewart)
+        b.stewart.SetParams(stewart_context, p.stewart)
         b.stewart.SetStuckLeg(stewart_context, *p.stuck_leg)
         interlock_context = b.interlock.GetMyMutableContextFromRoot(context)
-        b.interlock.SetParameters(interlock_context, p.interlock)
+        b.interlock.SetParams(interlock_context, p.interlock)
         b.interlock.SetLoopEnergyParameters(interlock_context, loop_energy_parameters(self.plant, self.plant.GetMyContextFromRoot(context)))
-        b.estimator.SetParameters(b.estimator.GetMyMutableContextFromRoot(context), p.estimator)
+        b.estimator.SetParams(b.estimator.GetMyMutableContextFromRoot(context), p.estimator)
         # The rig starts where the simulation starts, moving as it moves: the hexapod on
         # the initial command, the command delay full of it (no start-up transient).
         kinematics = np.array(b.platform_command.get_platform_command_output_port().Eval(command_context))
@@ -134,14 +133,14 @@ class HilSim:
         table = b.force_torque_table
         table_context = table.GetMyMutableContextFromRoot(context)
         if not scenario.rig.sensor.ideal:
-            set_bias(table, table_context, scenario.rig.sensor.bias)
-        LatchForceTorqueTable(table, table_context)
+            table.SetParams(table_context, scenario.rig.sensor.bias)
+        table.SetInitialState(table_context)
         if b.link is not None:
             link_context = b.link.GetMyMutableContextFromRoot(context)
-            b.link.SetFaults(link_context, p.link_faults)
+            b.link.SetParams(link_context, p.link_faults)
             b.link.SetInitialState(link_context, b.link.get_reading_input_port().Eval(link_context))
         if b.passivity is not None:
-            b.passivity.SetParameters(b.passivity.GetMyMutableContextFromRoot(context), p.passivity)
+            b.passivity.SetParams(b.passivity.GetMyMutableContextFromRoot(context), p.passivity)
             if self.diagram.HasSubsystemNamed("hardware_latency"):  # The hexapod's past motion: at rest on its start.
                 delay = self.diagram.GetSubsystemByName("hardware_latency")
                 delay_context = delay.GetMyMutableContextFromRoot(context)
@@ -210,7 +209,7 @@ class HilSim:
             data = {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
         mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(self.context))
         p = self.parameters
-        coefficients = p.contact.coefficients if self.fused else b.contact.coefficients(self.context)
+        coefficients = p.contact.coefficients if self.fused else b.contact.GetParams(b.contact.GetMyContextFromRoot(self.context)).coefficients
         frames = p.frames
         geometry_W, force_W = lab_to_world(data["contact_geometry"], data["contact_force"], data["state"], self.body_layout, scenario, frames)
         run = NumericalRun(
@@ -241,7 +240,7 @@ class HilSim:
         # The contact-point estimator is memoryless: its output at every step is its
         # function of the sensor's reading then, computed here from the logged readings
         # rather than by Python at every loop step.
-        estimator = p.estimator if self.fused else b.estimator.parameters(b.estimator.GetMyContextFromRoot(self.context))
+        estimator = p.estimator if self.fused else b.estimator.GetParams(b.estimator.GetMyContextFromRoot(self.context))
         data["estimated_contact"] = estimate_rows(estimator, data["sensor_reading_S"])
         run = finish_run(run, loads=rig_loads(data["contact_force"], data["platform_kinematics"][:, :7], scenario, frames))
         return HilRun(

@@ -39,7 +39,6 @@ from docksim_drake.model.numerical_diagram import (
     watchdog_limits,
 )
 from docksim_drake.run.numerical_run import NumericalRun, finish_run
-from docksim_drake.physics.relative_kinematics import DETECTOR_PARAMETERS
 from docksim_drake.model.scenario import NumericalScenario
 from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED
 from docksim_drake.systems.physics_watchdog import PhysicsWatchdog
@@ -112,13 +111,13 @@ class DockingSim:
         context.SetTime(0.0)
         p = numerical_parameters(scenario)  # Every system's numbers, derived once.
         set_spacecraft(plant, plant.GetMyMutableContextFromRoot(context), scenario, p.initial)
-        self.contact.SetParameters(context, p.contact)
+        self.contact.SetParams(self.contact.GetMyMutableContextFromRoot(context), p.contact)
         self.monitor.SetParams(self.monitor.GetMyMutableContextFromRoot(context), p.monitor)
         if self.shaft is not None:
-            self.shaft.detector.SetParameters(self.shaft.detector.GetMyMutableContextFromRoot(context), p.shaft_detector)
-            self.shaft.contact.SetCoefficients(self.shaft.contact.GetMyMutableContextFromRoot(context), p.shaft_coefficients)
+            self.shaft.detector.SetParams(self.shaft.detector.GetMyMutableContextFromRoot(context), p.shaft_detector)
+            self.shaft.contact.SetParams(self.shaft.contact.GetMyMutableContextFromRoot(context), p.shaft_coefficients)
         if self.latch is not None:
-            self.latch[0].SetParameters(self.latch[0].GetMyMutableContextFromRoot(context), p.latch)
+            self.latch[0].SetParams(self.latch[0].GetMyMutableContextFromRoot(context), p.latch)
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)  # A new integrator.
         self.simulator.ResetStatistics()
         extra_loggers = (self.shaft.geometry_logger, self.shaft.force_logger) if self.shaft is not None else ()
@@ -134,8 +133,8 @@ class DockingSim:
         limits from the scenario's `watchdog`."""
         context = self.context
         mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(context))
-        coefficients = self.contact.coefficients(context)
-        tip_radius = self.contact.detector_parameters(context)[DETECTOR_PARAMETERS["tip_radius"]]
+        unit = self.contact.GetParams(self.contact.GetMyContextFromRoot(context))
+        coefficients, tip_radius = unit.coefficients, unit.tip_radius
         limits = watchdog_limits(self.scenario)
         if self.appendages:
             # The watchdog's energy is the two bodies' (and the Hertz potential); a flexible
@@ -143,7 +142,7 @@ class DockingSim:
             # flow into the bodies: the floor allows it (docs/physics.md §10).
             _, _, kinetic, potential = probe_mechanics(self.plant, self.plant.GetMyContextFromRoot(context))
             limits = limits._replace(energy_floor=limits.energy_floor + kinetic + potential)
-        self.watchdog.SetParameters(
+        self.watchdog.SetParams(
             self.watchdog.GetMyMutableContextFromRoot(context),
             PhysicsWatchdog.parameter_vector(
                 mass["chaser"], inertia["chaser"], mass["target"], inertia["target"],
@@ -191,6 +190,7 @@ class DockingSim:
             geometry_step = self.contact.GetOutputPort("contact_geometry").Eval(contact_context)[None, :].copy()
             force_step = self.contact.GetOutputPort("contact_force").Eval(contact_context)[None, :].copy()
         mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(self.context))  # The truth.
+        unit = self.contact.GetParams(self.contact.GetMyContextFromRoot(self.context))
         run = NumericalRun(
             scenario_name=self.scenario_name,
             scenario=scenario,
@@ -208,8 +208,8 @@ class DockingSim:
             inertia=inertia,
             docking_threshold=scenario.probe.tip_radius + scenario.contact.docking_tolerance,
             capture_threshold=scenario.drogue.cylinder_length,
-            stiffness=self.contact.coefficients(self.context).stiffness,
-            exponent=self.contact.coefficients(self.context).exponent,
+            stiffness=unit.coefficients.stiffness,
+            exponent=unit.coefficients.exponent,
             probe_ends=self._probe_ends(x_step[[0, -1]]) if self.appendages else None,
             probe_on_chaser=not self.flexible,
             drogue_on_target=not self.mounted,

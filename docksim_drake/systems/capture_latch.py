@@ -66,8 +66,12 @@ class CaptureLatch(LeafSystem):
     def get_latch_output_port(self):
         return self._latch_output
 
-    def SetParameters(self, context, parameters) -> None:
+    def SetParams(self, context, parameters) -> None:
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
+
+    def GetParams(self, context) -> np.ndarray:
+        """The LATCH_PARAMETERS vector in `context` (this system's)."""
+        return context.get_numeric_parameter(self._parameters_index).get_value().copy()
 
     def latched(self, context) -> tuple[bool, float]:
         """(latched, time of latching [s] or nan) in `context` (this system's)."""

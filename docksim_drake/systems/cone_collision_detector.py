@@ -58,11 +58,11 @@ class ConeCollisionDetector(LeafSystem):
     def get_contact_geometry_output_port(self):
         return self._geometry_output
 
-    def parameters(self, context) -> np.ndarray:
+    def GetParams(self, context) -> np.ndarray:
         """The DETECTOR_PARAMETERS vector in `context` (this system's context)."""
         return context.get_numeric_parameter(self._parameters_index).get_value()
 
-    def SetParameters(self, context, parameters) -> None:
+    def SetParams(self, context, parameters) -> None:
         """Writes a DETECTOR_PARAMETERS vector into `context` (this system's context)."""
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
 

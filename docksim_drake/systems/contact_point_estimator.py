@@ -59,15 +59,15 @@ class ContactPointEstimator(LeafSystem):
     def get_estimated_contact_output_port(self):
         return self._output
 
-    def SetParameters(self, context, parameters) -> None:
+    def SetParams(self, context, parameters) -> None:
         """Writes an ESTIMATOR_PARAMETERS vector into `context` (this system's)."""
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
 
-    def parameters(self, context) -> np.ndarray:
+    def GetParams(self, context) -> np.ndarray:
         return context.get_numeric_parameter(self._parameters_index).get_value().copy()
 
     def _calc(self, context, output):
-        output.SetFromVector(estimate(self.parameters(context), self._wrench_input.Eval(context)))
+        output.SetFromVector(estimate(self.GetParams(context), self._wrench_input.Eval(context)))
 
 
 def estimate(parameters, wrench_S) -> np.ndarray:

@@ -88,17 +88,17 @@ class DrivenSlide(LeafSystem):
     def get_drogue_kinematics_output_port(self):
         return self._drogue_output
 
-    def parameters(self, context) -> np.ndarray:
+    def GetParams(self, context) -> np.ndarray:
         """The SLIDE_PARAMETERS vector in `context` (this system's context)."""
         return context.get_numeric_parameter(self._parameters_index).get_value()
 
-    def SetParameters(self, context, parameters) -> None:
+    def SetParams(self, context, parameters) -> None:
         """Writes a SLIDE_PARAMETERS vector into `context` (this system's context)."""
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
 
     def _calc_probe(self, context, output):
         t = context.get_time()
-        x, rho, s_max, t_ramp = self.parameters(context).tolist()
+        x, rho, s_max, t_ramp = self.GetParams(context).tolist()
         phi, s = slide_angle(t, rho, s_max, t_ramp), float(slide_speed(t, s_max, t_ramp))
         p_WP = self._X_WD @ np.array([x, rho * math.cos(phi), rho * math.sin(phi)])
         X_WC = RigidTransform(self._R_WC, p_WP - self._R_WC @ self._p_CP)

@@ -36,9 +36,13 @@ class FixedFrame(LeafSystem):
     def get_frame_kinematics_output_port(self):
         return self._output
 
-    def SetPose(self, context, X_WF) -> None:
+    def SetParams(self, context, X_WF) -> None:
         """Writes the frame's pose (a PoseVector) into `context` (this system's)."""
         context.get_mutable_numeric_parameter(self._pose_index).SetFromVector(np.asarray(X_WF, dtype=float))
+
+    def GetParams(self, context) -> np.ndarray:
+        """The frame's pose (a PoseVector) in `context` (this system's)."""
+        return context.get_numeric_parameter(self._pose_index).get_value().copy()
 
     def _calc(self, context, output):
         output.SetFromVector(np.concatenate((context.get_numeric_parameter(self._pose_index).get_value(), np.zeros(VELOCITY_SIZE))))

@@ -1,6 +1,6 @@
 """The HIL rig's 6-axis force/torque reaction table, composed from Drake primitives.
 
-The drogue sits on a 6-axis F/T sensor (frame S). ``MakeForceTorqueTable`` builds the
+The drogue sits on a 6-axis F/T sensor (frame S). ``ForceTorqueTable`` builds the
 sensor as a small diagram, its stages in the order the physical sensor has them:
 
 1. **strain gauges**: the true wrench plus white Gaussian noise of the bridge and its
@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.common import RandomDistribution
 from pydrake.symbolic import Expression, Variable, floor, if_then_else, logical_or
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     Adder,
     ConstantVectorSource,
@@ -200,36 +200,8 @@ def MakeAdc(resolution, full_scale) -> SymbolicVectorSystem:
     return SymbolicVectorSystem(input=u, output=reading + [flag])
 
 
-def MakeForceTorqueTable(sensor: ForceTorqueSensor, loop_period: float) -> Diagram:
-    """The F/T sensor as a Diagram named "force_torque_table" (stages: module docstring).
-
-    .. pydrake_system::
-
-        name: force_torque_table
-        input_ports:
-        - true_wrench_S
-        output_ports:
-        - measured_wrench_S
-        - saturated
-        - filtered_wrench_S
-
-    ``true_wrench_S`` is the wrench the drogue puts on the sensor, about S, in S axes (a
-    WrenchVector); ``measured_wrench_S`` is what the sensor reports (WrenchVector);
-    ``saturated`` is [1.0] while any channel of the reading is at its range, else [0.0];
-    ``filtered_wrench_S`` is the signal before the sample-and-hold (gauges, filter and
-    bias), which the HIL run logs to measure the filter's and the hold's delays apart.
-
-    All discrete stages run at ``loop_period`` except the sample-and-hold, at the
-    sensor's own period. Timing, as a discrete consumer updating at the loop's sample
-    times sees it: without filter and sample rate the output feeds through at once;
-    the filter's output at t_k is from inputs up to t_{k−1} (its lag: ``lowpass_pole``);
-    a reading sampled at a sensor sample time is seen by consumers from their next
-    update.
-    Until the first sensor sample is processed the hold reads zero; call
-    ``LatchForceTorqueTable`` to start it with the reading at t = 0.
-
-    Raises ValueError (naming the field) for an invalid ``sensor``.
-    """
+def _table_builder(sensor: ForceTorqueSensor, loop_period: float) -> DiagramBuilder:
+    """The table's stages in a DiagramBuilder (ForceTorqueTable builds into itself)."""
     validate_force_torque_sensor(sensor, loop_period)
     builder = DiagramBuilder()
     if sensor.ideal:
@@ -239,7 +211,7 @@ def MakeForceTorqueTable(sensor: ForceTorqueSensor, loop_period: float) -> Diagr
         flag = builder.AddNamedSystem(NOT_SATURATED, ConstantVectorSource([0.0]))
         builder.ExportOutput(flag.get_output_port(), "saturated")
         builder.ExportOutput(through.get_output_port(), "filtered_wrench_S")
-        return _build(builder)
+        return builder
 
     noise_std = np.asarray(sensor.noise_std, dtype=float)
     has_noise = bool(np.any(noise_std > 0.0))
@@ -312,32 +284,66 @@ def MakeForceTorqueTable(sensor: ForceTorqueSensor, loop_period: float) -> Diagr
         signal = clip.get_output_port()
     builder.ExportOutput(signal, "measured_wrench_S")
     builder.ExportOutput(total.get_output_port(), "filtered_wrench_S")
-    return _build(builder)
+    return builder
 
 
-def _build(builder: DiagramBuilder) -> Diagram:
-    diagram = builder.Build()
-    diagram.set_name(DIAGRAM_NAME)
-    return diagram
+class ForceTorqueTable(Diagram):
+    """The F/T sensor, a Diagram named "force_torque_table" (stages: module docstring).
 
+    .. pydrake_system::
 
-def LatchForceTorqueTable(table: Diagram, table_context: Context) -> None:
-    """Loads the sensor's sample-and-hold with its input at the Context's time, as a
-    sensor that has been streaming before t = 0 would hold it (Drake's ZeroOrderHold
-    starts at zero). Call after ``SetRandomContext`` and once the table's input can be
-    evaluated; a table without its own sample rate is left as it is."""
-    if not table.HasSubsystemNamed(SENSOR_SAMPLE):
-        return
-    hold = table.GetSubsystemByName(SENSOR_SAMPLE)
-    hold_context = table.GetMutableSubsystemContext(hold, table_context)
-    hold.SetVectorState(hold_context, hold.get_input_port().Eval(hold_context))
+        name: force_torque_table
+        input_ports:
+        - true_wrench_S
+        output_ports:
+        - measured_wrench_S
+        - saturated
+        - filtered_wrench_S
 
+    ``true_wrench_S`` is the wrench the drogue puts on the sensor, about S, in S axes (a
+    WrenchVector); ``measured_wrench_S`` is what the sensor reports (WrenchVector);
+    ``saturated`` is [1.0] while any channel of the reading is at its range, else [0.0];
+    ``filtered_wrench_S`` is the signal before the sample-and-hold (gauges, filter and
+    bias), which the HIL run logs to measure the filter's and the hold's delays apart.
 
-def set_bias(table: Diagram, table_context: Context, bias_S) -> None:
-    """Sets the bias parameter (WrenchVector, [N m ×3, N ×3]) in the table's Context."""
-    if not table.HasSubsystemNamed(BIAS_SOURCE):
-        raise ValueError("an ideal force/torque table has no bias")
-    source = table.GetSubsystemByName(BIAS_SOURCE)
-    source.get_mutable_source_value(table.GetMutableSubsystemContext(source, table_context)).SetFromVector(
-        np.asarray(bias_S, dtype=float)
-    )
+    All discrete stages run at ``loop_period`` except the sample-and-hold, at the
+    sensor's own period. Timing, as a discrete consumer updating at the loop's sample
+    times sees it: without filter and sample rate the output feeds through at once;
+    the filter's output at t_k is from inputs up to t_{k−1} (its lag: ``lowpass_pole``);
+    a reading sampled at a sensor sample time is seen by consumers from their next
+    update.
+    Until the first sensor sample is processed the hold reads zero; call
+    ``SetInitialState`` to start it with the reading at t = 0.
+
+    Raises ValueError (naming the field) for an invalid ``sensor``.
+    """
+
+    def __init__(self, sensor: ForceTorqueSensor, loop_period: float):
+        super().__init__()
+        _table_builder(sensor, loop_period).BuildInto(self)
+        self.set_name(DIAGRAM_NAME)
+
+    def SetParams(self, context, bias_S) -> None:
+        """Writes the bias (WrenchVector, [N m ×3, N ×3]) into `context` (the table's own)."""
+        if not self.HasSubsystemNamed(BIAS_SOURCE):
+            raise ValueError("an ideal force/torque table has no bias")
+        source = self.GetSubsystemByName(BIAS_SOURCE)
+        source.get_mutable_source_value(self.GetMutableSubsystemContext(source, context)).SetFromVector(np.asarray(bias_S, dtype=float))
+
+    def GetParams(self, context) -> np.ndarray:
+        """The bias in `context` (the table's own); zeros for an ideal table."""
+        if not self.HasSubsystemNamed(BIAS_SOURCE):
+            return np.zeros(WRENCH_SIZE)
+        source = self.GetSubsystemByName(BIAS_SOURCE)
+        return source.get_source_value(self.GetSubsystemContext(source, context)).get_value().copy()
+
+    def SetInitialState(self, context) -> None:
+        """Loads the sensor's sample-and-hold with its input at the Context's time, as a
+        sensor that has been streaming before t = 0 would hold it (Drake's ZeroOrderHold
+        starts at zero). Call after ``SetRandomContext`` and once the table's input can be
+        evaluated; a table without its own sample rate is left as it is."""
+        if not self.HasSubsystemNamed(SENSOR_SAMPLE):
+            return
+        hold = self.GetSubsystemByName(SENSOR_SAMPLE)
+        hold_context = self.GetMutableSubsystemContext(hold, context)
+        hold.SetVectorState(hold_context, hold.get_input_port().Eval(hold_context))

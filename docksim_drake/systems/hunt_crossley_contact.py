@@ -151,11 +151,11 @@ class HuntCrossleyContact(LeafSystem):
     def get_contact_force_output_port(self):
         return self._force_output
 
-    def coefficients(self, context) -> ContactCoefficients:
+    def GetParams(self, context) -> ContactCoefficients:
         """The ContactCoefficients in `context` (this system's context)."""
         return ContactCoefficients._make(context.get_numeric_parameter(self._parameters_index).get_value().tolist())
 
-    def SetCoefficients(self, context, coefficients: ContactCoefficients) -> None:
+    def SetParams(self, context, coefficients: ContactCoefficients) -> None:
         """Writes the coefficients into `context` (this system's context)."""
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(coefficients, dtype=float))
 

@@ -59,9 +59,13 @@ class MeasuredWrenchApplier(LeafSystem):
     def get_generalized_force_output_port(self):
         return self._force_output
 
-    def SetX_TS(self, context, X_TS) -> None:
+    def SetParams(self, context, X_TS) -> None:
         """Writes X_TS (a PoseVector) into `context` (this system's)."""
         context.get_mutable_numeric_parameter(self._X_TS_index).SetFromVector(np.asarray(X_TS, dtype=float))
+
+    def GetParams(self, context) -> np.ndarray:
+        """X_TS (a PoseVector) in `context` (this system's)."""
+        return context.get_numeric_parameter(self._X_TS_index).get_value().copy()
 
     def _calc_force(self, context, output):
         # Hot path (every loop step): one compiled call, written in place.

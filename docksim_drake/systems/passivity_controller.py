@@ -93,9 +93,13 @@ class PassivityController(LeafSystem):
     def get_energy_output_port(self):
         return self._energy_output
 
-    def SetParameters(self, context, parameters) -> None:
+    def SetParams(self, context, parameters) -> None:
         """Writes a PASSIVITY_PARAMETERS vector into `context` (this system's)."""
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
+
+    def GetParams(self, context) -> np.ndarray:
+        """The PASSIVITY_PARAMETERS vector in `context` (this system's)."""
+        return context.get_numeric_parameter(self._parameters_index).get_value().copy()
 
     def _calc_step(self, context, value):
         p = context.get_numeric_parameter(self._parameters_index).get_value()

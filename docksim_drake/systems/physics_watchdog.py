@@ -101,11 +101,11 @@ class PhysicsWatchdog(LeafSystem):
             [chaser_mass, *chaser_inertia, target_mass, *target_inertia, stiffness, exponent, tip_radius, *limits], dtype=float
         )
 
-    def SetParameters(self, context, vector) -> None:
+    def SetParams(self, context, vector) -> None:
         """Writes a WATCHDOG_PARAMETERS vector into `context` (this system's context)."""
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(vector, dtype=float))
 
-    def parameters(self, context) -> np.ndarray:
+    def GetParams(self, context) -> np.ndarray:
         return context.get_numeric_parameter(self._parameters_index).CopyToVector()
 
     def get_chaser_kinematics_input_port(self):
@@ -130,7 +130,7 @@ class PhysicsWatchdog(LeafSystem):
         code = int(s[WATCHDOG_STATUS["breach"]]) if math.isfinite(s[0]) else 0
         if code == OK:
             return ""
-        p = self.parameters(context)
+        p = self.GetParams(context)
         return breach_reason(
             code,
             context.get_time(),

@@ -84,9 +84,13 @@ class PlatformCommand(LeafSystem):
     def get_platform_command_output_port(self):
         return self._command_output
 
-    def SetParameters(self, context, parameters) -> None:
+    def SetParams(self, context, parameters) -> None:
         """Writes a PLATFORM_COMMAND_PARAMETERS vector into `context` (this system's)."""
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
+
+    def GetParams(self, context) -> np.ndarray:
+        """The PLATFORM_COMMAND_PARAMETERS vector in `context` (this system's)."""
+        return context.get_numeric_parameter(self._parameters_index).get_value().copy()
 
     def SetLeads(self, context, leads) -> None:
         """Writes the prediction's leads (c₁ [s], c₂ [s²], c₃ [s³]) into `context` (this

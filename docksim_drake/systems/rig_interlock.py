@@ -275,9 +275,13 @@ class RigInterlock(LeafSystem):
     def get_interlock_output_port(self):
         return self._output
 
-    def SetParameters(self, context, parameters) -> None:
+    def SetParams(self, context, parameters) -> None:
         """Writes an INTERLOCK_PARAMETERS vector into `context` (this system's)."""
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
+
+    def GetParams(self, context) -> np.ndarray:
+        """The INTERLOCK_PARAMETERS vector in `context` (this system's)."""
+        return context.get_numeric_parameter(self._parameters_index).get_value().copy()
 
     def SetLoopEnergyParameters(self, context, parameters) -> None:
         """Writes a LOOP_ENERGY_PARAMETERS vector into `context` (this system's)."""

@@ -569,10 +569,10 @@ class RigLoop(LeafSystem):
     def get_loop_output_port(self):
         return self._output
 
-    def parameters(self, context) -> np.ndarray:
+    def GetParams(self, context) -> np.ndarray:
         return context.get_numeric_parameter(self._parameters_index).get_value()
 
-    def SetParameters(self, context, parameters) -> None:
+    def SetParams(self, context, parameters) -> None:
         """Writes the parameter vector into `context` (this system's)."""
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
 
@@ -615,4 +615,4 @@ class RigLoop(LeafSystem):
         return EventStatus.Succeeded()
 
     def _stop_on_docking(self, context) -> bool:
-        return self.parameters(context)[self._po[23] + 1] > 0.5
+        return self.GetParams(context)[self._po[23] + 1] > 0.5

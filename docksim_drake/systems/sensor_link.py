@@ -194,12 +194,16 @@ class SensorLink(LeafSystem):
     def get_sample_age_output_port(self):
         return self._age_output
 
-    def SetFaults(self, context, faults) -> None:
+    def SetParams(self, context, faults) -> None:
         """Writes the fault schedule (a `fault_vector`) into `context` (this system's)."""
         faults = np.asarray(faults, dtype=float)
         if faults.shape != (self._num_faults * LINK_FAULT.size,):
-            raise ValueError(f"SensorLink.SetFaults: {self._num_faults} faults expected, got a vector of {faults.shape}")
+            raise ValueError(f"SensorLink.SetParams: {self._num_faults} faults expected, got a vector of {faults.shape}")
         context.get_mutable_numeric_parameter(self._faults_index).SetFromVector(faults)
+
+    def GetParams(self, context) -> np.ndarray:
+        """The fault schedule (a `fault_vector`) in `context` (this system's)."""
+        return context.get_numeric_parameter(self._faults_index).get_value().copy()
 
     def SetInitialState(self, context, reading) -> None:
         """Starts the link as if `reading` had been received at every sample before

@@ -57,10 +57,10 @@ class ShaftCollisionDetector(LeafSystem):
     def get_contact_geometry_output_port(self):
         return self._geometry_output
 
-    def parameters(self, context) -> np.ndarray:
+    def GetParams(self, context) -> np.ndarray:
         return context.get_numeric_parameter(self._parameters_index).get_value()
 
-    def SetParameters(self, context, parameters) -> None:
+    def SetParams(self, context, parameters) -> None:
         context.get_mutable_numeric_parameter(self._parameters_index).SetFromVector(np.asarray(parameters, dtype=float))
 
     def _calc_geometry(self, context, output):

@@ -364,7 +364,7 @@ class StewartPlatform(LeafSystem):
     keeps its length with zero rate over the given loop samples.
 
     Numeric parameters (`StewartParameters`, `StewartParametersVector` layout) are read
-    from the Context: `SetPlatformParameters` writes them.  `SetInitialState` puts the
+    from the Context: `SetParams` writes them (`GetParams` reads them).  `SetInitialState` puts the
     legs on a given pose and twist, so that a run starts with no servo transient.
     """
 
@@ -509,11 +509,11 @@ class StewartPlatform(LeafSystem):
     def get_limit_flags_output_port(self):
         return self._flags_output
 
-    def SetPlatformParameters(self, context, parameters: StewartParameters) -> None:
+    def SetParams(self, context, parameters: StewartParameters) -> None:
         """Writes the numeric parameters into ``context`` (validated by StewartParameters)."""
         context.get_mutable_numeric_parameter(self._parameter_index).SetFromVector(parameters.to_vector())
 
-    def GetPlatformParameters(self, context) -> StewartParameters:
+    def GetParams(self, context) -> StewartParameters:
         """The numeric parameters in ``context``."""
         return StewartParameters.from_vector(context.get_numeric_parameter(self._parameter_index).get_value())
 
@@ -544,7 +544,7 @@ class StewartPlatform(LeafSystem):
         pose_L = pose_vector(X_LPl0).tolist()
         lengths, J = pose_legs_and_jacobian(self._joints, self._pose_in_H(pose_L))
         rates = jacobian_times(J, self._rotate6(self._R_HL, V_L))
-        p = self.GetPlatformParameters(context)
+        p = self.GetParams(context)
         lo, hi = self._l0 - p.stroke, self._l0 + p.stroke
         flags = [
             float(any(not lo <= x <= hi for x in lengths)),

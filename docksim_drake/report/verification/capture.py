@@ -62,7 +62,7 @@ def _latch_force(scenario, x: float, x_dot: float) -> float:
     context = latch.CreateDefaultContext()
     p = latch_parameters(scenario)
     p[10:13] = 0.0  # The tip centre P at A's origin.
-    latch.SetParameters(context, p)
+    latch.SetParams(context, p)
     X_WB = X_TD(scenario).inverse()  # D = W: x_D is x itself, with no round-off.
     X_WD = X_WB @ X_TD(scenario)
     X_WA = RigidTransform(X_WD.rotation(), X_WD @ np.array([x, 0.0, 0.0]))

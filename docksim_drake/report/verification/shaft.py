@@ -93,7 +93,7 @@ def case_shaft(quick: bool) -> CaseResult:
         p = base.copy()
         p[SHAFT_PARAMETERS["p_APb"]] = X_AD @ a_D[k]
         p[SHAFT_PARAMETERS["p_APs"]] = X_AD @ b_D[k]
-        detector.SetParameters(context, p)
+        detector.SetParams(context, p)
         detector.get_probe_kinematics_input_port().FixValue(context, np.concatenate((pose_vector(X_WA), np.zeros(6))))
         detector.get_drogue_kinematics_input_port().FixValue(context, np.concatenate((pose_vector(X_WB), np.zeros(6))))
         g = detector.get_contact_geometry_output_port().Eval(context)
