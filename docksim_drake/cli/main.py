@@ -599,15 +599,9 @@ def cmd_view(args) -> int:
     return signals.exit_code(code)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from docksim_drake.report.requirements import DEFAULT_ACCURACY_FRACTION, DEFAULT_SAFETY_FACTOR, DEFAULT_SAMPLES_PER_CONTACT
+def _add_numerical_command(sub) -> None:
+    """`docksim numerical` and its arguments."""
     from docksim_drake.model.scenario import DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME
-
-    parser = _Parser(
-        prog="docksim", description="Probe-and-drogue docking of two free-floating spacecraft, simulated with Drake."
-    )
-    parser.add_argument("--debug", action="store_true", default=False, help="show the traceback of an unexpected error")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = add_subcommand(sub, "numerical", help="run a scenario through the numerical docking diagram")
     _add_scenario_arguments(p, DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME)
@@ -618,6 +612,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-preview", action="store_true", help="skip preview.png (the headless-browser screenshot of recording.html)")
     p.set_defaults(func=cmd_numerical)
 
+
+def _add_hil_command(sub) -> None:
+    """`docksim hil` and its arguments."""
     from docksim_drake.model.hil_scenario import DEFAULT_HIL_FILE, DEFAULT_HIL_SCENARIO
 
     p = add_subcommand(
@@ -642,6 +639,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_hil)
 
+
+def _add_verify_command(sub) -> None:
+    """`docksim verify` and its arguments."""
     p = add_subcommand(
         sub,
         "verify",
@@ -656,6 +656,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--quick", action="store_true", help="fewer speeds and grid points, coarser brute-force sampling (well under a minute)"
     )
     p.set_defaults(func=cmd_verify)
+
+
+def _add_report_command(sub) -> None:
+    """`docksim report` and its arguments."""
+    from docksim_drake.report.requirements import DEFAULT_ACCURACY_FRACTION, DEFAULT_SAFETY_FACTOR, DEFAULT_SAMPLES_PER_CONTACT
 
     p = add_subcommand(
         sub,
@@ -697,6 +702,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_report)
 
+
+def _add_sweep_command(sub) -> None:
+    """`docksim sweep` and its arguments."""
     p = add_subcommand(
         sub,
         "sweep",
@@ -714,6 +722,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
+
+def _add_rig_design_command(sub) -> None:
+    """`docksim rig-design` and its arguments."""
     p = add_subcommand(
         sub,
         "rig-design",
@@ -731,10 +742,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_rig_design)
 
+
+def _add_view_command(sub) -> None:
+    """`docksim view` and its arguments."""
     p = add_subcommand(sub, "view", help="serve a run folder's recording.html on localhost (Ctrl-C ends)")
     p.add_argument("run_dir", type=path_argument, metavar="RUN_DIR", help="run folder written by docksim numerical")
     p.add_argument("--port", type=int, default=0, help="port on localhost (default: any free port)")
     p.set_defaults(func=cmd_view)
+
+
+def _add_bench_command(sub) -> None:
+    """`docksim bench` and its arguments."""
+    from docksim_drake.model.scenario import DEFAULT_SCENARIO_FILE, DEFAULT_SCENARIO_NAME
 
     p = add_subcommand(
         sub,
@@ -751,6 +770,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeat", type=int, default=3, help="runs of each, the figures their medians (default: 3)")
     p.add_argument("--out", type=path_argument, default=Path("bench.json"), help="the JSON results (default: bench.json)")
     p.set_defaults(func=cmd_bench)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The `docksim` parser: the global options, then one subcommand per `_add_*_command`."""
+    parser = _Parser(
+        prog="docksim", description="Probe-and-drogue docking of two free-floating spacecraft, simulated with Drake."
+    )
+    parser.add_argument("--debug", action="store_true", default=False, help="show the traceback of an unexpected error")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_numerical_command(sub)
+    _add_hil_command(sub)
+    _add_verify_command(sub)
+    _add_report_command(sub)
+    _add_sweep_command(sub)
+    _add_rig_design_command(sub)
+    _add_view_command(sub)
+    _add_bench_command(sub)
     return parser
 
 
