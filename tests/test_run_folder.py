@@ -51,7 +51,7 @@ def test_a_folder_that_holds_a_run_is_kept_and_unlocked(tmp_path):
     with RunFolder(out):
         (out / "summary.json").write_text("{}")
     assert os.listdir(out) == ["summary.json"]
-    with pytest.raises(OutputError, match=r"already holds a run \(summary.json\); choose another folder, or --force"):
+    with pytest.raises(OutputError, match=r"already holds a run \(summary.json\); choose another folder, or `force`"):
         RunFolder(out)
 
 

@@ -35,6 +35,33 @@ class UsageError(UserError):
     """A bad command-line argument; the message names it."""
 
 
+# The flag (or argument) that gives each role a library error may name (core.errors
+# ROLES): the one place the library's roles become the command line's words
+# (docs/architecture.md §7).
+ROLE_FLAGS = {
+    "scenario file": "--scenario-file",
+    "scenario name": "--scenario",
+    "override": "--set",
+    "rig file": "--rig",
+    "safety factor": "--safety-factor",
+    "samples per contact": "--samples-per-contact",
+    "accuracy fraction": "--accuracy-fraction",
+    "workers": "--workers",
+    "dask scheduler": "--dask-scheduler",
+    "database": "--db",
+    "output folder": "--out",
+    "output file": "--out",
+    "run folder": "RUN_DIR",
+    "reference": "--reference",
+    "force": "--force",
+}
+
+
+def flag_text(e: BaseException) -> str:
+    """An error's message with the roles it names called by their flags (ROLE_FLAGS)."""
+    return e.text(ROLE_FLAGS) if isinstance(e, UserError) else str(e)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, with its errors as one line (a UsageError) instead of usage + exit."""
 
@@ -120,7 +147,7 @@ def out_folder(args, name: str) -> Path:
     from docksim_drake.run.run_folder import check_folder, default_run_folder
 
     out = args.out if args.out is not None else default_run_folder(name)
-    return check_folder(out, "--out")
+    return check_folder(out, "output folder")
 
 
 def claim_run_folder(out: Path, scenario, products, force: bool):
@@ -131,7 +158,7 @@ def claim_run_folder(out: Path, scenario, products, force: bool):
     from docksim_drake.model.scenario import estimated_output_bytes
 
     needed, largest = estimated_output_bytes(scenario)
-    return RunFolder(out, option="--out", products=products, force=force, needed_bytes=needed, largest_file_bytes=largest)
+    return RunFolder(out, role="output folder", products=products, force=force, needed_bytes=needed, largest_file_bytes=largest)
 
 
 def write_outputs(out: Path, write, *args):
@@ -145,7 +172,7 @@ def write_outputs(out: Path, write, *args):
         except OSError as e:
             kept = sorted(p.name for p in Path(out).iterdir() if p.name != LOCK_NAME and not p.name.startswith("."))
             raise OutputError(
-                "--out", f"cannot write in {out}: {e.strerror or e}" + (f" (kept: {', '.join(kept)})" if kept else " (nothing kept)")
+                "output folder", f"cannot write in {out}: {e.strerror or e}" + (f" (kept: {', '.join(kept)})" if kept else " (nothing kept)")
             ) from None
 
 
@@ -241,7 +268,8 @@ def _run_extras(args, meshcat, run, summary, out: Path) -> None:
         try:
             from docksim_drake.report.visualization import write_run_visualization
 
-            _stderr(write_run_visualization(meshcat, run, summary, out, preview=not args.no_preview))
+            _stderr(write_run_visualization(meshcat, run, summary, out, preview=not args.no_preview)
+                    + ("; preview.png skipped: --no-preview" if args.no_preview else ""))
             if args.meshcat:
                 _stderr(f"Meshcat: the recording is loaded at {meshcat.web_url()}; it stays playable in that tab after exit")
         except KeyboardInterrupt:
@@ -270,7 +298,7 @@ def cmd_bench(args) -> int:
 
     if not 1 <= args.repeat <= MAX_BENCH_REPEAT:
         raise UsageError(f"--repeat: must be at least 1 and at most {MAX_BENCH_REPEAT}, got {args.repeat}")
-    check_file(args.out, "--out")
+    check_file(args.out, "output file")
     load_from_args(args)  # A bad numerical scenario is refused before anything runs.
     diagrams = DIAGRAMS if args.diagram == "all" else (args.diagram,)
     try:
@@ -320,7 +348,7 @@ def cmd_hil(args) -> int:
         try:
             reference = reference_from_folder(args.reference, scenario)
         except (UserError, ValueError) as e:
-            raise UsageError(f"--reference: {e}") from None
+            raise UsageError(f"--reference: {flag_text(e)}") from None
     with claim_run_folder(out, scenario, HIL_PRODUCTS, args.force):
         try:
             _stderr(f"docksim hil: {args.scenario} from {args.scenario_file}")
@@ -357,7 +385,8 @@ def cmd_hil(args) -> int:
                 if meshcat is not None:
                     from docksim_drake.report.rig_visualization import write_hil_visualization
 
-                    _stderr(write_hil_visualization(meshcat, hil, summary, out, preview=not args.no_preview))
+                    _stderr(write_hil_visualization(meshcat, hil, summary, out, preview=not args.no_preview)
+                            + ("; preview.png skipped: --no-preview" if args.no_preview else ""))
             if signals.received() is None and not args.no_report:
                 from docksim_drake.report.run_report import make_report, verdict_line
 
@@ -430,7 +459,7 @@ def cmd_verify(args) -> int:
 
     out = out_folder(args, "verification")
     mode = "quick suite" if args.quick else "full suite"
-    with RunFolder(out, option="--out", products=VERIFY_PRODUCTS, force=args.force):
+    with RunFolder(out, role="output folder", products=VERIFY_PRODUCTS, force=args.force):
         _stderr(f"docksim verify: {mode}, results into {out}/")
         try:
             report = run_verification(out, quick=args.quick, log=_stderr)
@@ -451,12 +480,12 @@ def cmd_sweep(args) -> int:
     try:
         check_workers(args.workers)
     except SweepError as e:
-        raise UsageError(str(e)) from None
+        raise UsageError(flag_text(e)) from None
     spec, _, base_text = load_sweep_spec(args.spec, model=args.model)
     out = args.out or (args.db.parent if args.db else default_run_folder(spec.name))
     db = args.db or out / "sweep.sqlite"
     if args.db is not None:
-        check_file(db, "--db")
+        check_file(db, "database")
     executor = None
     try:
         # Everything checked, and the cluster connected, before anything is created.
@@ -464,10 +493,10 @@ def cmd_sweep(args) -> int:
         if args.dask_scheduler:
             executor = DaskExecutor(args.dask_scheduler)
     except SweepError as e:
-        raise UsageError(str(e)) from None
+        raise UsageError(flag_text(e)) from None
     try:
         # A sweep folder is resumed, not replaced: claimed (locked) as it is.
-        folder = RunFolder(out, option="--out", reuse=out.is_dir())
+        folder = RunFolder(out, role="output folder", reuse=out.is_dir())
     except BaseException:
         if executor is not None:
             executor.close()
@@ -479,7 +508,7 @@ def cmd_sweep(args) -> int:
             result = run_sweep(spec, db, base_text=base_text, workers=args.workers, scheduler=args.dask_scheduler,
                                progress=not args.no_progress, log=_stderr, executor=executor)
         except SweepError as e:
-            raise UsageError(str(e)) from None
+            raise UsageError(flag_text(e)) from None
         _stdout(f"{spec.name}: {result.status}: {result.cases_run} cases run now ({result.failures} failed or invalid) in "
                 f"{result.wall_time_s:.1f} s, {result.cases_per_min:.1f} cases/min on {result.executor}; {result.cases_total} in the database")
         if result.status == "interrupted" or signals.received() is not None:
@@ -509,12 +538,12 @@ def cmd_rig_design(args) -> int:
     try:
         check_workers(args.workers)
     except SweepError as e:
-        raise UsageError(str(e)) from None
+        raise UsageError(flag_text(e)) from None
     spec = load_rig_design_spec(args.spec)
     out = args.out or (args.db.parent if args.db else default_run_folder(spec.name))
     db = args.db or out / "rig_design.sqlite"
     if args.db is not None:
-        check_file(db, "--db")
+        check_file(db, "database")
     try:  # Everything checked, and the cluster reached, before anything is created.
         inspect_rig_database(db)
     except ValueError as e:
@@ -523,14 +552,14 @@ def cmd_rig_design(args) -> int:
         try:
             DaskExecutor(args.dask_scheduler).close()
         except SweepError as e:
-            raise UsageError(str(e)) from None
-    with RunFolder(out, option="--out", reuse=out.is_dir()):
+            raise UsageError(flag_text(e)) from None
+    with RunFolder(out, role="output folder", reuse=out.is_dir()):
         _stderr(f"docksim rig-design: {spec.name}: {len(spec.cases)} cases, {len(spec.dimensions)} dimensions, "
                 f"modes {', '.join(m.name for m in spec.modes)}; database {db}")
         try:
             result = run_rig_design(spec, db, workers=args.workers, scheduler=args.dask_scheduler, progress=not args.no_progress, log=_stderr)
         except SweepError as e:
-            raise UsageError(str(e)) from None
+            raise UsageError(flag_text(e)) from None
         _stdout(f"{spec.name}: {result.status}: {result.rigs_run} rigs evaluated now ({result.failures} failed to run) in "
                 f"{result.wall_time_s:.1f} s on {result.executor}; {result.rigs_total} in the database")
         if result.status == "interrupted" or signals.received() is not None:
@@ -559,12 +588,12 @@ def cmd_report(args) -> int:
         with open(args.run_dir, "rb") as f:  # SQLite would make any other file a database.
             if f.read(16) != b"SQLite format 3\x00":
                 raise UsageError(f"RUN_DIR|DB: {args.run_dir} is neither a run folder nor a sweep database")
-        with RunFolder(args.run_dir.parent, option="RUN_DIR", reuse=True), signals.deferred():
+        with RunFolder(args.run_dir.parent, role="run folder", reuse=True), signals.deferred():
             report = make_sweep_report(args.run_dir)
         _stdout(report_table(report.summary))
         _stdout(f"report in {report.html} (plots/, sweep_summary.json; {report.wall_time_s:.1f} s)")
         return signals.exit_code(EXIT_OK)
-    with RunFolder(args.run_dir, option="RUN_DIR", reuse=True):
+    with RunFolder(args.run_dir, role="run folder", reuse=True):
         try:
             result = make_report(
                 args.run_dir,
@@ -574,7 +603,7 @@ def cmd_report(args) -> int:
                 accuracy_fraction=DEFAULT_ACCURACY_FRACTION if args.accuracy_fraction is None else args.accuracy_fraction,
             )
         except ReportError as e:
-            raise UsageError(f"RUN_DIR: {e} (docksim numerical --out DIR writes a run folder)") from None
+            raise UsageError(f"RUN_DIR: {flag_text(e)} (docksim numerical --out DIR writes a run folder)") from None
         except KeyboardInterrupt:
             _stderr(f"docksim report: interrupted ({signals.received_name() or 'KeyboardInterrupt'}); nothing written")
             return signals.exit_code(130)
@@ -820,7 +849,7 @@ MAX_ERROR_CHARS = 600  # The longest error line: a value echoed in it (a 100 kB 
 def _error_text(e: BaseException) -> str:
     """A user error's message on one line, at most MAX_ERROR_CHARS long (the field it
     names comes first)."""
-    text = " ".join(str(e).split())
+    text = " ".join(flag_text(e).split())
     return text if len(text) <= MAX_ERROR_CHARS else f"{text[:MAX_ERROR_CHARS]}… ({len(text)} characters in all)"
 
 

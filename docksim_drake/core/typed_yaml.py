@@ -57,10 +57,11 @@ _SIZED = re.compile(r"𝓣(\d+)𝓤$")
 
 
 class ScenarioError(UserError, ValueError):
-    """A scenario that cannot be run; the message names the offending field."""
+    """A scenario that cannot be run; the message names the offending field, or the
+    role of the input at fault (core.errors.ROLES: `path` a role, or `role` given)."""
 
-    def __init__(self, path: str, message: str):
-        super().__init__(f"{path}: {message}" if path else message)
+    def __init__(self, path: str, message: str, *, role: typing.Optional[str] = None):
+        super().__init__(message, subject=path, role=role)
         self.path = path
 
 
@@ -675,8 +676,8 @@ def set_paths(obj, overrides, schema=None):
         return yaml_load_typed(schema=schema, data=serialize(root), defaults=copy.deepcopy(obj))
     except (RuntimeError, ValueError, TypeError, AttributeError, KeyError, AssertionError, yaml.YAMLError) as e:
         message = " ".join(str(e).split()) or type(e).__name__
-        where = overrides[0][0] if len(overrides) == 1 else "--set"
-        raise ScenarioError(where, f"bad value: {message[:300]}") from None
+        where = overrides[0][0] if len(overrides) == 1 else "override"
+        raise ScenarioError(where, f"bad value: {message[:300]}", role="override") from None
 
 
 def _put(root, schema, path: str, value) -> None:

@@ -798,7 +798,7 @@ def estimated_output_bytes(s: NumericalScenario) -> tuple[int, int]:
 def _document(filename: typing.Union[Path, str], name: typing.Optional[str] = None):
     filename = Path(filename)
     if not filename.is_file():
-        raise ScenarioError("--scenario-file", f"no such file {filename}")
+        raise ScenarioError("scenario file", f"no such file {filename}")
     return read_document(filename, name)
 
 
@@ -812,7 +812,7 @@ def parse_set(item: str) -> tuple[str, YamlText]:
     later exactly as the same text in a scenario file would be."""
     path, sep, text = item.partition("=")
     if not sep or not path.strip():
-        raise ScenarioError("--set", f"expected PATH=VALUE, got {item!r}")
+        raise ScenarioError("override", f"expected PATH=VALUE, got {item!r}")
     return path.strip(), YamlText(text)
 
 
@@ -840,7 +840,7 @@ def load_scenario(
     document = _document(filename, name)
     if name not in document.names:
         shown = ", ".join(document.names[:20]) + (" …" if len(document.names) > 20 else "")
-        raise ScenarioError("--scenario", f"no scenario {name!r} in {filename}; choose from {shown}")
+        raise ScenarioError("scenario name", f"no scenario {name!r} in {filename}; choose from {shown}")
     scenario = load_node(document.entry, schema, name)
     return with_overrides(scenario, overrides)
 

@@ -57,7 +57,7 @@ def load_rig(filename: typing.Union[str, Path]) -> RigSpec:
     and the offending field."""
     filename = Path(filename)
     if not filename.is_file():
-        raise ScenarioError("--rig", f"no such file {filename}")
+        raise ScenarioError("rig file", f"no such file {filename}")
     try:
         raw = yaml.safe_load(filename.read_text())
     except (yaml.YAMLError, UnicodeDecodeError) as e:
@@ -467,11 +467,11 @@ def dynamic_requirements(
 
 def check_options(safety_factor: float, samples_per_contact: int, accuracy_fraction: float) -> None:
     if not (math.isfinite(safety_factor) and safety_factor >= 1.0):
-        raise ScenarioError("--safety-factor", f"must be a number ≥ 1, got {safety_factor}")
+        raise ScenarioError("safety factor", f"must be a number ≥ 1, got {safety_factor}")
     if isinstance(samples_per_contact, bool) or not isinstance(samples_per_contact, (int, np.integer)) or samples_per_contact < 1:
-        raise ScenarioError("--samples-per-contact", f"must be a whole number ≥ 1, got {samples_per_contact}")
+        raise ScenarioError("samples per contact", f"must be a whole number ≥ 1, got {samples_per_contact}")
     if not (math.isfinite(accuracy_fraction) and 0.0 < accuracy_fraction <= 1.0):
-        raise ScenarioError("--accuracy-fraction", f"must be in (0, 1], got {accuracy_fraction}")
+        raise ScenarioError("accuracy fraction", f"must be in (0, 1], got {accuracy_fraction}")
 
 
 def check_rig(reqs: dict, rig: typing.Optional[RigSpec]) -> dict:

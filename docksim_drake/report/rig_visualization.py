@@ -167,7 +167,8 @@ def hil_cameras(hil) -> dict[str, CameraPose]:
 def write_hil_visualization(meshcat, hil, summary: dict, out_dir: Path, *, preview: bool = True) -> str:
     """Replays a HIL run into `meshcat` and writes recording.html (World, Relative and Rig
     views) and preview.png (the rig at the peak force beside the relative view) into
-    `out_dir`; returns one line saying what was written (or why preview.png was not)."""
+    `out_dir`; returns one line saying what was written (or why preview.png was not; with
+    `preview` False it is neither written nor mentioned)."""
     from docksim_drake.report.browser import BrowserError, find_chromium
     from docksim_drake.report.visualization import preview_time, write_preview
 
@@ -193,8 +194,8 @@ def write_hil_visualization(meshcat, hil, summary: dict, out_dir: Path, *, previ
         legend=LEGEND + " · " + RIG_LEGEND,
     )
     line = f"recording.html ({_size(recording)}, {time.perf_counter() - start:.1f} s)"
-    if not preview:
-        return line + "; preview.png skipped: --no-preview"
+    if not preview:  # Not asked for: the caller says so in its own words (the CLI names its flag).
+        return line
     if find_chromium() is None:
         return line + "; preview.png skipped: chromium not found (apt-get install chromium, or set DOCKSIM_CHROMIUM)"
     t = preview_time(hil.run.samples, recording_period(hil.run.scenario.duration))

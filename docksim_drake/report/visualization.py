@@ -644,7 +644,7 @@ def run_cameras(scenario) -> dict[str, CameraPose]:
 def write_run_visualization(meshcat: Meshcat, run, summary: dict, out_dir: Path, *, preview: bool = True) -> str:
     """Replays a finished run into `meshcat` and writes its recording.html and
     preview.png into `out_dir`; returns one line saying what was written (or why
-    preview.png was skipped)."""
+    preview.png was skipped; with `preview` False it is neither written nor mentioned)."""
     from docksim_drake.report.browser import BrowserError, find_chromium
 
     out_dir = Path(out_dir)
@@ -658,8 +658,8 @@ def write_run_visualization(meshcat: Meshcat, run, summary: dict, out_dir: Path,
         status += f" at {summary['docking_time_s']:.3f} s"
     recording = write_recording(meshcat, out_dir / "recording.html", title=f"{name}: {status}", cameras=cameras)
     line = f"recording.html ({_size(recording)}, {time.perf_counter() - start:.1f} s)"
-    if not preview:
-        return line + "; preview.png skipped: --no-preview"
+    if not preview:  # Not asked for: the caller says so in its own words (the CLI names its flag).
+        return line
     if find_chromium() is None:
         return line + "; preview.png skipped: chromium not found (apt-get install chromium, or set DOCKSIM_CHROMIUM)"
     pf = summary["peak_force_N"]["chaser"]

@@ -78,7 +78,7 @@ def load_reference(run_dir: typing.Union[str, Path], scenario=None):
     run = load_run_folder(run_dir)
     summary_file = str(run_dir / "summary.json")
     if run.hil_scenario is not None:
-        raise ReportError(str(run_dir), "a HIL run folder, not a numerical reference (docksim numerical --out DIR writes one)")
+        raise ReportError(str(run_dir), "a HIL run folder, not a numerical reference (a numerical run writes one)", role="reference")
     status = run.summary["status"]
     if status not in FINISHED_STATUSES:
         reason = run.summary.get("reason")
@@ -86,9 +86,11 @@ def load_reference(run_dir: typing.Union[str, Path], scenario=None):
             summary_file,
             f"the reference run ended {status}" + (f" ({reason})" if reason else "")
             + f"; a reference must be a finished run ({', '.join(FINISHED_STATUSES)})",
+            role="reference",
         )
     if run.finite_until is not None:
-        raise ReportError(str(run_dir / "timeseries.npz"), f"holds non-finite samples from t = {run.finite_until:g} s; a reference must be finite")
+        raise ReportError(str(run_dir / "timeseries.npz"), f"holds non-finite samples from t = {run.finite_until:g} s; a reference must be finite",
+                          role="reference")
     if scenario is not None:
         from docksim_drake.model.hil_scenario import numerical_part
 
@@ -97,7 +99,9 @@ def load_reference(run_dir: typing.Union[str, Path], scenario=None):
             raise ReportError(
                 str(run_dir / "scenario.yaml"),
                 f"the reference's {field} differs from the HIL scenario's: a reference must be a run of the HIL scenario's "
-                f"numerical part (the same {', '.join(REFERENCE_FIELDS)}); omit --reference to run it now",
+                f"numerical part (the same {', '.join(REFERENCE_FIELDS)}); give no `reference` to run it now",
+                role="reference",
+                mentions=("reference",),
             )
     keys = ("t", "penetration", "penetration_rate", "probe_tip_in_drogue", "chaser_quaternion_W", "target_quaternion_W",
             # The interlock's and the sensor's margins against the reference (hil_run).

@@ -7,7 +7,7 @@ the HIL and sweep commands) goes through here:
   empty path, a path under a file, a dangling symlink, a folder where a file must go
   (or the reverse), a read-only folder, a file system that refuses new files (`/proc`),
   too little free space or a file-size limit (`ulimit -f`) below what the command will
-  write: each is an `OutputError` naming the option, before anything is computed.
+  write: each is an `OutputError` naming the role of the location, before anything is computed.
   Nothing is created or touched.
 - `RunFolder(path, products=..., force=...)`, a context manager, claims a run folder:
   it creates it, takes a lock (`.docksim.lock`, an flock the kernel releases if the
@@ -20,7 +20,8 @@ the HIL and sweep commands) goes through here:
 - `default_run_folder(name)`: `runs/<name>-<UTC stamp>` with the name sanitised (no
   `..`, no `/`, no absolute path, no control characters).
 
-The library never knows the command line: `option` is only the name the messages use.
+The library never knows the command line: `role` (core.errors.ROLES) is what the
+messages name the location by; the CLI names its flag instead.
 """
 
 from __future__ import annotations
@@ -62,11 +63,11 @@ MAX_NAME = 80
 
 
 class OutputError(UserError):
-    """An output location that cannot be used; the message names the option."""
+    """An output location that cannot be used; the message starts with its role
+    (`role`: "output folder", "output file", "run folder", "database")."""
 
-    def __init__(self, option: str, message: str):
-        super().__init__(f"{option}: {message}" if option else message)
-        self.option = option
+    def __init__(self, role: str, message: str, *, mentions=()):
+        super().__init__(message, subject=role, mentions=mentions)
 
 
 def sanitise_name(name: str) -> str:
@@ -106,19 +107,19 @@ def path_length_problem(text: str) -> Optional[str]:
     return None
 
 
-def _as_path(path, option: str) -> Path:
+def _as_path(path, role: str) -> Path:
     text = os.fspath(path) if path is not None else ""
     if not str(text).strip():
-        raise OutputError(option, "is empty; give a folder or file name")
+        raise OutputError(role, "is empty; give a folder or file name")
     if "\x00" in str(text):
-        raise OutputError(option, "contains a NUL character")
+        raise OutputError(role, "contains a NUL character")
     problem = path_length_problem(str(text))
     if problem:
-        raise OutputError(option, problem)
+        raise OutputError(role, problem)
     return Path(text)
 
 
-def _nearest_existing(path: Path, option: str) -> Path:
+def _nearest_existing(path: Path, role: str) -> Path:
     """The nearest existing ancestor of `path` (itself if it exists); it must be a folder."""
     p = path
     while True:
@@ -128,30 +129,30 @@ def _nearest_existing(path: Path, option: str) -> Path:
             break
         p = p.parent
     if os.path.islink(p) and not p.exists():
-        raise OutputError(option, f"{p} is a dangling symbolic link")
+        raise OutputError(role, f"{p} is a dangling symbolic link")
     if p != path and not p.is_dir():
-        raise OutputError(option, f"cannot create {path}: {p} is not a folder")
+        raise OutputError(role, f"cannot create {path}: {p} is not a folder")
     return p
 
 
-def _check_writable(folder: Path, option: str, target: Path) -> None:
+def _check_writable(folder: Path, role: str, target: Path) -> None:
     """Can a file be created in `folder`?  Asked without creating one: a pseudo file
     system (/proc, /sys, /dev), a read-only mount, no write permission."""
     resolved = str(Path(folder).resolve())
     for pseudo in ("/proc", "/sys", "/dev"):
         if resolved == pseudo or resolved.startswith(pseudo + "/"):
-            raise OutputError(option, f"{target} is on the pseudo file system {pseudo}")
+            raise OutputError(role, f"{target} is on the pseudo file system {pseudo}")
     try:
         read_only = bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
     except OSError as e:
-        raise OutputError(option, f"cannot write in {folder}: {_reason(e)}") from None
+        raise OutputError(role, f"cannot write in {folder}: {_reason(e)}") from None
     if read_only:
-        raise OutputError(option, f"cannot write in {folder}: Read-only file system")
+        raise OutputError(role, f"cannot write in {folder}: Read-only file system")
     if not os.access(folder, os.W_OK | os.X_OK):
-        raise OutputError(option, f"cannot write in {folder}: Permission denied")
+        raise OutputError(role, f"cannot write in {folder}: Permission denied")
 
 
-def _check_space(folder: Path, option: str, needed_bytes: int, largest_file_bytes: int) -> None:
+def _check_space(folder: Path, role: str, needed_bytes: int, largest_file_bytes: int) -> None:
     if needed_bytes > 0:
         try:
             st = os.statvfs(folder)
@@ -161,7 +162,7 @@ def _check_space(folder: Path, option: str, needed_bytes: int, largest_file_byte
             free = st.f_bavail * st.f_frsize
             if free < needed_bytes:
                 raise OutputError(
-                    option,
+                    role,
                     f"only {free / 1e6:.1f} MB free in {folder}; this run may write up to "
                     f"{needed_bytes / 1e6:.1f} MB (shorten `duration` or raise `log_period`)",
                 )
@@ -169,47 +170,47 @@ def _check_space(folder: Path, option: str, needed_bytes: int, largest_file_byte
         soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
         if soft != resource.RLIM_INFINITY and soft < largest_file_bytes:
             raise OutputError(
-                option,
+                role,
                 f"the file-size limit (ulimit -f) is {soft / 1e6:.1f} MB; this run may write a file of "
                 f"{largest_file_bytes / 1e6:.1f} MB (shorten `duration` or raise `log_period`)",
             )
 
 
 def check_folder(
-    path, option: str = "--out", *, needed_bytes: int = 0, largest_file_bytes: int = 0, must_exist: bool = False
+    path, role: str = "output folder", *, needed_bytes: int = 0, largest_file_bytes: int = 0, must_exist: bool = False
 ) -> Path:
     """Checks that `path` can be (or is) a folder this process writes into; returns it.
     Raises OutputError.  Creates nothing."""
-    path = _as_path(path, option)
+    path = _as_path(path, role)
     if os.path.islink(path) and not path.exists():
-        raise OutputError(option, f"{path} is a dangling symbolic link")
+        raise OutputError(role, f"{path} is a dangling symbolic link")
     if path.exists() and not path.is_dir():
-        raise OutputError(option, f"{path} exists and is not a folder")
+        raise OutputError(role, f"{path} exists and is not a folder")
     if path.is_dir() and not os.access(path, os.R_OK | os.X_OK):
-        raise OutputError(option, f"cannot read {path}: Permission denied")
+        raise OutputError(role, f"cannot read {path}: Permission denied")
     if must_exist and not path.is_dir():
-        raise OutputError(option, f"{path} is not a folder")
-    base = _nearest_existing(path, option)
-    _check_writable(base, option, path)
-    _check_space(base, option, needed_bytes, largest_file_bytes)
+        raise OutputError(role, f"{path} is not a folder")
+    base = _nearest_existing(path, role)
+    _check_writable(base, role, path)
+    _check_space(base, role, needed_bytes, largest_file_bytes)
     return path
 
 
-def check_file(path, option: str = "--out", *, needed_bytes: int = 0) -> Path:
+def check_file(path, role: str = "output folder", *, needed_bytes: int = 0) -> Path:
     """Checks that a file can be written (atomically replaced) at `path`; returns it.
     Raises OutputError.  Creates nothing."""
-    path = _as_path(path, option)
+    path = _as_path(path, role)
     if str(path).endswith(os.sep):
-        raise OutputError(option, f"{path} names a folder; give a file name")
+        raise OutputError(role, f"{path} names a folder; give a file name")
     if os.path.islink(path) and not path.exists():
-        raise OutputError(option, f"{path} is a dangling symbolic link")
+        raise OutputError(role, f"{path} is a dangling symbolic link")
     if path.is_dir():
-        raise OutputError(option, f"{path} is a folder; give a file name")
+        raise OutputError(role, f"{path} is a folder; give a file name")
     if path.exists() and not path.is_file():
-        raise OutputError(option, f"{path} exists and is not a regular file")
-    base = _nearest_existing(path.parent, option)
-    _check_writable(base, option, path)
-    _check_space(base, option, needed_bytes, needed_bytes)
+        raise OutputError(role, f"{path} exists and is not a regular file")
+    base = _nearest_existing(path.parent, role)
+    _check_writable(base, role, path)
+    _check_space(base, role, needed_bytes, needed_bytes)
     return path
 
 
@@ -231,16 +232,16 @@ class RunFolder:
         self,
         path,
         *,
-        option: str = "--out",
+        role: str = "output folder",
         products: Iterable[str] = (),
         force: bool = False,
         reuse: bool = False,
         needed_bytes: int = 0,
         largest_file_bytes: int = 0,
     ):
-        self.option = option
+        self.role = role
         self.path = check_folder(
-            path, option, needed_bytes=needed_bytes, largest_file_bytes=largest_file_bytes, must_exist=reuse
+            path, role, needed_bytes=needed_bytes, largest_file_bytes=largest_file_bytes, must_exist=reuse
         )
         self.products = RUN_PRODUCTS | frozenset(products)
         self.force = force
@@ -266,10 +267,10 @@ class RunFolder:
                 os.mkdir(d)
             except FileExistsError:
                 if not d.is_dir():
-                    raise OutputError(self.option, f"{d} exists and is not a folder") from None
+                    raise OutputError(self.role, f"{d} exists and is not a folder") from None
                 continue
             except OSError as e:
-                raise OutputError(self.option, f"cannot create {d}: {_reason(e)}") from None
+                raise OutputError(self.role, f"cannot create {d}: {_reason(e)}") from None
             self._created.append(d)
 
     def _lock(self) -> None:
@@ -278,7 +279,7 @@ class RunFolder:
             try:
                 fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
             except OSError as e:
-                raise OutputError(self.option, f"cannot write in {self.path}: {_reason(e)}") from None
+                raise OutputError(self.role, f"cannot write in {self.path}: {_reason(e)}") from None
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError as e:
@@ -290,8 +291,8 @@ class RunFolder:
                 os.close(fd)
                 if e.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
                     who = f" (pid {holder})" if holder else ""
-                    raise OutputError(self.option, f"{self.path} is in use by another docksim command{who}") from None
-                raise OutputError(self.option, f"cannot lock {lock}: {_reason(e)}") from None
+                    raise OutputError(self.role, f"{self.path} is in use by another docksim command{who}") from None
+                raise OutputError(self.role, f"cannot lock {lock}: {_reason(e)}") from None
             # The lock file may have been removed (and re-created) by the holder that
             # just released it: hold the lock of the file that is there now.
             try:
@@ -317,7 +318,7 @@ class RunFolder:
         except OSError:
             holder = os.pread(fd, 64, 0).decode(errors="replace").split()
             who = f" (pid {holder[0]})" if holder else ""
-            raise OutputError(self.option, f"{self.path} is in use by another docksim command{who}") from None
+            raise OutputError(self.role, f"{self.path} is in use by another docksim command{who}") from None
         finally:
             os.close(fd)
 
@@ -333,15 +334,16 @@ class RunFolder:
         if foreign:
             shown = ", ".join(foreign[:3]) + (" …" if len(foreign) > 3 else "")
             raise OutputError(
-                self.option,
+                self.role,
                 f"{self.path} is not empty and does not hold a docksim run (it holds {shown}); "
                 "choose a new or empty folder",
             )
         if rest and not self.force:
             raise OutputError(
-                self.option,
+                self.role,
                 f"{self.path} already holds a run ({', '.join(rest[:3])}{' …' if len(rest) > 3 else ''}); "
-                "choose another folder, or --force to replace it",
+                "choose another folder, or `force` to replace it",
+                mentions=("force",),
             )
         return stale, rest
 
@@ -357,7 +359,7 @@ class RunFolder:
             else:
                 p.unlink()
         except OSError as e:
-            raise OutputError(self.option, f"cannot remove {p}: {_reason(e)}") from None
+            raise OutputError(self.role, f"cannot remove {p}: {_reason(e)}") from None
 
     def open(self) -> "RunFolder":
         try:

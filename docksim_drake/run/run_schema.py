@@ -6,7 +6,7 @@ ReportError naming the file and the key, never a crash halfway through a report.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -20,8 +20,8 @@ class ReportError(UserError, ValueError):
     """A run folder the report cannot be made from; the message names the folder or
     file at fault (`path`)."""
 
-    def __init__(self, path: str, message: str):
-        super().__init__(f"{path}: {message}")
+    def __init__(self, path: str, message: str, *, role: Optional[str] = None, mentions=()):
+        super().__init__(message, subject=path, role=role, mentions=mentions)
         self.path = path
 
 

@@ -27,6 +27,7 @@ import typing
 from dataclasses import dataclass
 from pathlib import Path
 
+from docksim_drake.core.errors import UserError
 from docksim_drake.model.scenario import ScenarioError, dump_scenario
 from docksim_drake.sweep.models import SweepModel, get_model, reference_paths, resolve
 from docksim_drake.sweep.spec import (
@@ -45,12 +46,12 @@ from docksim_drake.sweep.spec import (
 from docksim_drake.sweep.store import StoreError, SweepStore, utc_now
 
 
-class SweepError(ValueError):
-    """A sweep that cannot start (a bad database, no cluster); names the option."""
+class SweepError(UserError, ValueError):
+    """A sweep that cannot start (a bad database, no cluster); the message starts with
+    the role of the input at fault (`role`: "database", "workers", "dask scheduler")."""
 
-    def __init__(self, option: str, message: str):
-        super().__init__(f"{option}: {message}")
-        self.option = option
+    def __init__(self, role: str, message: str):
+        super().__init__(message, subject=role)
 
 
 class WorkerLost(RuntimeError):
@@ -75,9 +76,9 @@ def prepare(spec: SweepSpec) -> tuple[SweepSpec, object, str]:
     try:
         base = resolve(entry.load)(spec.base_file, spec.base_name, list(spec.set))
     except ScenarioError as e:
-        where = {"--scenario-file": "base.file", "--scenario": "base.name"}.get(e.path)
+        where = {"scenario file": "base.file", "scenario name": "base.name"}.get(e.role)  # The spec's fields of those roles.
         if where:
-            raise SweepSpecError(where, str(e).split(": ", 1)[-1]) from None
+            raise SweepSpecError(where, e.detail) from None
         if any(e.path == p for p, _ in spec.set):
             raise SweepSpecError(f"set.{e.path}", str(e).split(": ", 1)[-1]) from None
         raise SweepSpecError("base", f"{spec.base_name} with the spec's set: {e}") from None
@@ -281,11 +282,11 @@ class DaskExecutor:
         try:
             from distributed import Client
         except ImportError:
-            raise SweepError("--dask-scheduler", "needs dask.distributed: pip install 'docksim-drake[cluster]'") from None
+            raise SweepError("dask scheduler", "needs dask.distributed: pip install 'docksim-drake[cluster]'") from None
         try:
             self.client = Client(address, timeout="20s")
         except (OSError, TimeoutError, ValueError) as e:
-            raise SweepError("--dask-scheduler", f"cannot connect to {address}: {e}") from None
+            raise SweepError("dask scheduler", f"cannot connect to {address}: {e}") from None
         n = len(self.client.scheduler_info().get("workers", {}))
         self.description = f"dask scheduler {address} ({n} workers)"
         self._futures = []
@@ -418,7 +419,7 @@ MAX_WORKERS = 1024  # Local worker processes.
 
 def check_workers(workers: typing.Optional[int]) -> None:
     if workers is not None and not 1 <= workers <= MAX_WORKERS:
-        raise SweepError("--workers", f"must be at least 1 and at most {MAX_WORKERS}, got {workers}")
+        raise SweepError("workers", f"must be at least 1 and at most {MAX_WORKERS}, got {workers}")
 
 
 def check_database(spec: SweepSpec, db: Path, base_text: str) -> None:
@@ -431,19 +432,19 @@ def check_database(spec: SweepSpec, db: Path, base_text: str) -> None:
     try:
         held = inspect_database(db)
     except StoreError as e:
-        raise SweepError("--db", str(e)) from None
+        raise SweepError("database", str(e)) from None
     except OSError as e:
-        raise SweepError("--db", f"{db}: cannot read: {e.strerror or e}") from None
+        raise SweepError("database", f"{db}: cannot read: {e.strerror or e}") from None
     if held is None and not db.exists():
         return
     if held is not None:
         problem = foreign_problem(held["first"], held["swept"], spec_hash(spec, base_text), spec.paths, db)
         if problem:
-            raise SweepError("--db", problem)
+            raise SweepError("database", problem)
     try:
         os.close(os.open(db, os.O_WRONLY | os.O_APPEND))  # Opened for writing, nothing written.
     except OSError as e:
-        raise SweepError("--db", f"cannot resume {db}: {e.strerror or e}") from None
+        raise SweepError("database", f"cannot resume {db}: {e.strerror or e}") from None
 
 
 def run_sweep(
@@ -483,7 +484,7 @@ def run_sweep(
     except StoreError as e:
         if given is not None:
             given.close()
-        raise SweepError("--db", str(e)) from None
+        raise SweepError("database", str(e)) from None
     entry = get_model(spec.model)
     executor = given
     announced: list = []

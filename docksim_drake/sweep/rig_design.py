@@ -317,8 +317,8 @@ def _load_case(case: CaseSpec, rig_set: list, where: str):
     try:
         return load_hil_scenario(case.file, case.name, overrides)
     except ScenarioError as e:
-        if e.path == "--scenario":
-            raise RigDesignSpecError(f"{where}.name", str(e).split(": ", 1)[-1]) from None
+        if e.role == "scenario name":
+            raise RigDesignSpecError(f"{where}.name", e.detail) from None
         if any(e.path == p for p, _ in case.set):
             raise RigDesignSpecError(f"{where}.set.{e.path}", str(e).split(": ", 1)[-1]) from None
         if any(e.path == p for p, _ in rig_set):
@@ -832,7 +832,7 @@ class RigStore:
         first = self.db.execute("SELECT spec_hash, spec_name, started_utc FROM sweeps ORDER BY id LIMIT 1").fetchone()
         if first is not None and first[0] != spec_hash:
             raise ValueError(f"{self.path} holds the rig design of another spec ({first[1]}, started {first[2]}): "
-                             "its cases, dimensions, modes or search differ; use another --db")
+                             "its cases, dimensions, modes or search differ; use another database")
         with self.db:
             cur = self.db.execute(
                 "INSERT INTO sweeps (spec_hash, spec_name, spec_file, spec_text, spec_json, model, base_name, base_scenario, "
@@ -905,14 +905,14 @@ def run_rig_design(spec: RigDesignSpec, db, *, workers: typing.Optional[int] = N
     try:
         inspect_rig_database(db)  # Before anything is created.
     except ValueError as e:
-        raise SweepError("--db", str(e)) from None
+        raise SweepError("database", str(e)) from None
     db.parent.mkdir(parents=True, exist_ok=True)
     base_text = evaluation_document(spec)
     try:
         store = RigStore(db, spec.paths)
         run_id = store.begin(spec_hash(spec), spec, base_text, code_version())
     except ValueError as e:
-        raise SweepError("--db", str(e)) from None
+        raise SweepError("database", str(e)) from None
     bar = SweepProgress(f"{spec.name}", enabled=progress)
     start = time.perf_counter()
     executor = None

@@ -71,7 +71,7 @@ def foreign_problem(first: typing.Optional[dict], existing_swept: typing.Sequenc
     SweepStore.begin and of inspect_database's callers (sweep.check_database)."""
     if first is not None and first["spec_hash"] != spec_hash:
         return (f"{path} holds the sweep of another spec ({first['spec_name']}, model {first['model']}, "
-                f"started {first['started_utc']}): the cases, the base scenario or the model differ; use another --db")
+                f"started {first['started_utc']}): the cases, the base scenario or the model differ; use another database")
     if existing_swept and list(existing_swept) != list(swept):
         return f"{path}: its swept columns {list(existing_swept)} differ from the spec's {list(swept)}"
     return None
