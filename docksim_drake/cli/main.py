@@ -787,7 +787,7 @@ def _add_bench_command(sub) -> None:
     p = add_subcommand(
         sub,
         "bench",
-        help="time the numerical diagram, the HIL rig and sweeps (README, \"Performance\")",
+        help="time the numerical diagram, the HIL rig and sweeps (docs/performance.md)",
         description="Time the numerical diagram on a scenario (default: the thesis worst case), the HIL rig on "
         "IdealThesis and DefaultThesis unpaced, and sweeps with 1 and 2 workers; every figure is the median of "
         "--repeat runs, with the time per call of each system.  Prints tables and writes the JSON to --out.",
