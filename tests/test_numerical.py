@@ -21,7 +21,7 @@ from docksim_drake.scenario import load_scenario, scenario_names
 SUMMARY_KEYS = {
     "scenario", "status", "reason", "docked", "docking_time_s", "capture_time_s", "first_contact_time_s",
     "impacts", "zones_touched", "max_penetration_m", "peak_force_N", "peak_torque_Nm",
-    "momentum_drift", "energy_J", "sim_time_s", "wall_time_s", "realtime_factor", "steps",
+    "momentum_drift", "energy_J", "sim_time_s", "wall_time_s", "realtime_factor", "compile_time_s", "steps",
 }
 BODY_ARRAYS = ("position_W", "quaternion_W", "velocity_W", "angular_velocity_W")
 CONTACT_ARRAYS = (
