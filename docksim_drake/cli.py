@@ -97,25 +97,36 @@ def _stderr(*parts) -> None:
 
 
 class _FirstRunCompile:
-    """A first run (README, "Performance"): when docksim's compiled functions are not in
-    the cache yet (jit.cold_kernels), `begin` says so before they compile, with the
-    estimate of jit.compile_estimate_s, and `end` how long the compile took (kept for
-    the next estimate).  The runners leave that time out of the real-time factor.  Also
-    a context manager (`end` only when the block succeeds)."""
+    """A first run (README, "Performance"): when numba starts compiling docksim's
+    functions (those not in the cache yet, jit.cold_kernels), says so, with the estimate
+    of jit.compile_estimate_s, and at `end` how long the compile took (kept for the next
+    estimate).  The runners leave that time out of the real-time factor.  Also a context
+    manager (`end` only when the block succeeds)."""
 
     def __init__(self, command: str):
         self.command = command
         self.clock = None
         self._cold: list = []
 
-    def begin(self) -> "_FirstRunCompile":
-        from docksim_drake.jit import CompileClock, cold_kernels, compile_estimate_s
+    def _announce(self) -> None:
+        from docksim_drake.jit import cold_kernels, compile_estimate_s
 
         self._cold = cold_kernels()
-        if self._cold:
-            _stderr(f"docksim {self.command}: compiling kernels, once per install (≈ {compile_estimate_s(len(self._cold)):.0f} s; "
-                    "not counted in the real-time factor)")
-        self.clock = CompileClock().__enter__()
+        if not self._cold:
+            return
+        line = (f"docksim {self.command}: compiling kernels, once per install (≈ {compile_estimate_s(len(self._cold)):.0f} s; "
+                "not counted in the real-time factor)")
+        try:
+            from tqdm import tqdm
+
+            tqdm.write(line, file=sys.stderr)  # Above a progress bar, if one is shown.
+        except ImportError:
+            _stderr(line)
+
+    def begin(self) -> "_FirstRunCompile":
+        from docksim_drake.jit import CompileClock
+
+        self.clock = CompileClock(on_start=self._announce).__enter__()
         return self
 
     def end(self) -> None:

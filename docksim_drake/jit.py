@@ -116,7 +116,7 @@ def cold_kernels() -> list[str]:
 
 
 COMPILE_RECORD = "compile_seconds.json"  # Beside the numba-<hash> directories: the last compile's time.
-DEFAULT_COMPILE_S_PER_KERNEL = 0.15  # [s] The estimate before any compile was recorded (measured: 0.1–0.2 s).
+DEFAULT_COMPILE_S_PER_KERNEL = 0.25  # [s] The estimate before any compile was recorded (measured: 0.17–0.34 s a function).
 
 
 def compile_estimate_s(kernels: int) -> float:

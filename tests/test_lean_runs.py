@@ -163,17 +163,24 @@ def test_a_cold_kernel_is_named_until_its_first_call_writes_the_cache(tmp_path, 
     assert jit.compile_estimate_s(10) == pytest.approx(10 * clock.seconds)
 
 
-def test_the_first_run_announces_the_compile(monkeypatch, capsys):
+def test_the_first_run_announces_the_compile_when_it_starts_and_only_then(monkeypatch, capsys):
     from docksim_drake import cli
+
+    def fresh(x):
+        return x - 1.0
 
     monkeypatch.setattr(jit, "cold_kernels", lambda: ["contact_force_into"])
     monkeypatch.setattr(jit, "compile_estimate_s", lambda n: 4.2 * n)
     with cli._FirstRunCompile("numerical"):
-        pass
+        pass  # Nothing compiled: nothing said.
+    assert capsys.readouterr().err == ""
+    with cli._FirstRunCompile("numerical") as note:
+        numba.njit(fresh)(1.0)  # A compile starts.
     assert "docksim numerical: compiling kernels, once per install (≈ 4 s" in capsys.readouterr().err
+    assert note.clock is None  # Ended: the listener is gone.
     monkeypatch.setattr(jit, "cold_kernels", lambda: [])
     with cli._FirstRunCompile("numerical"):
-        pass
+        numba.njit(lambda x: x + 2.0)(1.0)  # Not docksim's: docksim's kernels are all cached.
     assert capsys.readouterr().err == ""
 
 
