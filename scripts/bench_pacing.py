@@ -8,7 +8,6 @@ pacing.LatenessMonitor ("before") against pacing.DeadlinePacer with pacing.gc_pa
     python scripts/bench_pacing.py [DURATION_S [WORK_US]]
 """
 import os, sys, time
-import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import Gain, ZeroOrderHold
