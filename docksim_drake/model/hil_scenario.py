@@ -23,7 +23,7 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from docksim_drake.core.resources import data_path
-from docksim_drake.model.scenario import X_CP, X_TD, NumericalScenario, ScenarioError, drogue_profile, initial_probe_in_drogue
+from docksim_drake.model.scenario import X_CP, X_TD, NumericalScenario, ScenarioError, initial_probe_in_drogue
 from docksim_drake.physics.stewart import StewartGeometry, StewartGeometryError, check_path
 from docksim_drake.systems.force_torque_table import ForceTorqueSensor, SensorFieldError, validate_force_torque_sensor
 from docksim_drake.systems.stewart_platform import StewartParameterError, StewartParameters
@@ -166,6 +166,7 @@ FAULT_KINDS = {SensorDropout: "sensor_dropout", NanSample: "nan_sample", BiasSte
 SENSOR_FAULTS = (SensorDropout, NanSample, BiasStep, LatencySpike)  # Injected by the sensor link.
 
 COMPENSATIONS = ("none", "passivity", "prediction")
+RIG_LOOPS = ("fused", "modular")  # rig.loop (docs/architecture.md, "The fused rig loop").
 FRICTION_RESOLUTIONS = ("implicit", "explicit")
 
 
@@ -205,6 +206,7 @@ class Rig:
     contact_point_threshold_N: float = 10.0  # The contact-point estimate is valid while the measured force exceeds this [N].
     friction_resolution: str = "implicit"  # The hardware contact's stiction over a loop period (docs/physics.md §6.7): implicit (capped at the force that stops the simulated slip in one period) | explicit (the law's slope as it is: chatters at 10 kHz) [-].
     tolerances: Tolerances = field(default_factory=Tolerances)
+    loop: str = "fused"  # How the loop is simulated: fused (one compiled rig step per loop period) | modular (one system per stage, the reference) [-].
 
     @property
     def period(self) -> float:
@@ -413,31 +415,6 @@ def prediction_leads_of(scenario: HilScenario) -> tuple[float, float, float]:
     return prediction_leads(prediction_horizon(scenario), 2.0 * math.pi * h.servo.natural_frequency_hz, h.servo.damping_ratio)
 
 
-def tangential_mobility_bound(scenario: HilScenario) -> float:
-    """w_max [1/kg]: an upper bound of the simulated pair's mobility at the contact along
-    any direction, 1/m_C + 1/m_T + r_C²/I_C,min + r_T²/I_T,min, with r_C the farthest a
-    contact point on the tip sphere is from the chaser's centre of mass and r_T the
-    farthest a point of the drogue is from the target's (docs/physics.md §6.7): a force
-    F held over a loop period T changes the pair's relative velocity at the contact by
-    at most w_max·T·|F|."""
-    profile = drogue_profile(scenario)
-    r_C = float(np.linalg.norm(X_CP(scenario).translation())) + scenario.probe.tip_radius
-    r_T = float(np.linalg.norm(X_TD(scenario).translation())) + math.hypot(profile.depth, max(profile.mouth_radius, profile.face_radius))
-    w = 0.0
-    for body, r in ((scenario.chaser, r_C), (scenario.target, r_T)):
-        w += 1.0 / body.mass + r * r / min(body.inertia)
-    return w
-
-
-def friction_damping_limit(scenario: HilScenario) -> float:
-    """The hardware contact's friction_damping_limit (contact_law.ContactCoefficients):
-    `implicit`, 1/(T·w_max), the friction per unit slip speed that at most stops the
-    simulated slip within one loop period; `explicit`, none (inf) [N s/m]."""
-    if scenario.rig.friction_resolution == "explicit":
-        return math.inf
-    return 1.0 / (scenario.rig.period * tangential_mobility_bound(scenario))
-
-
 def measurement_delay_samples(scenario: HilScenario) -> int:
     """The measurement path's delay in whole loop samples (the sensor's filter and hold
     and the measurement latency, `loop_delay`): how late the passivity observer pairs the
@@ -598,6 +575,8 @@ def validate_rig(s: HilScenario) -> None:
         raise ScenarioError("rig.contact_gate_N", f"must be a non-negative force, got {r.contact_gate_N} N")
     validate_interlocks(s)
     validate_faults(s)
+    if r.loop not in RIG_LOOPS:
+        raise ScenarioError("rig.loop", f"unknown loop {r.loop!r}; one of {', '.join(RIG_LOOPS)}")
     if r.compensation not in COMPENSATIONS:
         raise ScenarioError("rig.compensation", f"unknown compensation {r.compensation!r}; one of {', '.join(COMPENSATIONS)}")
     tuning = r.compensation_tuning

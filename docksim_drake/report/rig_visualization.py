@@ -113,7 +113,6 @@ class RigReplay:
     time [s], it shows the rig's state at the last loop step at or before it."""
 
     def __init__(self, scene: RigScene, hil):
-        from docksim_drake.model.hil_scenario import LabFrames
 
         self.scene = scene
         self.context = scene.diagram.CreateDefaultContext()
@@ -121,7 +120,7 @@ class RigReplay:
         self._t = hil.run.t_step
         self._pose = rig["platform_kinematics"][:, :7]
         self._legs = rig["leg_state"][:, LEG_STATE["true_leg_lengths"]]
-        frames = LabFrames(hil.scenario)
+        frames = hil.frames
         R_LS = frames.X_LS.rotation().matrix()
         reading = rig["sensor_reading_S"]
         F_L = reading[:, 3:6] @ R_LS.T  # The force on the drogue, in L.
@@ -167,7 +166,8 @@ def hil_cameras(hil) -> dict[str, CameraPose]:
 def write_hil_visualization(meshcat, hil, summary: dict, out_dir: Path, *, preview: bool = True) -> str:
     """Replays a HIL run into `meshcat` and writes recording.html (World, Relative and Rig
     views) and preview.png (the rig at the peak force beside the relative view) into
-    `out_dir`; returns one line saying what was written (or why preview.png was not)."""
+    `out_dir`; returns one line saying what was written (or why preview.png was not; with
+    `preview` False it is neither written nor mentioned)."""
     cameras = hil_cameras(hil)
     start = time.perf_counter()
     record_hil_run(meshcat, hil, cameras)

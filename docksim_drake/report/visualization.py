@@ -644,7 +644,7 @@ def run_cameras(scenario) -> dict[str, CameraPose]:
 def write_run_visualization(meshcat: Meshcat, run, summary: dict, out_dir: Path, *, preview: bool = True) -> str:
     """Replays a finished run into `meshcat` and writes its recording.html and
     preview.png into `out_dir`; returns one line saying what was written (or why
-    preview.png was skipped)."""
+    preview.png was skipped; with `preview` False it is neither written nor mentioned)."""
     scenario = run.scenario
     cameras = run_cameras(scenario)
     start = time.perf_counter()
@@ -679,13 +679,14 @@ def write_recording_and_preview(
     preview.png at `preview_at` [s] (`panels`, else the world and relative views), for a
     numerical run and a HIL run alike (README, "Seeing a run: recording.html,
     preview.png, the two views").  Returns one line saying what was written, or why
-    preview.png was not; `started` is when the replay began (perf_counter)."""
+    preview.png was not (with `preview` False it is neither written nor mentioned);
+    `started` is when the replay began (perf_counter)."""
     from docksim_drake.report.browser import BrowserError, find_chromium
 
     recording = write_recording(meshcat, Path(out_dir) / "recording.html", title=f"{label}: {status}", cameras=cameras, **page)
     line = f"recording.html ({_size(recording)}, {time.perf_counter() - started:.1f} s)"
-    if not preview:
-        return line + "; preview.png skipped: --no-preview"
+    if not preview:  # Not asked for: the caller says so in its own words (the CLI names its flag).
+        return line
     if find_chromium() is None:
         return line + "; preview.png skipped: chromium not found (apt-get install chromium, or set DOCKSIM_CHROMIUM)"
     pf = summary["peak_force_N"]["chaser"]

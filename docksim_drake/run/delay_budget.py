@@ -30,7 +30,6 @@ from typing import Optional
 import numpy as np
 
 from docksim_drake.physics.events import contact_intervals
-from docksim_drake.model.hil_scenario import LabFrames
 from docksim_drake.run.numerical_run import body_columns, rotation_matrices
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.physics.vectors import FRAME_KINEMATICS
@@ -130,7 +129,7 @@ def measure_loop_delay(hil, simulated_tip_velocity_D: np.ndarray, configured: di
 
     # Motion: the simulated tip's velocity (carried from D into L), the command's, what
     # the hexapod receives, the achieved motion.
-    frames = LabFrames(hil.scenario)
+    frames = hil.frames
     p_PlP = frames.X_PlP.translation()
     simulated_L = simulated_tip_velocity_D @ frames.X_LD.rotation().matrix().T
     command = _tip_velocities(rig["platform_command"], p_PlP)

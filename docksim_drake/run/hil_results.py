@@ -74,6 +74,7 @@ class HilRun:
     interlock: Optional[dict] = None  # {reason, time_s, value, limit} of a trip, else None.
     timing: Optional[dict] = None  # pacing.timing_summary of a paced run, else None.
     lateness: Optional[np.ndarray] = None  # Every step's lateness of a paced run [s].
+    frames: Optional[LabFrames] = None  # The rig's fixed transforms the run was reset with (HilParameters.frames).
     derived: dict = dataclasses.field(default_factory=dict, repr=False, compare=False)  # `once`'s cache.
 
     @property
@@ -248,7 +249,7 @@ def spacecraft_restitutions(hil: HilRun, v_D: np.ndarray) -> list[Optional[float
     intervals = contact_intervals(g[:, G["penetration"]])
     if not intervals:
         return []
-    R_DL = LabFrames(hil.scenario).X_LD.rotation().inverse().matrix()
+    R_DL = hil.frames.X_LD.rotation().inverse().matrix()
     received = np.linalg.norm(rig["measured_wrench_S"][:, 3:6], axis=1)
     received = np.where(np.isfinite(received), received, 0.0)
     out = []
