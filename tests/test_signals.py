@@ -13,6 +13,7 @@ each in its own process, so the whole module takes about as long as its slowest 
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -29,6 +30,12 @@ from docksim_drake.report.browser import find_chromium
 LONG_RUN = ["--set", "stop_on_docking=false", "escape_distance=1000", "duration=150", "log_period=1e-3",
             "simulator_config.max_step_size=1e-4"]
 TIMEOUT = 240.0
+
+
+def cpu_seconds(pid: int) -> float:
+    """The CPU time (user and system) process `pid` has used so far [s]."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 class Child:
@@ -159,9 +166,30 @@ def report_command_sigint(tmp):
     made = subprocess.run([sys.executable, "-m", "docksim_drake.cli.main", "numerical", "--out", "run", "--no-progress",
                            "--no-report", "--no-preview", "--set", "duration=1.2"], cwd=tmp, capture_output=True, timeout=TIMEOUT)
     assert made.returncode == 0, made.stderr
+    # The CPU time the report takes after the handlers, measured on a copy (CPU time, not
+    # wall time: the other scenarios' load changes the one, not the other) after a first
+    # report has compiled whatever kernels were not cached yet; the signal then comes
+    # a third of the way through it, in its figures, long before the deferred writing.
+    for name in ("warm-up", "timing"):
+        shutil.copytree(tmp / "run", tmp / name)
+    warm_up = subprocess.run([sys.executable, "-m", "docksim_drake.cli.main", "report", "warm-up"], cwd=tmp,
+                             capture_output=True, timeout=TIMEOUT)
+    assert warm_up.returncode == 0, warm_up.stderr
+    timing = Child(["report", "timing"], tmp)
+    timing.wait_until(timing.handlers_installed, "the handlers")
+    before = last = cpu_seconds(timing.proc.pid)
+    while timing.proc.poll() is None:  # Its own CPU time up to its end (not its children's).
+        try:
+            last = cpu_seconds(timing.proc.pid)
+        except (FileNotFoundError, ProcessLookupError, IndexError, ValueError):
+            break
+        time.sleep(0.005)
+    assert timing.finish()["rc"] == 0, timing.stderr
+    report_cpu = last - before
     c = Child(["report", "run"], tmp)
     c.wait_until(c.handlers_installed, "the handlers")
-    time.sleep(1.5)  # Into the report's figures (they take seconds); any phase before is handled too.
+    start = cpu_seconds(c.proc.pid)
+    c.wait_until(lambda: cpu_seconds(c.proc.pid) >= start + 0.3 * report_cpu, "a third into the report")
     c.send(signal.SIGINT)
     return c.finish()
 
@@ -314,22 +342,17 @@ def test_sigterm_during_the_report_leaves_the_run_without_half_a_report(results)
     run = r["cwd"] / "run"
     valid_run_folder(run)
     assert (run / "recording.html").is_file()
-    if (run / "report.html").exists():  # The signal came during its (deferred) writing.
-        assert (run / "requirements.json").is_file() and len(list((run / "plots").iterdir())) == 14
-    else:
-        assert "no report: interrupted" in r["stderr"]
-        no_report(run)
+    # The signal comes as recording.html appears, seconds before the report's writing.
+    assert "no report: interrupted" in r["stderr"]
+    no_report(run)
 
 
 def test_sigint_during_docksim_report_writes_nothing(results):
     r = result(results, "report_command_sigint", 130)
     run = r["cwd"] / "run"
     valid_run_folder(run)
-    if (run / "report.html").exists():
-        assert len(list((run / "plots").iterdir())) == 14
-    else:
-        assert "interrupted (SIGINT); nothing written" in r["stderr"]
-        no_report(run)
+    assert "interrupted (SIGINT); nothing written" in r["stderr"], r["stderr"]
+    no_report(run)
 
 
 def test_sigterm_during_verify_writes_nothing(results):

@@ -40,7 +40,7 @@ import platform
 import statistics
 import sys
 import time
-from typing import Callable, Iterable, Optional, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
@@ -445,24 +445,12 @@ def bench_hil(scenario_file, names: Iterable[str], repeat: int, log: Log = lambd
 # Sweeps.
 
 
-def sweep_available() -> Optional[str]:
-    """None when `docksim sweep` is installed, else why the sweep benchmark cannot run."""
-    import importlib.util
-
-    if importlib.util.find_spec("docksim_drake.sweep.campaign") is None:
-        return "docksim sweep is not part of this installation (docksim_drake.sweep.campaign is missing)"
-    return None
-
-
 def bench_sweep(repeat: int, samples: int = SWEEP_SAMPLES, workers: Sequence[int] = SWEEP_WORKERS, log: Log = lambda line: None) -> dict:
     """Cases per minute of the packaged Monte Carlo sweep (`samples` draws) with each
     worker count, median of `repeat` runs, each into a fresh database.  The worker
     processes are kept from run to run (run_sweep(keep_workers=True)), as the in-process
     runner of one worker is: the first run of each count pays the start-up
     (`first_cases_per_minute`), the later ones find their runners warm."""
-    reason = sweep_available()
-    if reason is not None:
-        return {"available": False, "message": reason}
     import tempfile
     from pathlib import Path
 
@@ -488,7 +476,6 @@ def bench_sweep(repeat: int, samples: int = SWEEP_SAMPLES, workers: Sequence[int
     per_min = {str(n): statistics.median(v) for n, v in rates.items()}
     base = str(workers[0])
     return {
-        "available": True,
         "spec": spec.name,
         "cases": samples,
         "cases_per_minute": per_min,
@@ -619,12 +606,9 @@ def bench_table(result: dict) -> str:
             parts.append(f"hil {name}: the plant's own step {p['tamsi']:.2f} µs on TAMSI (the HIL plant), {p['sap']:.2f} µs on SAP (Drake's default)")
     s = result.get("sweep")
     if s is not None:
-        if not s["available"]:
-            parts.append(f"sweep: not measured: {s['message']}")
-        else:
-            rates = ", ".join(f"{rate:.1f} cases/min with {w} worker(s)" for w, rate in s["cases_per_minute"].items())
-            speedups = ", ".join(f"{v:.2f}× with {w}" for w, v in s["speedup"].items())
-            parts.append(f"sweep {s['spec']} ({s['cases']} cases): {rates}; speed-up {speedups}")
+        rates = ", ".join(f"{rate:.1f} cases/min with {w} worker(s)" for w, rate in s["cases_per_minute"].items())
+        speedups = ", ".join(f"{v:.2f}× with {w}" for w, v in s["speedup"].items())
+        parts.append(f"sweep {s['spec']} ({s['cases']} cases): {rates}; speed-up {speedups}")
     return "\n\n".join(parts)
 
 

@@ -23,10 +23,10 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from docksim_drake.core.resources import data_path
-from docksim_drake.model.scenario import X_CP, X_TD, NumericalScenario, ScenarioError, initial_state
+from docksim_drake.model.scenario import X_CP, X_TD, NumericalScenario, ScenarioError, initial_probe_in_drogue
 from docksim_drake.physics.stewart import StewartGeometry, StewartGeometryError, check_path
-from docksim_drake.systems.force_torque_table import ForceTorqueSensor, validate_force_torque_sensor
-from docksim_drake.systems.stewart_platform import StewartParameters
+from docksim_drake.systems.force_torque_table import ForceTorqueSensor, SensorFieldError, validate_force_torque_sensor
+from docksim_drake.systems.stewart_platform import StewartParameterError, StewartParameters
 
 DEFAULT_HIL_FILE = data_path("diagrams", "hil.yaml")
 DEFAULT_HIL_SCENARIO = "IdealThesis"
@@ -232,8 +232,11 @@ def load_hil_scenario(filename=None, name: str = DEFAULT_HIL_SCENARIO, overrides
 # Derived quantities.
 
 
-def numerical_part(scenario: HilScenario) -> NumericalScenario:
-    """The same scenario without its rig: what the numerical reference runs."""
+def numerical_part(scenario: NumericalScenario) -> NumericalScenario:
+    """The same scenario without its rig: what the numerical reference runs (a HIL
+    scenario's, or any whose schema extends NumericalScenario; a NumericalScenario
+    gives a copy of itself).  A deep copy: the reference never shares a section with
+    the scenario it came from (docs/sweeps.md, "Models")."""
     return NumericalScenario(**{f.name: copy.deepcopy(getattr(scenario, f.name)) for f in dataclasses.fields(NumericalScenario)})
 
 
@@ -420,12 +423,6 @@ def measurement_delay_samples(scenario: HilScenario) -> int:
     return int(round((d["sensor_filter"] + d["sensor_hold"] + d["measurement_latency"]) / scenario.rig.period))
 
 
-def initial_probe_in_drogue(scenario: NumericalScenario) -> RigidTransform:
-    """X_DP at t = 0 (P parallel to C, D to T)."""
-    s = initial_state(scenario)
-    return (s.X_WT @ X_TD(scenario)).inverse() @ s.X_WC @ X_CP(scenario)
-
-
 # ---------------------------------------------------------------------------
 # Validation.
 
@@ -559,10 +556,9 @@ def validate_rig(s: HilScenario) -> None:
         raise ScenarioError("rig.hexapod.geometry", str(e)) from None
     try:
         stewart_parameters(s)
-    except ValueError as e:
-        field_name = str(e).split(".", 1)[1].split(" ", 1)[0] if "StewartParameters." in str(e) else ""
+    except StewartParameterError as e:
         mapping = {"servo_frequency": "servo.natural_frequency_hz", "damping_ratio": "servo.damping_ratio"}
-        raise ScenarioError(f"rig.hexapod.{mapping.get(field_name, field_name)}".rstrip("."), str(e).split(" ", 1)[1]) from None
+        raise ScenarioError(f"rig.hexapod.{mapping.get(e.field, e.field)}", e.problem) from None
     if h.stroke >= geometry.neutral_leg_length:
         raise ScenarioError("rig.hexapod.stroke", f"must be shorter than the neutral leg length ({geometry.neutral_leg_length:.3f} m), got {h.stroke} m")
     if not h.ideal and h.servo.natural_frequency_hz >= 0.5 * r.rate_hz:
@@ -572,9 +568,8 @@ def validate_rig(s: HilScenario) -> None:
         )
     try:
         validate_force_torque_sensor(r.sensor, r.period, "rig.sensor")
-    except ValueError as e:
-        path, _, message = str(e).partition(": ")
-        raise ScenarioError(path, message) from None
+    except SensorFieldError as e:
+        raise ScenarioError(e.field, e.problem) from None
     validate_rig_resources(s)
     if not (math.isfinite(r.contact_gate_N) and r.contact_gate_N >= 0):
         raise ScenarioError("rig.contact_gate_N", f"must be a non-negative force, got {r.contact_gate_N} N")

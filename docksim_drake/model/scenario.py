@@ -9,7 +9,9 @@ Units are SI in every field; angles in YAML are degrees where the field says so.
 import copy
 import dataclasses
 import functools
+import json
 import math
+import re
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +44,9 @@ class Spacecraft:
     mass: float = 350.0  # [kg].
     inertia: list[float] = field(default_factory=lambda: [118.0, 96.0, 92.0])  # Principal moments (Ixx, Iyy, Izz) about the CoM [kg m²].
     half_side: float = 0.5  # Half side of the cube drawn for the body, visual only [m].
+
+
+BODIES = ("chaser", "target")  # The two Spacecraft sections, in the order of the plant's state (docs/architecture.md §4).
 
 
 def _default_target() -> Spacecraft:
@@ -302,10 +307,11 @@ def initial_state(scenario: NumericalScenario, profile: typing.Optional[DroguePr
     return InitialState(X_WC, v_WC, w_WC, X_WT, v_WT, w_WT)
 
 
-def initial_tip_in_drogue(scenario: NumericalScenario) -> np.ndarray:
+def initial_probe_in_drogue(scenario: NumericalScenario) -> RigidTransform:
+    """X_DP at t = 0 (P parallel to C, D to T): the probe tip's pose in the drogue, as
+    the scenario check and the HIL rig's start pose use it (docs/physics.md §1.2)."""
     s = initial_state(scenario)
-    X_DP = (s.X_WT @ X_TD(scenario)).inverse() @ s.X_WC @ X_CP(scenario)
-    return X_DP.translation()
+    return (s.X_WT @ X_TD(scenario)).inverse() @ s.X_WC @ X_CP(scenario)
 
 
 # ---------------------------------------------------------------------------
@@ -659,14 +665,11 @@ def _check_simulator_config(s: NumericalScenario) -> None:
         )
 
 
-def validate(s: NumericalScenario) -> None:
-    """Raise ScenarioError naming the first field that makes the scenario unrunnable.
-    A schema that extends NumericalScenario checks its own sections in a
-    `validate_extension(self)` method, called last."""
-    _check_numbers(s, "")
+def _check_initial(s: NumericalScenario) -> None:
+    """The `initial` section: the start as an approach or as world poses."""
     init = s.initial
     if isinstance(init, WorldPoses):
-        for body in ("chaser", "target"):
+        for body in BODIES:
             _check_body_state(getattr(init, body), f"initial.{body}")
     elif isinstance(init, Approach):
         _check_vector(init.lateral_offset, 2, "initial.lateral_offset")
@@ -676,9 +679,11 @@ def validate(s: NumericalScenario) -> None:
         _check_body_state(init.target, "initial.target")
     else:
         raise ScenarioError("initial", f"must be !Approach or !WorldPoses, got {type(init).__name__}")
-    _check_spacecraft(s.chaser, "chaser")
-    _check_spacecraft(s.target, "target")
-    p, d, c = s.probe, s.drogue, s.contact
+
+
+def _check_probe(s: NumericalScenario) -> None:
+    """The `probe` section: its tip, material, flexible tube and shaft."""
+    p = s.probe
     _check(p.length > 0, "probe.length", f"must be positive, got {p.length} m")
     _check(p.tip_radius > 0, "probe.tip_radius", f"must be positive, got {p.tip_radius} m")
     _check_material(p.material, "probe.material")
@@ -698,6 +703,11 @@ def validate(s: NumericalScenario) -> None:
             "probe.shaft",
             "shaft contact is for the rigid probe only; set probe.flexible: null or probe.shaft: null",
         )
+
+
+def _check_drogue(s: NumericalScenario) -> None:
+    """The `drogue` section: its profile (and the probe tip it must take) and material."""
+    p, d = s.probe, s.drogue
     for name in ("cylinder_radius", "cylinder_length", "cone_length", "mouth_radius"):
         v = getattr(d, name)
         _check(v > 0, f"drogue.{name}", f"must be positive, got {v} m")
@@ -719,6 +729,11 @@ def validate(s: NumericalScenario) -> None:
         f"must be at least drogue.mouth_radius ({d.mouth_radius} m), got {face} m",
     )
     _check_material(d.material, "drogue.material")
+
+
+def _check_contact(s: NumericalScenario) -> None:
+    """The `contact` section: the laws and their coefficients, the docking tolerance."""
+    d, c = s.drogue, s.contact
     _check(c.stiffness is None or c.stiffness > 0, "contact.stiffness", f"must be positive, got {c.stiffness}")
     _check(c.exponent >= 1.0, "contact.exponent", f"must be at least 1, got {c.exponent}")
     _check(c.exponent <= 10.0, "contact.exponent", f"must be at most 10, got {c.exponent}")
@@ -742,6 +757,10 @@ def validate(s: NumericalScenario) -> None:
         f"must be shorter than the docking cylinder (drogue.cylinder_length = {d.cylinder_length} m), got "
         f"{c.docking_tolerance} m: a tip that far from the base has not entered the cylinder, and the run would dock at once",
     )
+
+
+def _check_watchdog(s: NumericalScenario) -> None:
+    """The `watchdog` section: the limits of the physics watchdog (docs/architecture.md §4)."""
     w = s.watchdog
     _check(w.energy_tolerance >= 0, "watchdog.energy_tolerance", f"must be non-negative, got {w.energy_tolerance}")
     _check(w.energy_floor >= 0, "watchdog.energy_floor", f"must be non-negative, got {w.energy_floor} J")
@@ -750,11 +769,10 @@ def validate(s: NumericalScenario) -> None:
         "watchdog.max_penetration_fraction",
         f"must be in (0, 1], got {w.max_penetration_fraction}",
     )
-    if s.capture is not None:
-        _check_capture(s)
-    if d.mount is not None:
-        _check_mount(s)
-    _check_simulator_config(s)
+
+
+def _check_run_length(s: NumericalScenario) -> None:
+    """`duration`, `escape_distance`, `log_period`, and what they cost in samples and steps."""
     _check(s.duration > 0, "duration", f"must be positive, got {s.duration} s")
     _check(s.escape_distance > 0, "escape_distance", f"must be positive, got {s.escape_distance} m")
     _check(0 < s.log_period <= s.duration, "log_period", f"must be in (0, duration], got {s.log_period} s")
@@ -772,12 +790,38 @@ def validate(s: NumericalScenario) -> None:
         f"{s.duration:g} s at simulator_config.max_step_size {s.simulator_config.max_step_size:g} s is at least "
         f"{steps:.3g} logged integrator steps; at most {MAX_STEPS:.0e}: shorten duration or raise max_step_size",
     )
-    contact = detect(drogue_profile(s), initial_tip_in_drogue(s), p.tip_radius)
+
+
+def _check_start(s: NumericalScenario) -> None:
+    """The probe tip does not start inside the drogue's surface."""
+    p = s.probe
+    contact = detect(drogue_profile(s), initial_probe_in_drogue(s).translation(), p.tip_radius)
     _check(
         contact.penetration <= 0,
         "initial",
         f"the probe tip starts {contact.penetration * 1e3:.3f} mm inside the drogue surface",
     )
+
+
+def validate(s: NumericalScenario) -> None:
+    """Raise ScenarioError naming the first field that makes the scenario unrunnable.
+    Each section checks itself, in this order; a schema that extends NumericalScenario
+    checks its own sections in a `validate_extension(self)` method, called last."""
+    _check_numbers(s, "")
+    _check_initial(s)
+    _check_spacecraft(s.chaser, "chaser")
+    _check_spacecraft(s.target, "target")
+    _check_probe(s)
+    _check_drogue(s)
+    _check_contact(s)
+    _check_watchdog(s)
+    if s.capture is not None:
+        _check_capture(s)
+    if s.drogue.mount is not None:
+        _check_mount(s)
+    _check_simulator_config(s)
+    _check_run_length(s)
+    _check_start(s)
     extension = getattr(s, "validate_extension", None)
     if extension is not None:
         extension()
@@ -848,3 +892,24 @@ def load_scenario(
 
 def dump_scenario(scenario: NumericalScenario) -> str:
     return yaml_dump_typed(copy.deepcopy(scenario))
+
+
+_PLAIN_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*")
+_YAML_WORDS = {"y", "n", "yes", "no", "on", "off", "true", "false", "null"}  # Plain scalars YAML reads as no string.
+
+
+def scenario_key(name: str) -> str:
+    """`name` as the key of a scenario file's entry (README, "Scenario files"): plain where
+    YAML reads it back as that text, else a double-quoted scalar (JSON's string syntax,
+    which YAML reads as the same text whatever it holds: `a: b`, `#`, a leading `!`,
+    quotes)."""
+    if _PLAIN_NAME.fullmatch(name) and name.lower() not in _YAML_WORDS:
+        return name
+    return json.dumps(name)
+
+
+def scenario_file_text(name: str, scenario: NumericalScenario) -> str:
+    """A scenario file of one entry, `scenario` under `name`: what every run folder's
+    scenario.yaml and every sweep's base scenario hold; `load_scenario` (or the schema's
+    loader) reads it back under the same name."""
+    return f"{scenario_key(name)}:\n" + "".join(f"  {line}\n" for line in dump_scenario(scenario).splitlines())

@@ -25,7 +25,6 @@ import typing
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 
 from docksim_drake.core.resources import data_path
 
@@ -40,7 +39,7 @@ class SweepModel:
     scenario_file: tuple  # The default base scenario file, as data_path arguments.
     command: str  # The `docksim` subcommand that runs one of its scenario files.
     reference: typing.Optional[str] = None  # Model name of the reference, if any.
-    to_reference: str = "docksim_drake.sweep.models:as_numerical_scenario"
+    to_reference: str = "docksim_drake.model.hil_scenario:numerical_part"
 
     def default_scenario_file(self) -> Path:
         return data_path(*self.scenario_file)
@@ -120,29 +119,15 @@ def summary_columns(summary: dict) -> dict:
     return out
 
 
-def impact_restitutions(penetration: np.ndarray, penetration_rate: np.ndarray) -> list[float]:
-    """e = −δ̇_out/δ̇_in of each complete contact of a run sampled at its integrator
-    steps: the normal approach speed at the last step before the contact and the
-    separation speed at the first step after it (as `docksim verify` measures it)."""
-    from docksim_drake.physics.events import contact_intervals
-
-    n = len(penetration)
-    out = []
-    for a, b in contact_intervals(penetration):
-        if a == 0 or b == n - 1:
-            continue  # Cut by the run's start or end.
-        rate_in, rate_out = float(penetration_rate[a - 1]), float(penetration_rate[b + 1])
-        if rate_in > 0.0:
-            out.append(-rate_out / rate_in)
-    return out
-
-
 def numerical_row(run, summary: dict) -> dict:
+    """The columns of a numerical run; `restitution` has one entry per impact, null for
+    one cut by the run's start or end (docs/physics.md §4.3), as the HIL's."""
+    from docksim_drake.physics.events import impact_restitutions
     from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
 
     out = summary_columns(summary)
     g = run.geometry_step
-    out["restitution"] = json.dumps(impact_restitutions(g[:, G["penetration"]], g[:, G["penetration_rate"]]))
+    out["restitution"] = json.dumps(impact_restitutions(run.t_step, g[:, G["penetration"]], g[:, G["penetration_rate"]]))
     out["message"] = run.message
     return out
 
@@ -159,16 +144,6 @@ def hil_row(run, summary: dict) -> dict:
     out["loop_energy_J"] = energy["final"] if isinstance(energy, dict) else energy  # {"final", "max"} there.
     out["message"] = getattr(run, "message", "")
     return out
-
-
-def as_numerical_scenario(scenario):
-    """The numerical scenario inside a scenario whose schema extends
-    NumericalScenario (the HIL's): the same fields, the extension's dropped."""
-    from docksim_drake.model.scenario import NumericalScenario
-
-    if type(scenario) is NumericalScenario:
-        return scenario
-    return NumericalScenario(**{f.name: getattr(scenario, f.name) for f in dataclasses.fields(NumericalScenario)})
 
 
 def reference_paths(model: SweepModel, paths: typing.Iterable[str]) -> list[str]:
