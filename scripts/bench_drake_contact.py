@@ -403,7 +403,7 @@ def run_model(
     plant = model.plant
     context = model.diagram.CreateDefaultContext()
     plant_context = plant.GetMyContextFromRoot(context)
-    set_spacecraft(plant, plant_context, scenario)
+    set_spacecraft(plant, plant_context, scenario, initial_state(scenario))
     simulator = Simulator(model.diagram, context)
     if plant.time_step() == 0.0:
         ApplySimulatorConfig(simulator_config or scenario.simulator_config, simulator)

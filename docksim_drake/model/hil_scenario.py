@@ -23,7 +23,7 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from docksim_drake.core.resources import data_path
-from docksim_drake.model.scenario import X_CP, X_TD, NumericalScenario, ScenarioError, initial_probe_in_drogue
+from docksim_drake.model.scenario import X_TD, NumericalScenario, ScenarioError, initial_probe_in_drogue
 from docksim_drake.physics.stewart import StewartGeometry, StewartGeometryError, check_path
 from docksim_drake.systems.force_torque_table import ForceTorqueSensor, SensorFieldError, validate_force_torque_sensor
 from docksim_drake.systems.stewart_platform import StewartParameterError, StewartParameters

@@ -9,7 +9,6 @@ folder (`write_run`).  Nothing here runs a simulation.
 """
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 from typing import Optional
