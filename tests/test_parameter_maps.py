@@ -78,3 +78,10 @@ def test_a_hil_reset_derives_the_lab_frames_and_the_profile_once(name, loop):
     assert calls == {"LabFrames": 1, "drogue_profile": 1, "contact_stiffness": 1}
     # ... and the run's results read those frames, not new ones.
     assert sim.parameters.frames is not None
+
+
+def test_the_hexapod_section_maps_onto_the_platforms_parameters_with_one_set_of_defaults():
+    from docksim_drake.model.hil_scenario import HilScenario, stewart_parameters
+    from docksim_drake.systems.stewart_platform import StewartParameters
+
+    assert stewart_parameters(HilScenario()) == StewartParameters()

@@ -57,12 +57,17 @@ class HexapodGeometry:
     neutral_height: float = 0.80  # Platform above the base at home [m].
 
 
+# The hexapod's defaults are the StewartPlatform's own (one set, `stewart_parameters` maps the
+# section onto them field by field).
+_HEXAPOD = StewartParameters()
+
+
 @dataclass
 class Servo:
     """Each leg's position loop, a second-order closed loop."""
 
-    natural_frequency_hz: float = 100.0  # Closed-loop natural frequency f_n [Hz].
-    damping_ratio: float = 0.7  # ζ [-].
+    natural_frequency_hz: float = _HEXAPOD.servo_frequency  # Closed-loop natural frequency f_n [Hz].
+    damping_ratio: float = _HEXAPOD.damping_ratio  # ζ [-].
 
 
 @dataclass
@@ -70,12 +75,12 @@ class Hexapod:
     ideal: bool = False  # True: the legs follow the command exactly, with no lag (every other field but geometry and stroke ignored).
     geometry: HexapodGeometry = field(default_factory=HexapodGeometry)
     servo: Servo = field(default_factory=Servo)
-    stroke: float = 0.15  # Leg stroke ± about the neutral leg length [m].
-    velocity_limit: float = 0.5  # Leg speed limit [m/s].
-    acceleration_limit: float = 20.0  # Leg acceleration limit [m/s²].
-    encoder_resolution: float = 1e-6  # Leg encoder step; 0: exact [m].
-    fk_tolerance: float = 1e-9  # Forward kinematics: largest leg-length residual [m].
-    fk_max_iterations: int = 10  # Forward kinematics: Newton steps allowed per loop step [-].
+    stroke: float = _HEXAPOD.stroke  # Leg stroke ± about the neutral leg length [m].
+    velocity_limit: float = _HEXAPOD.velocity_limit  # Leg speed limit [m/s].
+    acceleration_limit: float = _HEXAPOD.acceleration_limit  # Leg acceleration limit [m/s²].
+    encoder_resolution: float = _HEXAPOD.encoder_resolution  # Leg encoder step; 0: exact [m].
+    fk_tolerance: float = _HEXAPOD.fk_tolerance  # Forward kinematics: largest leg-length residual [m].
+    fk_max_iterations: int = _HEXAPOD.fk_max_iterations  # Forward kinematics: Newton steps allowed per loop step [-].
 
 
 @dataclass

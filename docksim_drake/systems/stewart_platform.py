@@ -77,8 +77,9 @@ class StewartParameters:
 
     servo_frequency: float = 100.0  # [Hz] leg servo closed-loop natural frequency (assumption).
     damping_ratio: float = 0.7  # [-] leg servo damping ratio (assumption).
-    # [m/s] per leg: twice the thesis's Table 5.1 TCP speed of 0.1 m/s (assumption).
-    velocity_limit: float = 0.2
+    # [m/s] per leg: five times the thesis's Table 5.1 TCP speed of 0.1 m/s (assumption;
+    # a leg of a hexapod with legs at about 45° moves faster than its platform).
+    velocity_limit: float = 0.5
     # [m/s²] per leg, not in Table 5.1: ~2 g, above the ≈17 m/s² of the thesis's 4 kN
     # peak shear on the ≈240 kg reduced mass (assumption).
     acceleration_limit: float = 20.0
