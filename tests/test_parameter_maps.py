@@ -85,3 +85,29 @@ def test_the_hexapod_section_maps_onto_the_platforms_parameters_with_one_set_of_
     from docksim_drake.systems.stewart_platform import StewartParameters
 
     assert stewart_parameters(HilScenario()) == StewartParameters()
+
+
+def test_what_a_reset_writes_is_what_the_systems_read_back():
+    import numpy as np
+
+    from docksim_drake.model.hil_parameters import hil_parameters
+    from docksim_drake.model.numerical_diagram import numerical_parameters
+
+    scenario = load_scenario(data_path("diagrams", "numerical.yaml"), "OffNominal")
+    sim = DockingSim(scenario)
+    sim.reset(scenario, "OffNominal")
+    expected = numerical_parameters(scenario)
+    got = sim.contact.GetParams(sim.contact.GetMyContextFromRoot(sim.context))
+    assert got._replace(X_BD=None) == expected.contact._replace(X_BD=None)
+    np.testing.assert_allclose(got.X_BD.GetAsMatrix4(), expected.contact.X_BD.GetAsMatrix4(), rtol=0, atol=1e-15)
+    assert sim.monitor.GetParams(sim.monitor.GetMyContextFromRoot(sim.context)) == expected.monitor
+
+    hil = load_hil_scenario(data_path("diagrams", "hil.yaml"), "DefaultThesis", [("rig.loop", "modular")])
+    rig = HilSim(hil)
+    rig.reset(hil, "DefaultThesis")
+    p, b = hil_parameters(hil), rig.built
+    assert b.stewart.GetParams(b.stewart.GetMyContextFromRoot(rig.context)) == p.stewart
+    np.testing.assert_array_equal(b.interlock.GetParams(b.interlock.GetMyContextFromRoot(rig.context)), p.interlock)
+    table = b.force_torque_table
+    np.testing.assert_array_equal(table.GetParams(table.GetMyContextFromRoot(rig.context)), hil.rig.sensor.bias)
+    np.testing.assert_array_equal(b.applier.GetParams(b.applier.GetMyContextFromRoot(rig.context)), p.X_TS)
