@@ -487,17 +487,10 @@ class NumericalDiagram(NamedTuple):
     latch: Optional[tuple] = None  # (CaptureLatch, its logger), with a `capture` section.
 
 
-def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
-    """Builds the numerical docking diagram, named "numerical_docking", for the
-    structure of `scenario` (its contact laws); every number of the scenario is a
-    default of the Context, which `docksim_drake.run.runner.DockingSim.reset` rewrites.
-
-    Subsystems: "plant", "frame_kinematics", "docking_contact" (the contact unit),
-    "applied_wrenches", "docking_monitor", "physics_watchdog" and three loggers that
-    record every integrator step.  Exported outputs: plant_state, contact_geometry,
-    contact_force."""
-    p = numerical_parameters(scenario)
-    builder = DiagramBuilder()
+def AddSpacecraftPlant(builder: DiagramBuilder, scenario: NumericalScenario):
+    """The continuous plant with the two free bodies (and the flexible probe's chain or
+    the mounted drogue, docs/physics.md §10), no gravity; returns (plant, chaser,
+    target, the probe's tip segment or None, the drogue body or None)."""
     plant = builder.AddNamedSystem("plant", MultibodyPlant(time_step=0.0))
     chaser, target = add_spacecraft_pair(plant, scenario)
     chain = probe_chain_of(scenario)
@@ -505,10 +498,16 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     drogue = add_drogue_mount(plant, target, scenario.drogue.mount) if scenario.drogue.mount is not None else None
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     plant.Finalize()
+    return plant, chaser, target, tip_segment, drogue
 
-    carried = (chaser, target) if drogue is None else (chaser, target, drogue)
-    kinematics = builder.AddNamedSystem("frame_kinematics", frame_kinematics_selector(plant, carried))
+
+def AddContactForces(builder: DiagramBuilder, scenario: NumericalScenario, p: NumericalParameters, plant, bodies, kinematics):
+    """The contact unit between the probe's carrier and the drogue's, and its wrenches
+    into the plant (with the shaft's and the latches' beside the tip's, docs/physics.md
+    §10.2–10.3); returns (contact unit, shaft systems or None, latch or None)."""
+    chaser, target, tip_segment, drogue = bodies
     contact = AddDockingContact(builder, contact_laws(scenario), p.contact)
+    shaft_systems = latch = None
     if drogue is not None:
         add_mounted_drogue_wrenches(builder, plant, contact, kinematics, chaser, target, drogue)
     elif tip_segment is None:
@@ -548,6 +547,11 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
         builder.Connect(wrenches.get_forces_output_port(), plant.get_applied_spatial_force_input_port())
     if drogue is None:
         builder.Connect(kinematics.GetOutputPort("target_kinematics"), contact.GetInputPort("drogue_kinematics"))
+    return contact, shaft_systems, latch
+
+
+def AddMonitorAndWatchdog(builder: DiagramBuilder, p: NumericalParameters, plant, kinematics, contact):
+    """The docking monitor and the physics watchdog (docs/physics.md §5.6)."""
     monitor = builder.AddNamedSystem("docking_monitor", DockingMonitor(p.monitor))
     builder.Connect(plant.get_state_output_port(), kinematics.get_input_port())
     builder.Connect(contact.GetOutputPort("contact_geometry"), monitor.get_contact_geometry_input_port())
@@ -555,7 +559,13 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), watchdog.get_chaser_kinematics_input_port())
     builder.Connect(kinematics.GetOutputPort("target_kinematics"), watchdog.get_target_kinematics_input_port())
     builder.Connect(contact.GetOutputPort("contact_geometry"), watchdog.get_contact_geometry_input_port())
+    return monitor, watchdog
 
+
+def AddNumericalLoggers(builder: DiagramBuilder, plant, contact, shaft_systems, latch):
+    """The loggers of every integrator step: the state, the contact geometry and force,
+    and the shaft's and the latches' where they are; returns (NumericalLoggers,
+    ShaftContactSystems or None, (latch, its logger) or None)."""
     every_step = {TriggerType.kPerStep, TriggerType.kForced}
     loggers = NumericalLoggers(
         state=LogVectorOutput(plant.get_state_output_port(), builder, publish_triggers=every_step),
@@ -568,7 +578,7 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     builder.ExportOutput(contact.GetOutputPort("contact_geometry"), "contact_geometry")
     builder.ExportOutput(contact.GetOutputPort("contact_force"), "contact_force")
     shaft = None
-    if scenario.probe.shaft is not None:
+    if shaft_systems is not None:
         detector, shaft_contact, _ = shaft_systems
         shaft = ShaftContactSystems(
             detector,
@@ -579,10 +589,31 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
         shaft.geometry_logger.set_name("shaft_geometry_logger")
         shaft.force_logger.set_name("shaft_force_logger")
     latch_systems = None
-    if scenario.capture is not None:
+    if latch is not None:
         latch_logger = LogVectorOutput(latch.get_latch_output_port(), builder, publish_triggers=every_step)
         latch_logger.set_name("latch_logger")
         latch_systems = (latch, latch_logger)
+    return loggers, shaft, latch_systems
+
+
+def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
+    """Builds the numerical docking diagram, named "numerical_docking", for the
+    structure of `scenario` (its contact laws), as a row of steps; every number of the
+    scenario (`numerical_parameters`) is a default of the Context, which
+    `docksim_drake.run.runner.DockingSim.reset` rewrites.
+
+    Subsystems: "plant", "frame_kinematics", "docking_contact" (the contact unit),
+    "applied_wrenches", "docking_monitor", "physics_watchdog" and three loggers that
+    record every integrator step.  Exported outputs: plant_state, contact_geometry,
+    contact_force."""
+    p = numerical_parameters(scenario)
+    builder = DiagramBuilder()
+    plant, chaser, target, tip_segment, drogue = AddSpacecraftPlant(builder, scenario)
+    carried = (chaser, target) if drogue is None else (chaser, target, drogue)
+    kinematics = builder.AddNamedSystem("frame_kinematics", frame_kinematics_selector(plant, carried))
+    contact, shaft_systems, latch = AddContactForces(builder, scenario, p, plant, (chaser, target, tip_segment, drogue), kinematics)
+    monitor, watchdog = AddMonitorAndWatchdog(builder, p, plant, kinematics, contact)
+    loggers, shaft, latch_systems = AddNumericalLoggers(builder, plant, contact, shaft_systems, latch)
     diagram = builder.Build()
     diagram.set_name("numerical_docking")
     return NumericalDiagram(diagram, plant, contact, monitor, loggers, watchdog, shaft, latch_systems)
