@@ -185,6 +185,27 @@ class HilSim:
                 status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks, clock=clock)
         finally:
             self.simulator.set_target_realtime_rate(scenario.simulator_config.target_realtime_rate)
+        status, message, interlock = self._outcome(status, message)
+        t, data = self._logs()
+        run = self._spacecraft_run(status, message, t, data, wall, clock.seconds)
+        data = self._rig_data(data)
+        frames = self.parameters.frames
+        run = finish_run(run, loads=rig_loads(data["contact_force"], data["platform_kinematics"][:, :7], scenario, frames))
+        return HilRun(
+            scenario_name=self.scenario_name,
+            scenario=scenario,
+            run=run,
+            rig=data,
+            period=b.period,
+            interlock=interlock,
+            timing=None if lateness is None else lateness.summary(),
+            lateness=None if lateness is None else lateness.lateness,
+            frames=frames,
+        )
+
+    def _outcome(self, status: str, message: str) -> tuple[str, str, Optional[dict]]:
+        """The run's status and message with the interlock's verdict: a tripped guard
+        (`diverged` for the loop energy, `interlock` for the others, with its record)."""
         reason, value, limit = self.interlock.status(self.interlock.GetMyContextFromRoot(self.context))
         interlock = None
         if reason == "loop_energy" and status in ("timeout", "docked", "escaped"):
@@ -199,20 +220,25 @@ class HilSim:
             shown = "—" if value is None else f"{value:.6g}"
             status, message = "interlock", f"{reason}: {shown} (limit {limit:.6g})"
             interlock = {"reason": reason, "time_s": self.context.get_time(), "value": value, "limit": limit}
+        return status, message, interlock
+
+    def _logs(self) -> tuple[np.ndarray, dict]:
+        """The loop's sample times and its HilLoggers-named logs (either loop)."""
+        b = self.built
         if self.fused:
-            t, data = fused_logs(b, self.context, scenario)
-            n = len(t)
-        else:
-            logs = {name: logger.FindLog(self.context) for name, logger in zip(b.loggers._fields, b.loggers) if logger is not None}
-            n = min(log.num_samples() for log in logs.values())
-            t = logs["state"].sample_times()[:n].copy()
-            data = {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
+            return fused_logs(b, self.context, self.scenario)
+        logs = {name: logger.FindLog(self.context) for name, logger in zip(b.loggers._fields, b.loggers) if logger is not None}
+        n = min(log.num_samples() for log in logs.values())
+        return logs["state"].sample_times()[:n].copy(), {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
+
+    def _spacecraft_run(self, status: str, message: str, t: np.ndarray, data: dict, wall: float, compile_s: float) -> NumericalRun:
+        """The simulated spacecraft and the hardware contact (in W) as a NumericalRun."""
+        b, scenario, p = self.built, self.scenario, self.parameters
+        n = len(t)
         mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(self.context))
-        p = self.parameters
         coefficients = p.contact.coefficients if self.fused else b.contact.GetParams(b.contact.GetMyContextFromRoot(self.context)).coefficients
-        frames = p.frames
-        geometry_W, force_W = lab_to_world(data["contact_geometry"], data["contact_force"], data["state"], self.body_layout, scenario, frames)
-        run = NumericalRun(
+        geometry_W, force_W = lab_to_world(data["contact_geometry"], data["contact_force"], data["state"], self.body_layout, scenario, p.frames)
+        return NumericalRun(
             scenario_name=self.scenario_name,
             scenario=numerical_part(scenario),
             status=status,
@@ -222,7 +248,7 @@ class HilSim:
             geometry_step=geometry_W,
             force_step=force_W,
             wall_time_s=wall,
-            compile_time_s=clock.seconds,
+            compile_time_s=compile_s,
             steps=max(n - 1, 0),
             body_layout=dict(self.body_layout),
             mass=mass,
@@ -232,6 +258,12 @@ class HilSim:
             stiffness=coefficients.stiffness,
             exponent=coefficients.exponent,
         )
+
+    def _rig_data(self, data: dict) -> dict:
+        """The rig's logs completed with what is computed after the run rather than by
+        Python at every loop step: the hexapod's command, an ideal hexapod's legs, the
+        commanded leg lengths and the contact-point estimate."""
+        b, p = self.built, self.parameters
         if "hexapod_command" not in data:  # No command latency: the hexapod receives the command itself.
             data["hexapod_command"] = data["platform_command"]
         if "leg_state" not in data:
@@ -242,18 +274,7 @@ class HilSim:
         # rather than by Python at every loop step.
         estimator = p.estimator if self.fused else b.estimator.GetParams(b.estimator.GetMyContextFromRoot(self.context))
         data["estimated_contact"] = estimate_rows(estimator, data["sensor_reading_S"])
-        run = finish_run(run, loads=rig_loads(data["contact_force"], data["platform_kinematics"][:, :7], scenario, frames))
-        return HilRun(
-            scenario_name=self.scenario_name,
-            scenario=scenario,
-            run=run,
-            rig=data,
-            period=b.period,
-            interlock=interlock,
-            timing=None if lateness is None else lateness.summary(),
-            lateness=None if lateness is None else lateness.lateness,
-            frames=frames,
-        )
+        return data
 
 
 
