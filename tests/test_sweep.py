@@ -86,8 +86,11 @@ def test_two_local_workers_give_exactly_the_serial_rows(tmp_path, serial_bounce)
     _, db, result = sweep(tmp_path, BOUNCE, "parallel.sqlite", workers=2)
     assert result.status == "finished" and result.executor == "2 local worker processes"
     assert results(db) == serial
+    # Every case ran in a worker process, none in this one.  Which of the two takes which
+    # case is up to them: each worker starts once and then takes cases as it frees up
+    # (docs/sweeps.md "Execution"), so one that is ready first may take all nine.
     workers = {r["worker"] for r in SweepStore(db).rows()}
-    assert len(workers) == 2 and str(os.getpid()) not in " ".join(workers)
+    assert 1 <= len(workers) <= 2 and str(os.getpid()) not in " ".join(workers)
 
 
 def test_a_dask_local_cluster_on_loopback_gives_the_same_rows(tmp_path, serial_bounce):
