@@ -243,7 +243,15 @@ if find_chromium() is not None:
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    """Runs every scenario concurrently; a scenario's failure is reported by its test."""
+    """Runs every scenario concurrently; a scenario's failure is reported by its test.
+    The compiled kernels are loaded into the cache first, by one short numerical and one
+    short HIL run: each scenario's signal is to land in its own phase, not in a first
+    run's JIT compile that a fresh checkout would otherwise do in all of them at once."""
+    warm = tmp_path_factory.mktemp("warm-kernels")
+    for command in (["numerical", "--set", "duration=0.05"], ["hil", "--set", "duration=0.005"]):
+        subprocess.run([sys.executable, "-m", "docksim_drake.cli.main", *command, "--out", str(warm / command[0]),
+                        "--no-progress", "--no-report", "--no-recording" if command[0] == "hil" else "--no-preview"],
+                       cwd=warm, capture_output=True, timeout=TIMEOUT, check=False)
     folders = {fn.__name__: tmp_path_factory.mktemp(fn.__name__.replace("_", "-")) for fn in SCENARIOS}
 
     def run(fn):
