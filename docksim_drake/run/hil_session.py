@@ -16,7 +16,7 @@ import time
 from typing import Optional, Sequence
 
 from docksim_drake.model.hil_scenario import HilScenario, numerical_part, stewart_geometry
-from docksim_drake.model.scenario import ScenarioError
+from docksim_drake.model.scenario import NumericalScenario, ScenarioError
 from docksim_drake.physics.stewart import check_path
 from docksim_drake.run.hil_results import HilRun
 from docksim_drake.run.hil_run import HilSim
@@ -35,6 +35,16 @@ def check_commanded_path(scenario: HilScenario, reference: Reference) -> None:
     check = check_path(stewart_geometry(scenario), path, scenario.rig.hexapod.stroke, times=times)
     if not check.ok:
         raise ScenarioError(WORKSPACE_FIELD, f"the reference path leaves the hexapod's workspace: {check.message}")
+
+
+def numerical_reference(sim: DockingSim, numerical: NumericalScenario, name: str = "") -> Reference:
+    """The Reference of `numerical` (a HIL scenario's numerical part) run now in `sim`,
+    a DockingSim that accepts it; Ctrl-C during the run raises KeyboardInterrupt."""
+    sim.reset(numerical, name)
+    run = sim.run(())
+    if run.status == "interrupted":
+        raise KeyboardInterrupt
+    return reference_from_run(run)
 
 
 class HilSession:
@@ -59,13 +69,10 @@ class HilSession:
         numerical = numerical_part(scenario)
         if self._numerical is None or not self._numerical.accepts(numerical):
             self._numerical = DockingSim(numerical)
-        self._numerical.reset(numerical, name)
         start = time.perf_counter()
-        run = self._numerical.run(())
+        reference = numerical_reference(self._numerical, numerical, name)
         self.reference_wall_time_s = time.perf_counter() - start
-        if run.status == "interrupted":
-            raise KeyboardInterrupt
-        return reference_from_run(run)
+        return reference
 
     def reset(self, scenario: HilScenario, name: str = "", reference: Optional[Reference] = None) -> None:
         """The reference (`reference`, or the numerical model run now), its warnings

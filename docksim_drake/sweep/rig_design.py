@@ -644,7 +644,7 @@ def rig_case_record(label: str, hil, summary: dict, comparison: dict) -> dict:
 
 class RigEvaluator:
     """The rig model's runner (runner.DockingSim's interface): one per worker thread; it
-    keeps a HilSim per rig structure and each case's numerical reference."""
+    keeps a HilSession per rig structure and each case's numerical reference."""
 
     def __init__(self, evaluation: RigEvaluation):
         self._hil = {}
@@ -663,29 +663,23 @@ class RigEvaluator:
         self.evaluation = evaluation
 
     def _reference(self, scenario):
-        from docksim_drake.run.reference import reference_from_run
         from docksim_drake.model.hil_scenario import numerical_part
-        from docksim_drake.run.runner import DockingSim
         from docksim_drake.model.scenario import dump_scenario
+        from docksim_drake.run.hil_session import numerical_reference
+        from docksim_drake.run.runner import DockingSim
 
         numerical = numerical_part(scenario)
         key = hashlib.sha1(dump_scenario(numerical).encode()).hexdigest()
-        if key not in self._references:
+        if key not in self._references:  # One reference per case, however many rigs run it.
             structure = repr(DockingSim.structure(numerical))
             if structure not in self._numerical:
                 self._numerical[structure] = DockingSim(numerical)
-            sim = self._numerical[structure]
-            sim.reset(numerical, "reference")
-            run = sim.run(())
-            if run.status == "interrupted":
-                raise KeyboardInterrupt
-            self._references[key] = reference_from_run(run)
+            self._references[key] = numerical_reference(self._numerical[structure], numerical, "reference")
         return self._references[key]
 
     def run(self, hooks=()) -> RigResult:
         from docksim_drake.run.hil_results import compare, summarize_hil
-        from docksim_drake.run.hil_run import HilSim
-        from docksim_drake.run.hil_session import check_commanded_path
+        from docksim_drake.run.hil_session import HilSession
 
         start = time.perf_counter()
         records, status, message = [], "passed", ""
@@ -694,16 +688,16 @@ class RigEvaluator:
                 records.append({"case": label, "verdict": "skipped"})
                 continue
             reference = self._reference(scenario)
-            # A rig whose commanded path leaves its workspace is not run: the case is
-            # `invalid` (ScenarioError naming rig.hexapod.stroke), as `docksim hil` refuses it.
-            check_commanded_path(scenario, reference)
-            key = repr(HilSim.structure(scenario))
+            key = repr(HilSession.structure(scenario))
             if key not in self._hil:
-                self._hil[key] = HilSim(scenario)
-            sim = self._hil[key]
-            sim.reset(scenario, label)
+                self._hil[key] = HilSession(scenario)
+            session = self._hil[key]
+            # The session's reset checks the commanded path against the workspace, as for
+            # `docksim hil`: a rig whose path leaves it is not run, the case is `invalid`
+            # (ScenarioError naming rig.hexapod.stroke).
+            session.reset(scenario, label, reference)
             try:
-                hil = sim.run(())
+                hil = session.run(())
             except BaseException:
                 self._hil.pop(key, None)
                 raise
