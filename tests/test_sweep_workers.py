@@ -40,12 +40,18 @@ def test_kept_workers_warm_up_once_and_serve_the_next_sweep(tmp_path):
     try:
         first = run_sweep(spec, tmp_path / "a.sqlite", base_text=text, workers=2, progress=False, keep_workers=True)
         assert first.status == "finished" and 2 in sweep._POOLS
+        pool = sweep._POOLS[2]
+        pids = {p.pid for p in pool._processes.values()}
         second = run_sweep(spec, tmp_path / "b.sqlite", base_text=text, workers=2, progress=False, keep_workers=True)
         assert second.status == "finished"
         a, b = rows(tmp_path / "a.sqlite"), rows(tmp_path / "b.sqlite")
         assert len(a) == len(b) == 6
         assert all(r["built"] == 0 for r in a + b)  # Built by each worker's warm-up, before its first case.
-        assert {r["worker"] for r in b} <= {r["worker"] for r in a}  # The same processes.
+        # The same processes: the kept pool's. Which of them takes a case is the pool's
+        # choice (the first one free may take them all), so each sweep's workers are
+        # held to the pool, not to each other.
+        assert sweep._POOLS[2] is pool
+        assert {int(r["worker"].rsplit(":", 1)[1]) for r in a + b} <= pids
         strip = lambda rs: {r["case_id"]: {k: v for k, v in r.items() if k not in RUN_COLUMNS} for r in rs}  # noqa: E731
         assert strip(a) == strip(b)
     finally:
