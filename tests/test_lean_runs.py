@@ -194,6 +194,28 @@ def test_the_progress_bar_ends_full_at_the_runs_end(capsys):
     assert "2.38/2.38 s simulated" in capsys.readouterr().err.replace("\r", "\n").strip().splitlines()[-1]
 
 
+def test_a_signal_inside_the_bars_update_leaves_a_bar_that_ends_at_the_runs_end(capsys):
+    """The hook runs inside the simulation, so Ctrl-C may raise in the middle of its
+    update, after the bar counted the step and before the hook did: the bar then ends
+    at the run's end all the same (once it ended 1.5 s past a 150 s bar's end, which
+    tqdm cannot print, and the interrupted run was lost)."""
+    progress = SimProgress(150.0)
+    progress(FakeContext(0.0))
+    update = progress._bar.update
+
+    def interrupted_update(n):
+        update(n)
+        raise KeyboardInterrupt
+
+    progress._bar.update = interrupted_update
+    with pytest.raises(KeyboardInterrupt):
+        progress(FakeContext(3.0))
+    progress._bar.update = update
+    progress.close(1.5)  # The interrupted run's last sample is before the step shown.
+    assert progress.position == progress.total == 1.5
+    assert "1.50/1.50 s simulated" in capsys.readouterr().err.replace("\r", "\n").strip().splitlines()[-1]
+
+
 def test_a_docking_runs_bar_ends_at_its_docking_time(tmp_path, capsys):
     from docksim_drake.cli.main import main
 

@@ -37,8 +37,8 @@ class SimProgress:
         if t - self._shown >= 0.01 * self.total:
             if self._status is not None:
                 self._bar.set_postfix_str(self._status(), refresh=False)
-            self._bar.update(t - self._shown)
             self._shown = t
+            self._bar.update(t - self._bar.n)
 
     def __enter__(self) -> "SimProgress":
         return self
@@ -58,8 +58,12 @@ class SimProgress:
             self.total = float(t_end)
         if self._bar is not None:
             if t_end is not None:
+                # From the bar's own count: a signal raised inside the last update (the
+                # hook runs in the simulation) may have left it anywhere up to `t_end`
+                # + 1 % of the total; a count past the total makes tqdm drop the total,
+                # which the bar's format then cannot print.
                 self._bar.total = self.total
-                self._bar.update(self.total - self._shown)
+                self._bar.n = self.total
             self._bar.close()
             self._bar = None
         if t_end is not None:
