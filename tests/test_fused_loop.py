@@ -181,6 +181,84 @@ def test_every_rig_structure_runs_the_same_through_both_loops(name, scenario_fil
     assert_same_run(*runs[0::2], *runs[1::2])
 
 
+# How a run ends: the modular diagram's checks stop the simulation at the step; the fused
+# loop latches the step and coasts to the end of its chunk of loop steps.
+ENDINGS = {
+    "docked": ("IdealHeadOn", ("stop_on_docking=true",)),
+    "escaped": ("IdealHeadOn", ("duration=0.8", "escape_distance=0.001", "initial.closing_speed=0.3",
+                                "rig.interlocks.contact_force_limit=100000")),  # fmt: skip
+    "interlock": ("IdealHeadOn", ("duration=0.4", "initial.closing_speed=0.5")),
+}
+
+
+@pytest.mark.parametrize("ending", sorted(ENDINGS))
+def test_a_run_ends_on_the_step_the_modular_checks_end_it_on_and_the_stopped_rig_pushes_nothing(ending):
+    name, sets = ENDINGS[ending]
+    runs, sims = [], []
+    for loop in ("modular", "fused"):
+        scenario = load_hil_scenario(None, name, [parse_set(s) for s in (*sets, f"rig.loop={loop}")])
+        sim = HilSim(scenario)
+        sim.reset(scenario)
+        runs.append(sim.run())
+        sims.append(sim)
+    modular, fused = runs
+    assert modular.status == ending
+    assert_same_run(modular, fused, summarize_hil(modular), summarize_hil(fused))
+    sim = sims[1]
+    end = fused.run.t_step[-1]
+    assert sim.end_time() == end == sims[0].context.get_time()
+    # The fused simulation went on past the end, to its chunk's end, on a stopped rig: no
+    # force on the spacecraft, which coast at their last velocities.
+    assert sim.context.get_time() > end or math.isclose(end % (100 * sim.built.period), 0.0, abs_tol=1e-12)
+    plant_context = sim.plant.GetMyContextFromRoot(sim.context)
+    np.testing.assert_array_equal(sim.plant.get_applied_generalized_force_input_port().Eval(plant_context), 0.0)
+
+
+def test_a_non_finite_state_latches_the_stop_as_a_divergence_and_the_stopped_rig_holds():
+    """The stop latch's own order at one step, on the kernel: a non-finite contact (the
+    DockingMonitor's divergence) before any other reason, then the rig held."""
+    from docksim_drake.systems.rig_loop import STOP, STOP_KINDS, rig_loop_step
+
+    scenario = load_hil_scenario(None, "IdealHeadOn")
+    sim = HilSim(scenario)
+    sim.reset(scenario)
+    loop = sim.built.rig_loop
+    context = loop.GetMyContextFromRoot(sim.context)
+    L = loop.layout
+    x = np.array(loop.get_plant_state_input_port().Eval(context))
+    previous = np.array(loop.get_loop_state_input_port().Eval(context))
+    p = loop.GetParams(context)
+    out = np.zeros(L.output.size)
+    rig_loop_step(out, x, previous, 0.0, p, L.meta(), loop._joints, np.zeros(L.output.size))
+    stop = out[L.output["state"]][L.state["stop"]]
+    assert STOP_KINDS[int(stop[0])] == "running"
+    x[4] = math.nan  # A position: the contact is non-finite (a non-finite quaternion stops the kernel itself: ZeroDivisionError).
+    rig_loop_step(out, x, previous, 0.5, p, L.meta(), loop._joints, np.zeros(L.output.size))
+    stop = dict(zip(STOP, out[L.output["state"]][L.state["stop"]]))
+    assert STOP_KINDS[int(stop["kind"])] == "diverged" and stop["time"] == 0.5
+    held = out.copy()
+    rig_loop_step(out, x * 0.0, held, 0.6, p, L.meta(), loop._joints, np.zeros(L.output.size))
+    np.testing.assert_array_equal(out[L.output["state"]], held[L.output["state"]])
+    np.testing.assert_array_equal(out[L.output["generalized_force"]], 0.0)
+
+
+def test_in_a_chunked_run_a_hook_runs_between_chunks_unless_it_needs_every_step():
+    scenario = load_hil_scenario(None, "IdealThesis", [parse_set("duration=0.05")])
+    sim = HilSim(scenario)
+    sim.reset(scenario)
+    chunked, stepped = [], []
+
+    class EveryStep:
+        every_step = True
+
+        def __call__(self, root_context):
+            stepped.append(root_context.get_time())
+
+    sim.run([lambda c: chunked.append(c.get_time()), EveryStep()])
+    assert np.allclose(chunked, np.arange(1, 6) * 100 * sim.built.period, rtol=0, atol=1e-12)
+    assert len(stepped) == 501 and stepped[0] == 0.0 and math.isclose(stepped[-1], 0.05, abs_tol=1e-12)  # Initialize, then every step.
+
+
 def test_the_default_loop_is_the_fused_one_and_a_reset_repeats_a_run():
     scenario = load_hil_scenario(None, "DefaultThesis", [parse_set("duration=0.05")])
     assert scenario.rig.loop == "fused"

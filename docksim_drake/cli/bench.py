@@ -365,7 +365,6 @@ def _sap_plant_step_time(scenario, steps: int = 2000, rounds: int = 5) -> float:
 def _bench_hil_loop(scenario, name: str, repeat: int, log: Log) -> dict:
     """The HIL benchmark of one scenario through the loop its `rig.loop` names."""
     from docksim_drake.run.hil_run import HilSim
-    from docksim_drake.run.runner import advance
 
     loop = scenario.rig.loop
     sim = HilSim(scenario)
@@ -374,13 +373,16 @@ def _bench_hil_loop(scenario, name: str, repeat: int, log: Log) -> dict:
     for i in range(repeat):
         _stop_if_interrupted()
         sim.reset(scenario, name)
-        _, c, w = _timed(lambda: advance(sim.simulator, sim.monitor, scenario.duration, period))
+        _, c, w = _timed(sim.advance)
         cpu.append(c)
         wall.append(w)
-        log(f"  hil {name} ({loop}) {i + 1}/{repeat}: {sim.context.get_time():.4f} s simulated in {w:.2f} s (CPU {c:.2f} s)")
-    sim_time = sim.context.get_time()
+        log(f"  hil {name} ({loop}) {i + 1}/{repeat}: {sim.end_time():.4f} s simulated in {w:.2f} s (CPU {c:.2f} s)")
+    # The run's own steps: a fused run's stopped steps after its stop latch are timed
+    # (they are part of its CPU time) but not counted as simulated.
+    sim_time = sim.end_time()
     loop_steps = int(round(sim_time / period))
-    simulator_steps = sim.simulator.get_num_steps_taken()
+    # Less the stopped rig's steps after a fused run's end (one simulator stop each).
+    simulator_steps = sim.simulator.get_num_steps_taken() - int(round((sim.context.get_time() - sim_time) / period))
     sim.reset(scenario, name)
     hil, _, total = _timed(sim.run)  # Once more, for the outcome (the interlock) and the results.
 
@@ -392,7 +394,7 @@ def _bench_hil_loop(scenario, name: str, repeat: int, log: Log) -> dict:
         _stop_if_interrupted()
         probe.reset(scenario, name)
         timer.reset()
-        advance(probe.simulator, probe.monitor, scenario.duration, period)
+        probe.advance()
         per_run.append(timer.stats())
     plant_s = _plant_step_time(sim)
     rows = _median_stats(per_run, sim.diagram.get_name())

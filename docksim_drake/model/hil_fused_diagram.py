@@ -264,12 +264,14 @@ def reset_fused(built: FusedHilDiagram, context, scenario: HilScenario, p: HilPa
     built.logger.FindMutableLog(context).Clear()
 
 
-def fused_logs(built: FusedHilDiagram, context, scenario: HilScenario) -> tuple[np.ndarray, dict]:
+def fused_logs(built: FusedHilDiagram, context, scenario: HilScenario, end: float = np.inf) -> tuple[np.ndarray, dict]:
     """The sample times and the HilLoggers-named logs (those the modular diagram has for
-    the same structure) of the last run."""
+    the same structure) of the last run, up to its last step at `end` (the RigLoop's
+    stop latch: the stopped rig's samples after it are not the run's)."""
     log = built.logger.FindLog(context)
-    t = log.sample_times().copy()
-    record = log.data().T
+    n = int(np.searchsorted(log.sample_times(), end, side="right"))
+    t = log.sample_times()[:n].copy()
+    record = log.data()[:, :n].T
     rig = scenario.rig
     L = built.layout
     names = ["state", "contact_geometry", "contact_force", "platform_command", "platform_kinematics", "true_wrench_S",

@@ -39,6 +39,7 @@ from docksim_drake.run.hil_results import HilRun, lab_to_world, rig_loads
 from docksim_drake.core.jit import CompileClock
 from docksim_drake.run.pacing import DeadlinePacer, gc_paused
 from docksim_drake.systems.contact_point_estimator import estimate_rows
+from docksim_drake.systems.rig_loop import STOP_CHECK_STEPS
 from docksim_drake.physics.vectors import rigid_transform
 
 
@@ -182,7 +183,7 @@ class HilSim:
             paused = gc_paused()
         try:
             with paused:
-                status, message, wall = advance(self.simulator, self.monitor, scenario.duration, b.period, hooks, clock=clock)
+                status, message, wall = self.advance(hooks, clock=clock)
         finally:
             self.simulator.set_target_realtime_rate(scenario.simulator_config.target_realtime_rate)
         status, message, interlock = self._outcome(status, message)
@@ -203,6 +204,22 @@ class HilSim:
             frames=frames,
         )
 
+    def advance(self, hooks: Sequence[StepHook] = (), clock=None) -> tuple[str, str, float]:
+        """The loop alone (runner.advance: status, message, wall time), from the last
+        `reset`; what `run` and `docksim bench` time.  The fused loop ends on its stop
+        latch, read every STOP_CHECK_STEPS loop steps."""
+        chunk = STOP_CHECK_STEPS if self.fused else 0
+        return advance(self.simulator, self.monitor, self.scenario.duration, self.built.period, hooks, clock=clock, chunk_steps=chunk)
+
+    def end_time(self) -> float:
+        """The time of the run's last loop step: the fused loop's latched stop (its
+        stopped steps after it are not the run's), else the Context's time."""
+        if self.fused:
+            t = self.built.rig_loop.stop_time(self.built.rig_loop.GetMyContextFromRoot(self.context))
+            if t is not None:
+                return t
+        return self.context.get_time()
+
     def _outcome(self, status: str, message: str) -> tuple[str, str, Optional[dict]]:
         """The run's status and message with the interlock's verdict: a tripped guard
         (`diverged` for the loop energy, `interlock` for the others, with its record)."""
@@ -210,7 +227,7 @@ class HilSim:
         interlock = None
         if reason == "loop_energy" and status in ("timeout", "docked", "escaped"):
             status, message = "diverged", (
-                f"loop energy: the spacecraft's kinetic energy {value:.4g} J at t = {self.context.get_time():.4f} s exceeds the "
+                f"loop energy: the spacecraft's kinetic energy {value:.4g} J at t = {self.end_time():.4f} s exceeds the "
                 f"{limit:.4g} J the loop may reach (its initial energy plus max({LOOP_ENERGY_FACTOR:g} × it, {LOOP_ENERGY_FLOOR_J:g} J))"
             )
             self._tripped = True
@@ -219,14 +236,14 @@ class HilSim:
             value = value if math.isfinite(value) else None
             shown = "—" if value is None else f"{value:.6g}"
             status, message = "interlock", f"{reason}: {shown} (limit {limit:.6g})"
-            interlock = {"reason": reason, "time_s": self.context.get_time(), "value": value, "limit": limit}
+            interlock = {"reason": reason, "time_s": self.end_time(), "value": value, "limit": limit}
         return status, message, interlock
 
     def _logs(self) -> tuple[np.ndarray, dict]:
         """The loop's sample times and its HilLoggers-named logs (either loop)."""
         b = self.built
         if self.fused:
-            return fused_logs(b, self.context, self.scenario)
+            return fused_logs(b, self.context, self.scenario, self.end_time())
         logs = {name: logger.FindLog(self.context) for name, logger in zip(b.loggers._fields, b.loggers) if logger is not None}
         n = min(log.num_samples() for log in logs.values())
         return logs["state"].sample_times()[:n].copy(), {name: log.data()[:, :n].T.copy() for name, log in logs.items()}

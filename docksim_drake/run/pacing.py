@@ -32,6 +32,8 @@ class LatenessMonitor:
     """A step hook (`HilSim.run(hooks=[...])`) recording the lateness of every step of a
     simulator paced at `rate` × real time [s]."""
 
+    every_step = True  # Called at every simulator step, also in a chunked run (runner.advance).
+
     def __init__(self, simulator, rate: float = 1.0):
         if not rate > 0.0:
             raise ValueError(f"LatenessMonitor: the real-time rate must be positive, got {rate}")
@@ -80,6 +82,8 @@ class DeadlinePacer:
     recording every loop step's lateness (module docstring).  `clock`, a
     `jit.CompileClock` running around the run, if given: its compile time moves the
     deadlines on."""
+
+    every_step = True  # Called at every simulator step, also in a chunked run (runner.advance).
 
     def __init__(self, period: float, rate: float = 1.0, clock=None, spin_s: float = SPIN_S):
         if not period > 0.0:

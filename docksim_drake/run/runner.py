@@ -254,7 +254,8 @@ class DockingSim:
 
 
 def advance(
-    simulator, monitor, duration: float, log_period: float, hooks: Sequence[StepHook] = (), watchdog=None, clock=None
+    simulator, monitor, duration: float, log_period: float, hooks: Sequence[StepHook] = (), watchdog=None, clock=None,
+    chunk_steps: int = 0,
 ) -> tuple[str, str, float]:
     """Runs `simulator` from its Context's state until `monitor` (a DockingMonitor in its
     diagram) ends the run or `duration` is reached, then on to the next multiple of
@@ -265,8 +266,19 @@ def advance(
     in the diagram) stopped the run, or on an integrator or system failure; everything
     simulated until then stays in the Context's logs.  The wall time leaves out what the
     JIT compiler took meanwhile (a first run's compile, README "Performance"), measured
-    by `clock` (a jit.CompileClock, its `seconds` then that time; a new one if None)."""
+    by `clock` (a jit.CompileClock, its `seconds` then that time; a new one if None).
+
+    With `chunk_steps` > 0 the monitor ends no simulation itself (the fused RigLoop's
+    stop latch): the simulator advances by that many log periods at a time until
+    `monitor.stopped` says a step ended the run, and `monitor.failure` names a failure;
+    the steps after the latched one are the stopped rig's, and the caller's logs end at
+    `monitor.stop_time`.  A hook is then called after each chunk, unless it has
+    ``every_step = True``."""
     context = simulator.get_context()
+    # In a chunked run a hook is called between chunks (a progress display), unless it
+    # says it needs every step (`every_step`, the pacer); otherwise at every step.
+    per_chunk = [hook for hook in hooks if chunk_steps > 0 and not getattr(hook, "every_step", False)]
+    hooks = [hook for hook in hooks if hook not in per_chunk]
     if hooks:
 
         def on_step(root_context):
@@ -291,17 +303,32 @@ def advance(
         # Initialization (which logs the initial state) is never cut short; a signal that
         # arrives during it stops the run right after.
         simulator.Initialize()
+        monitor_context = monitor.GetMyContextFromRoot(context)
+
+        def stopped() -> bool:
+            return chunk_steps > 0 and monitor.stopped(monitor_context)
+
         with signals.interruptible():
-            simulator.AdvanceTo(duration)
+            if chunk_steps > 0:
+                k = 0
+                while not stopped() and context.get_time() < duration - 1e-12:
+                    k += chunk_steps  # The boundary at Drake's own periodic event time k·period.
+                    simulator.AdvanceTo(min(k * log_period, duration))
+                    for hook in per_chunk:
+                        hook(context)
+            else:
+                simulator.AdvanceTo(duration)
             reason = breach()
             # Finish the last log period, so that the last sample is a step (each AdvanceTo
             # takes at least one step before the monitor stops it again), unless the
             # watchdog stopped the run: a non-physical state is not stepped on.
             t_last = min(math.ceil(context.get_time() / log_period - 1e-9) * log_period, duration)
-            while not reason and context.get_time() < t_last - 1e-12:
+            while not reason and not stopped() and context.get_time() < t_last - 1e-12:
                 simulator.AdvanceTo(t_last)
                 reason = breach()
-        outcome = monitor.outcome(monitor.GetMyContextFromRoot(context))
+            if chunk_steps > 0 and not reason:
+                reason = monitor.failure(monitor_context)
+        outcome = monitor.outcome(monitor_context)
         if reason:
             status, message = "diverged", reason
         elif outcome == ESCAPED:

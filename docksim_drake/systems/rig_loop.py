@@ -31,14 +31,14 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
+from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
 from docksim_drake.physics.compensation import passivity_step_into, predicted_command_into
 from docksim_drake.physics.contact_law import MIN_IMPACT_SPEED, ContactCoefficients
 from docksim_drake.core.jit import njit
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY, DETECTOR_PARAMETERS, contact_geometry_into
 from docksim_drake.physics.rig_kinematics import platform_command_into, sensor_wrench_into
-from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED, OUTCOME_NAMES, RUNNING
+from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED, RUNNING
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, contact_force_into
 from docksim_drake.systems.rig_interlock import INTERLOCK_PARAMETERS, LOOP_ENERGY_PARAMETERS, REASONS, interlock_step
 from docksim_drake.systems.sensor_link import LINK_FAULT, link_sample_into, link_update
@@ -70,8 +70,12 @@ PARAMETERS = (
 # The rig's state, after the plant's: the discrete state of every modular stage.
 STATE = (
     "twists", "command_delay", "kinematics", "legs", "impact_speed", "filter", "hold", "next_hold",
-    "measurement_delay", "delivered", "ring", "passivity", "hardware_delay", "contact_seen", "noise", "random",
+    "measurement_delay", "delivered", "ring", "passivity", "hardware_delay", "contact_seen", "noise", "random", "stop",
 )  # fmt: skip
+# The stop latch (state "stop"): why the run ended (STOP_KINDS), the checks then, and when.
+STOP = ("kind", "reason", "value", "limit", "outcome", "time")
+STOP_KINDS = ("running", "interlock", "escaped", "docked", "diverged")
+_STOP = len(STATE) - 1  # Its segment's index in the state's offsets.
 # What the loop logs every step (hil_diagram.HilLoggers' signals).
 RECORD = (
     "state", "contact_geometry", "contact_force", "platform_command", "hexapod_command", "platform_kinematics",
@@ -134,6 +138,7 @@ def make_layout(config: dict, *, num_joints: int, history: int) -> RigLoopLayout
         twists=12, command_delay=Nc * _K, kinematics=_K, legs=_LEGS, impact_speed=1, filter=6, hold=6, next_hold=1,
         measurement_delay=Nm * WRENCH_SIZE, delivered=WRENCH_SIZE + 1, ring=history * (WRENCH_SIZE + 1) + 1,
         passivity=2, hardware_delay=D * _K, contact_seen=1, noise=6, random=RANDOM_STATE_SIZE if c["noise"] else 0,
+        stop=len(STOP),
     )  # fmt: skip
     record = dict(
         state=nx, contact_geometry=CONTACT_GEOMETRY.size, contact_force=CONTACT_FORCE.size, platform_command=_K,
@@ -316,6 +321,42 @@ def rig_loop_step(out, x, previous, t, p, meta, joints, scratch) -> None:
     so = meta[meta[2] : meta[3]]
     ro = meta[meta[3] : meta[4]]
     oo = meta[meta[4] : meta[5]]
+    state = previous[oo[1] : oo[2]]
+    if state[so[_STOP]] > 0.0:  # Stopped (the stop latch): the rig holds, the plant coasts.
+        out[:] = previous
+        out[oo[0] : oo[1]] = 0.0
+        return
+    _noisy_step(out, x, previous, t, p, po, cfg, so, ro, oo, joints, scratch)
+    _latch_stop(out, t, p, po, so, ro, oo)
+
+
+@njit
+def _latch_stop(out, t, p, po, so, ro, oo) -> None:
+    """The stop latch: the first loop step whose checks end the run (the non-finite
+    state, a tripped interlock or the loop energy, an escape, docking with
+    ``stop_on_docking``, in the order of the modular diagram's checks) is kept in the
+    state's "stop" segment with its checks and its time."""
+    checks = out[oo[3] : oo[4]]
+    code, outcome = checks[0], checks[3]
+    kind = 0.0
+    if not math.isfinite(out[oo[2] + ro[1] + _G_PENETRATION]):
+        kind = 4.0
+    elif code > 0:
+        kind = 1.0
+    elif outcome == ESCAPED:
+        kind = 2.0
+    elif outcome == DOCKED and p[po[23] + 1] > 0.5:
+        kind = 3.0
+    if kind > 0.0:
+        stop = out[oo[1] + so[_STOP] : oo[1] + so[_STOP + 1]]
+        stop[0] = kind
+        stop[1:5] = checks
+        stop[5] = t
+
+
+@njit
+def _noisy_step(out, x, previous, t, p, po, cfg, so, ro, oo, joints, scratch) -> None:
+    """`rig_loop_step` before the stop latch: the gauges' noise drawn, then the step."""
     state = previous[oo[1] : oo[2]]
     logged = state[so[14] : so[15]]
     if not cfg[8]:  # No noise.
@@ -524,9 +565,13 @@ class RigLoop(LeafSystem):
     the next loop sample, the record (RECORD: what the modular diagram's HilLoggers
     log), and the checks (the interlock's reason, value and limit, the monitor's
     outcome).  Every number is one numeric parameter vector (`RigLoopLayout.parameters`).
-    A periodic publish at the loop period ends the simulation (ReachedTermination) on a
-    tripped interlock, on docking (with ``stop_on_docking``) or an escape, as the
-    RigInterlock and the DockingMonitor do.
+    No Python callback checks the loop: the step's compiled call latches the first step
+    that ends the run (a non-finite state, a tripped interlock, an escape, docking with
+    ``stop_on_docking``, as the RigInterlock and the DockingMonitor would end it) in the
+    rig's state, after which the rig holds and applies no force.  The runner advances in
+    chunks of loop steps (`STOP_CHECK_STEPS`) and reads the latch between them
+    (`stopped`, `stop_time`); the run's logs end at the latched step, which is the step
+    the modular diagram's checks end the simulation on.
     """
 
     def __init__(self, layout: RigLoopLayout, parameters, period: float, joints):
@@ -554,7 +599,8 @@ class RigLoop(LeafSystem):
             self.numeric_parameter_ticket(NumericParameterIndex(self._parameters_index)),
         }
         self._output = self.DeclareVectorOutputPort("loop", layout.output.size, self._calc, prerequisites_of_calc=prerequisites)
-        self.DeclarePeriodicPublishEvent(self._period, 0.0, self._check)
+        stop = layout.output["state"].start + layout.state["stop"].start
+        self._stop = slice(stop, stop + len(STOP))
 
     @property
     def layout(self) -> RigLoopLayout:
@@ -589,9 +635,26 @@ class RigLoop(LeafSystem):
             self._scratch,
         )
 
+    def stop_record(self, context) -> np.ndarray:
+        """The stop latch now: (kind, reason code, value, limit, outcome, time), kind 0
+        (STOP_KINDS "running") while the run goes on."""
+        return self._output.Eval(context)[self._stop]
+
+    def stopped(self, context) -> bool:
+        """Whether a loop step has ended the run (the latch is set)."""
+        return self.stop_record(context)[0] > 0.0
+
+    def stop_time(self, context) -> float | None:
+        """The time of the loop step that ended the run, None while it goes on."""
+        stop = self.stop_record(context)
+        return float(stop[5]) if stop[0] > 0.0 else None
+
     def checks(self, context) -> np.ndarray:
-        """(reason code, value, limit, outcome) now."""
-        return self._output.Eval(context)[self._oo[3] : self._oo[4]]
+        """(reason code, value, limit, outcome): those of the step that ended the run
+        once one has (the latch), else those of the step now."""
+        out = self._output.Eval(context)
+        stop = out[self._stop]
+        return stop[1:5] if stop[0] > 0.0 else out[self._oo[3] : self._oo[4]]
 
     # The DockingMonitor's and the RigInterlock's interfaces, for hil_run and runner.advance.
 
@@ -603,16 +666,14 @@ class RigLoop(LeafSystem):
         code, value, limit, _ = self.checks(context)
         return REASONS[int(code)], float(value), float(limit)
 
-    def _check(self, context):
-        out = self._output.Eval(context)
-        code, _, _, outcome = out[self._oo[3] : self._oo[4]]
-        if not math.isfinite(out[self._oo[2] + self._ro[1] + _G_PENETRATION]):
-            raise RuntimeError("the state is no longer finite: the integration diverged")  # As the DockingMonitor.
-        if code > 0:
-            return EventStatus.ReachedTermination(self, ("" if code == _LOOP_ENERGY else "interlock: ") + REASONS[int(code)])
-        if outcome == ESCAPED or (outcome == DOCKED and self._stop_on_docking(context)):
-            return EventStatus.ReachedTermination(self, OUTCOME_NAMES[int(outcome)])
-        return EventStatus.Succeeded()
+    def failure(self, context) -> str:
+        """Why the run failed ("" unless the latch holds a non-finite state), as the
+        DockingMonitor's check says it."""
+        if STOP_KINDS[int(self.stop_record(context)[0])] == "diverged":
+            return "the state is no longer finite: the integration diverged"
+        return ""
 
-    def _stop_on_docking(self, context) -> bool:
-        return self.GetParams(context)[self._po[23] + 1] > 0.5
+
+# Loop steps between two reads of the stop latch by the runner: a stopped rig's steps
+# cost a copy each, so a run ends at most this many cheap steps after its last step.
+STOP_CHECK_STEPS = 100
