@@ -173,6 +173,34 @@ def test_a_rig_on_the_boundary_passes_and_one_step_cheaper_fails(searched):
     assert json.loads(report.json.read_text())["modes"][mode.name]["recommended"]["rig_id"] == recommended["rig_id"]
 
 
+def test_a_cost_recommends_its_least_costly_boundary_rig_from_the_same_database(searched):
+    """The spec's `cost` orders the least demanding rigs (it changes no evaluation: the
+    database of the search serves); two opposite costs pick the boundary's two ends."""
+    spec, db, _, _, report, tmp = searched
+    boundary = report.requirements["modes"]["none"]["least_demanding"]
+    assert len(boundary) >= 2
+    f, c = "rig.hexapod.servo.natural_frequency_hz", "rig.latency.command_samples"
+    costs = {
+        "bandwidth": (f"{f} / 100 + 0.01 * (4 - {c})", lambda v: v[f] / 100 + 0.01 * (4 - v[c])),
+        "latency": (f"0.01 * {f} / 100 + 4 - {c}", lambda v: 0.01 * v[f] / 100 + 4 - v[c]),
+    }
+    picked = {}
+    for name, (expression, cost) in costs.items():
+        spec_file = tmp / f"cost_{name}.yaml"
+        spec_file.write_text(SPEC + f"cost: {expression}\n")
+        costed = load_rig_design_spec(spec_file)
+        out = tmp / f"cost_{name}"
+        result = run_rig_design(costed, db, workers=1, progress=False)  # The same spec to the database: nothing to run.
+        assert result.status == "finished" and result.rigs_run == 0
+        m = make_rig_design_report(costed, db, out).requirements["modes"]["none"]
+        assert [e["rig_id"] for e in m["least_demanding"]] != [] and {e["rig_id"] for e in m["least_demanding"]} == {e["rig_id"] for e in boundary}
+        best = min(boundary, key=lambda e: cost(e["values"]))
+        assert m["recommended"]["rig_id"] == best["rig_id"]
+        assert m["recommended"]["cost"] == pytest.approx(cost(best["values"]), rel=1e-12)
+        picked[name] = best["values"]
+    assert picked["bandwidth"][f] < picked["latency"][f] and picked["bandwidth"][c] < picked["latency"][c]
+
+
 @pytest.mark.parametrize(
     "edit, field",
     [
@@ -181,6 +209,10 @@ def test_a_rig_on_the_boundary_passes_and_one_step_cheaper_fails(searched):
         (("search: {grid: 3", "search: {gird: 3"), "search.gird"),
         (("rig.latency.command_samples: {min: 0, max: 4", "rig.latency.command_samples: {min: 0, max: 3"), "dimensions.rig.latency.command_samples"),
         (("rig.latency.command_samples:", "rig.latency.command_sample:"), "dimensions.rig.latency.command_sample"),
+        (("modes: [none]", "modes: [none]\ncost: rig.hexapod.mass"), "cost"),  # Not a searched dimension.
+        (("modes: [none]", "modes: [none]\ncost: __import__('os')"), "cost"),
+        (("modes: [none]", "modes: [none]\ncost: 1 / rig.latency.command_samples"), "cost"),  # 1/0 at the demanding corner.
+        (("modes: [none]", "modes: [none]\ncost: -rig.hexapod.servo.natural_frequency_hz"), "cost"),  # Dearer toward cheap.
     ],
 )
 def test_a_bad_spec_names_its_field_exits_2_and_creates_nothing(tmp_path, capsys, edit, field):

@@ -21,6 +21,7 @@ worker and case), stopping at the first case it fails unless the spec says other
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import hashlib
 import itertools
@@ -104,6 +105,7 @@ class RigDesignSpec:
     axes: list = field(default_factory=list)  # [(path, path)] pairs for the boundary maps.
     description: str = ""
     text: str = ""
+    cost: str = ""  # An expression of the searched dimensions: what a rig costs (`rig_cost`); "" orders by cheapness.
 
     @property
     def paths(self) -> list[str]:
@@ -131,7 +133,7 @@ class RigDesignSpec:
         }
 
 
-_TOP = ("description", "cases", "rig", "dimensions", "modes", "search", "compare", "report")
+_TOP = ("description", "cases", "rig", "dimensions", "modes", "search", "compare", "report", "cost")
 
 
 def _map(raw, where: str) -> dict:
@@ -297,11 +299,89 @@ def parse_rig_design_spec(text: str, file: typing.Optional[Path] = None) -> RigD
     description = raw.get("description", "")
     if not isinstance(description, str):
         raise RigDesignSpecError("description", "must be text")
+    cost = raw.get("cost", "")
+    if not isinstance(cost, str):
+        raise RigDesignSpecError("cost", f"must be an expression of the searched dimensions, got {cost!r}")
+    if cost:
+        check_cost(cost.strip(), dims)
     return RigDesignSpec(
         name=Path(file).stem if file else "rig_design", file=Path(file).resolve() if file else None, cases=cases,
         dimensions=dims, modes=modes, rig=rig, grid=grid, refine=refine, stop_at_first_failure=stop, compare=compare,
-        table=table, axes=[tuple(a) for a in axes], description=description.strip(), text=text,
+        table=table, axes=[tuple(a) for a in axes], description=description.strip(), text=text, cost=cost.strip(),
     )
+
+
+# What a rig costs (the spec's `cost`): arithmetic on the searched dimensions' values,
+# each named by its path (`rig.hexapod.acceleration_limit / 50 + 1e-6 /
+# max(rig.hexapod.encoder_resolution, 1e-7)`), with numbers, + − × / **, and these
+# functions.  Among the least demanding rigs (none cheaper in every dimension) the one of
+# least cost is recommended; without a cost, the cheapest on average over the lattice.
+COST_FUNCTIONS = {"min": min, "max": max, "abs": abs, "sqrt": math.sqrt, "log": math.log, "exp": math.exp}
+_COST_OPERATORS = {
+    ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
+    ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a**b,
+}  # fmt: skip
+
+
+def _dotted(node) -> typing.Optional[str]:
+    parts = []
+    while isinstance(node, ast.Attribute):
+        parts.append(node.attr)
+        node = node.value
+    if not isinstance(node, ast.Name):
+        return None
+    return ".".join([node.id, *reversed(parts)])
+
+
+def rig_cost(expression: str, values: dict) -> float:
+    """The value of the cost `expression` for a rig's dimension `values` ({path: value});
+    raises RigDesignSpecError("cost", ...) for anything but the arithmetic above."""
+
+    def ev(node) -> float:
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+            return float(node.value)
+        if isinstance(node, ast.BinOp) and type(node.op) in _COST_OPERATORS:
+            return _COST_OPERATORS[type(node.op)](ev(node.left), ev(node.right))
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            v = ev(node.operand)
+            return -v if isinstance(node.op, ast.USub) else v
+        if isinstance(node, (ast.Name, ast.Attribute)):
+            path = _dotted(node)
+            if path not in values:
+                raise RigDesignSpecError("cost", f"{path or ast.unparse(node)} is not a searched dimension ({', '.join(values)})")
+            return float(values[path])
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in COST_FUNCTIONS and not node.keywords:
+            return float(COST_FUNCTIONS[node.func.id](*(ev(a) for a in node.args)))
+        raise RigDesignSpecError("cost", f"{ast.unparse(node)!r} is not allowed: numbers, dimension paths, + - * / **, "
+                                         f"{', '.join(COST_FUNCTIONS)}")  # fmt: skip
+
+    try:
+        tree = ast.parse(expression, mode="eval")
+    except SyntaxError as e:
+        raise RigDesignSpecError("cost", f"not an expression: {e.msg}") from None
+    try:
+        value = ev(tree)
+    except (ArithmeticError, ValueError, TypeError) as e:
+        raise RigDesignSpecError("cost", f"cannot be evaluated at {values}: {e}") from None
+    if not math.isfinite(value):
+        raise RigDesignSpecError("cost", f"is not finite at {values}: {value}")
+    return value
+
+
+def check_cost(expression: str, dims: list) -> None:
+    """Refuses a cost that cannot be evaluated on the searched range's corners or that
+    grows, from the most demanding corner, toward a dimension's cheap end (it would
+    recommend a rig the search orders as dearer)."""
+    demanding = {d.path: d.demanding for d in dims}
+    base = rig_cost(expression, demanding)
+    rig_cost(expression, {d.path: d.cheapest for d in dims})
+    for d in dims:
+        cheaper = rig_cost(expression, {**demanding, d.path: d.cheapest})
+        if cheaper > base:
+            raise RigDesignSpecError("cost", f"grows toward the cheap end of {d.path} ({base:.6g} at {d.demanding:g}, "
+                                             f"{cheaper:.6g} at {d.cheapest:g}): it must not rank a cheaper rig dearer")  # fmt: skip
 
 
 def _load_case(case: CaseSpec, rig_set: list, where: str):

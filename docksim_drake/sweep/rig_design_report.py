@@ -18,7 +18,7 @@ import numpy as np
 
 from docksim_drake.report.html_report import esc, img, new_figure, num, page, plot_style, png, sig, table
 from docksim_drake.core.outputs import write_atomic, write_json, write_text
-from docksim_drake.sweep.rig_design import Outcomes, RigDesignSpec, RigStore, dimension_value, rig_id, rig_params, stored_outcomes
+from docksim_drake.sweep.rig_design import Outcomes, RigDesignSpec, RigStore, dimension_value, rig_cost, rig_id, rig_params, stored_outcomes
 from docksim_drake.sweep.store import utc_now
 
 # What each searched rig field means as a requirement, for the tables.
@@ -180,7 +180,12 @@ def mode_results(spec: RigDesignSpec, rows: list[dict]) -> dict:
         budget = max(delays, key=lambda x: x[0]) if delays else None
         boundary = o.least_demanding()
         entries = [_rig_entry(spec, m, p, by_id[rig_id(rig_params(spec, m, p))], by_id, o, budget[0] if budget else None) for p in boundary]
-        entries.sort(key=lambda e: -e["cheapness"])
+        if spec.cost:  # The least costly; among equal costs the cheapest on the lattice.
+            for e in entries:
+                e["cost"] = rig_cost(spec.cost, e["values"])
+            entries.sort(key=lambda e: (e["cost"], -e["cheapness"]))
+        else:
+            entries.sort(key=lambda e: -e["cheapness"])
         recommended = entries[0] if entries else None
         result = {
             "gains": dict(m.set),
@@ -247,6 +252,7 @@ def summarize_rig_design(spec: RigDesignSpec, db) -> dict:
     return {
         "spec": spec.name,
         "description": spec.description,
+        "cost": spec.cost or None,  # The expression the recommended rig is the least of (None: cheapness).
         "generated_utc": utc_now(),
         "db": str(db),
         "cases": [{"label": c.label, "file": str(c.file), "name": c.name, "set": dict(c.set), "tolerances": c.tolerances} for c in spec.cases],
@@ -400,9 +406,13 @@ def render_html(summary: dict, spec: RigDesignSpec, figures: list) -> str:
         for e in m["least_demanding"]:
             margins = "; ".join(f"{esc(k)} {num(v['used'])}/{num(v['available'])}" + (f" ({100 * v['margin']:.0f} %)" if v.get("margin") is not None else "")
                                 for k, v in e["margins"].items())
-            rows.append("<tr>" + "".join(f"<td class='num'>{num(e['values'][d.path])}</td>" for d in spec.dimensions)
+            cost = f"<td class='num'>{num(e['cost'])}</td>" if spec.cost else ""
+            rows.append("<tr>" + "".join(f"<td class='num'>{num(e['values'][d.path])}</td>" for d in spec.dimensions) + cost
                         + f"<td class='num'>{num(e['worst_relative_error'])}</td><td class='small'>{margins}</td></tr>")
-        parts += table([*(d.path for d in spec.dimensions), "worst rel. error", "margins: used/available (margin)"], rows)
+        if spec.cost:
+            parts.append(f"<p>Ordered by the spec's cost, {esc(spec.cost)}: the first is recommended.</p>")
+        parts += table([*(d.path for d in spec.dimensions), *(["cost"] if spec.cost else []), "worst rel. error",
+                        "margins: used/available (margin)"], rows)
     parts.append("<h2>6. Invocations</h2>")
     parts += table(("started", "ended", "status", "rigs run", "executor", "code"),
                    [f"<tr><td>{esc(s['started_utc'])}</td><td>{esc(s['ended_utc'])}</td><td>{esc(s['status'])}</td><td class='num'>{s['cases_run']}</td>"
