@@ -201,6 +201,34 @@ def test_a_cost_recommends_its_least_costly_boundary_rig_from_the_same_database(
     assert picked["bandwidth"][f] < picked["latency"][f] and picked["bandwidth"][c] < picked["latency"][c]
 
 
+def test_a_dask_local_cluster_runs_the_rigs_the_local_worker_ran_with_the_same_outcomes(searched):
+    """The rig design on a dask.distributed LocalCluster on loopback: the coarse search
+    (its rigs are rigs of the fine lattice too) gives each rig the outcome, worst error
+    and status the in-process search gave it."""
+    distributed = pytest.importorskip("distributed")
+    _, db, _, _, _, tmp = searched
+    spec_file = tmp / "coarse.yaml"
+    spec_file.write_text(SPEC.replace("search: {grid: 3, refine: 1}", "search: {grid: 2, refine: 0}"))
+    coarse = load_rig_design_spec(spec_file)
+    dask_db = tmp / "dask" / "rig_design.sqlite"
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None, silence_logs=40) as cluster:
+        result = run_rig_design(coarse, dask_db, scheduler=cluster.scheduler_address, progress=False)
+    assert result.status == "finished" and result.executor.startswith("dask scheduler tcp://127.0.0.1") and result.rigs_run >= 2
+    stores = RigStore(db, coarse.paths), RigStore(dask_db, coarse.paths)
+    try:
+        local, rows = {r["rig_id"]: r for r in stores[0].rows()}, stores[1].rows()
+    finally:
+        for store in stores:
+            store.close()
+    shared = [r for r in rows if r["rig_id"] in local]
+    assert shared  # At least the two corners.
+    for r in shared:
+        mine = local[r["rig_id"]]
+        assert (r["passed"], r["status"]) == (mine["passed"], mine["status"]), r["rig_id"]
+        assert r["worst_relative_error"] == pytest.approx(mine["worst_relative_error"], rel=1e-9, nan_ok=True)
+
+
 @pytest.mark.parametrize(
     "edit, field",
     [
