@@ -6,7 +6,8 @@
 # dynamics; the margins say what the loads ask of them.
 description: >
   The least demanding leg acceleration and speed limits and leg encoder step that reproduce a head-on
-  impact through the base, the thesis worst case and an off-nominal docking, for each
+  impact through the base, the thesis worst case, an off-nominal docking and the capture
+  envelope's worst docked case, for each
   compensation mode, with the default rig's other parts (100 Hz legs, 1 + 1 samples of
   latency, a 7 kHz sensor behind a 1 kHz anti-alias filter).  The leg bandwidth is not
   searched: `prediction` carries the command over a fixed horizon tuned for these
@@ -28,6 +29,24 @@ cases:
   - label: OffNominal             # offset, misaligned, drifting: a three-dimensional docking
     file: ../hil.yaml
     name: DefaultOffNominal
+  - label: EnvelopeWorst          # the capture envelope's worst docked case (docs/sweeps.md): y_D = −60 mm, no yaw
+    file: ../hil.yaml
+    name: DefaultOffNominal       # its default rig, the approach replaced
+    set:
+      initial.axial_gap: 0.02
+      initial.lateral_offset: [-0.06, 0.0]
+      initial.misalignment_deg: [0.0, 0.0, 0.0]
+      initial.lateral_velocity: [0.0, 0.0]
+      initial.angular_velocity: [0.0, 0.0, 0.0]
+      initial.closing_speed: 0.1
+      duration: 8.0               # [s] the reference docks at 4.02 s after 26 impacts
+    # Held to its loads and its path, not its docking time: 26 impacts in a row make the
+    # docking time chaotic, and even the ideal rig (IdealOffNominal's, no lag, no
+    # latency) docks 60 % later than the continuous reference, its peaks within 0.3 %
+    # and its tip within 0.47 mm RMS.  The friction chatter is held to the same fraction
+    # of the peak shear as the other cases' 10 N of the thesis case's 3.77 kN: 15 N of
+    # 5.59 kN (docs/rig_design.md, "The thesis rig design").
+    tolerances: {docking_time_rel: 1.0, tip_rms_m: 0.002, friction_chatter_N: 15.0}
 rig:                              # fixed on every case's rig
   rig.interlocks.contact_force_limit: 10500.0                                 # [N] 1.5 × 6.99 kN
   rig.sensor.range: [500.0, 500.0, 500.0, 10500.0, 10500.0, 10500.0]          # [N m ×3, N ×3] full scale
