@@ -101,6 +101,22 @@ CompensatedThesis:
     compensation_tuning:
       prediction_horizon_s: 0.00052  # [s]
 
+# The thesis worst case on the default rig with the drogue on a compliant mount to the
+# sensor (docs/physics.md §10.4, "On the rig"): the numerical model's CompliantMountThesis
+# mount (a 5 kg drogue, 50 Hz, 5 % damped) as hardware; the reference runs with the same
+# mount.  The ringing drogue loads the sensor with the probe clear, so the
+# unexpected-force interlock is off.  The verdict is `stopped` (the force interlock at
+# 2.37 s instead of 1.52 s without the mount).
+CompliantMountThesis:
+  initial: *thesis_initial
+  drogue:
+    mount: {}
+  rig:
+    <<: *default_rig
+    name: CompliantMountThesis
+    interlocks:
+      unexpected_force: false
+
 # Head on through the base: on the axis, aligned, 0.1 m/s, the tip centre starting 0.19 m
 # inside the mouth plane so that it strikes the drogue's base 0.1 s later and rebounds
 # (stop_on_docking off: the run shows the rebound).  The base impact is the hardest of a

@@ -87,6 +87,10 @@ QuickRaw:  # Noise straight into the reading (no filter, no hold) and on to the 
     sensor: {ideal: false, noise_std: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0], resolution: [0.05, 0.05, 0.05, 0.5, 0.5, 0.5]}
     contact_gate_N: 0.0
     latency: {command_samples: 1, measurement_samples: 0}
+QuickMount:  # The drogue on its compliant mount (docs/physics.md §10.4, "On the rig").
+  <<: *quick
+  drogue: {mount: {}}
+  rig: {<<: *quick_rig, interlocks: {unexpected_force: false}}
 QuickSlowSensor:  # A 4 kHz hold behind 2 and 3 samples of latency, a restitution law.
   <<: *quick
   contact: {damping: hunt_crossley}
@@ -175,7 +179,7 @@ def test_a_preset_runs_the_same_through_both_loops(name, runslow):
     assert_same_run(*runs[0::2], *runs[1::2])
 
 
-@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickRaw", "QuickSlowSensor"])
+@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickRaw", "QuickSlowSensor", "QuickMount"])
 def test_every_rig_structure_runs_the_same_through_both_loops(name, scenario_file):
     runs = both_loops(lambda loop: load_scenario(scenario_file, name, [parse_set(f"rig.loop={loop}")], schema=HilScenario))
     assert_same_run(*runs[0::2], *runs[1::2])

@@ -1,6 +1,6 @@
-"""The options of docs/physics.md §10 are the numerical diagram's: a HIL scenario with
-any of them is refused by name when it is loaded, not run as if it had none; and the
-HIL diagram itself refuses a scenario that slipped past (set_spacecraft's check)."""
+"""The options of docs/physics.md §10 but the drogue mount are the numerical diagram's:
+a HIL scenario with any of them is refused by name when it is loaded, not run as if it
+had none (the mount is the rig's hardware: tests/test_hardware_mount.py)."""
 
 import pytest
 
@@ -11,7 +11,7 @@ from docksim_drake.core.typed_yaml import ScenarioError
 
 @pytest.mark.parametrize(
     "path, value",
-    [("probe.flexible", {}), ("probe.shaft", {"radius": 0.02}), ("capture", {}), ("drogue.mount", {})],
+    [("probe.flexible", {}), ("probe.shaft", {"radius": 0.02}), ("capture", {})],
 )
 def test_hil_refuses(path, value):
     with pytest.raises(ScenarioError) as error:

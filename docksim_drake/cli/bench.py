@@ -350,7 +350,7 @@ def _sap_plant_step_time(scenario, steps: int = 2000, rounds: int = 5) -> float:
     plant.SetUseSampledOutputPorts(False)
     plant.Finalize()
     context = plant.CreateDefaultContext()
-    set_spacecraft(plant, context, scenario, initial_state(scenario))
+    set_spacecraft(plant, context, scenario, initial_state(scenario), hardware_drogue=True)
     plant.get_applied_generalized_force_input_port().FixValue(context, np.zeros(plant.num_velocities()))
     simulator = Simulator(plant, context)
     simulator.Initialize()

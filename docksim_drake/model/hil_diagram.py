@@ -49,6 +49,7 @@ from docksim_drake.model.numerical_diagram import add_spacecraft_pair, contact_l
 from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.systems.fixed_frame import FixedFrame
 from docksim_drake.systems.force_torque_table import ForceTorqueTable
+from docksim_drake.systems.hardware_mount import HardwareMount
 from docksim_drake.systems.measured_wrench_applier import MeasuredWrenchApplier
 from docksim_drake.systems.contact_point_estimator import ContactPointEstimator
 from docksim_drake.systems.passivity_controller import PassivityController
@@ -128,6 +129,7 @@ def hil_structure(scenario: HilScenario) -> tuple:
         r.compensation,
         measurement_delay_samples(scenario) if r.compensation == "passivity" else 0,
         r.loop,  # The fused rig loop or the modular diagram (docs/architecture.md, "The fused rig loop").
+        scenario.drogue.mount is not None,  # The HardwareMount between the drogue and the sensor.
     )
 
 
@@ -197,19 +199,31 @@ def AddHexapod(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters,
 
 def AddHardwareContact(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, stewart) -> DockingContact:
     """The contact unit between the hexapod's achieved platform and the sensor frame S,
-    fixed in the lab (the `lab` section)."""
-    sensor_frame = builder.AddNamedSystem("sensor_frame", FixedFrame(pose_vector(p.frames.X_LS)))
+    fixed in the lab (the `lab` section), or, with `drogue.mount`, the drogue on its
+    HardwareMount to the sensor (docs/physics.md §10.4, "On the rig")."""
+    if p.mount is None:
+        sensor_frame = builder.AddNamedSystem("sensor_frame", FixedFrame(pose_vector(p.frames.X_LS)))
+        contact = AddDockingContact(builder, contact_laws(scenario), p.contact)
+        builder.Connect(stewart.get_platform_kinematics_output_port(), contact.GetInputPort("probe_kinematics"))
+        builder.Connect(sensor_frame.get_frame_kinematics_output_port(), contact.GetInputPort("drogue_kinematics"))
+        return contact
+    mount = builder.AddNamedSystem("drogue_mount", HardwareMount(scenario.rig.period, p.mount))
     contact = AddDockingContact(builder, contact_laws(scenario), p.contact)
     builder.Connect(stewart.get_platform_kinematics_output_port(), contact.GetInputPort("probe_kinematics"))
-    builder.Connect(sensor_frame.get_frame_kinematics_output_port(), contact.GetInputPort("drogue_kinematics"))
+    builder.Connect(mount.get_drogue_kinematics_output_port(), contact.GetInputPort("drogue_kinematics"))
+    builder.Connect(contact.GetOutputPort("drogue_wrench"), mount.get_drogue_wrench_input_port())
     return contact
 
 
 def AddForceTorqueSensor(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, contact):
-    """The drogue's wrench in S axes through the F/T table (the `sensor` section) and the
-    contact-point estimator on its reading; returns (the L→S gain, the table, the estimator)."""
+    """The drogue's wrench (or, on a compliant mount, the mount's) in S axes through the
+    F/T table (the `sensor` section) and the contact-point estimator on its reading;
+    returns (the L→S gain, the table, the estimator)."""
     in_S = builder.AddNamedSystem("wrench_in_S", MatrixGain(p.lab_to_sensor))
-    builder.Connect(contact.GetOutputPort("drogue_wrench"), in_S.get_input_port())
+    if p.mount is None:
+        builder.Connect(contact.GetOutputPort("drogue_wrench"), in_S.get_input_port())
+    else:
+        builder.Connect(builder.GetSubsystemByName("drogue_mount").get_mount_wrench_output_port(), in_S.get_input_port())
     table = builder.AddSystem(ForceTorqueTable(scenario.rig.sensor, scenario.rig.period))
     builder.Connect(in_S.get_output_port(), table.GetInputPort("true_wrench_S"))
     estimator = builder.AddNamedSystem("contact_point_estimator", ContactPointEstimator(p.estimator))

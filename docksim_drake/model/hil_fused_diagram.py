@@ -89,6 +89,7 @@ def fused_config(scenario: HilScenario, nx: int, nv: int, layout: dict) -> dict:
         passivity=r.compensation == "passivity",
         hardware_samples=measurement_delay_samples(scenario) if r.compensation == "passivity" else 0,
         qc=qc, vc=vc, qt=qt, vt=vt, v_chaser=vc - nq, v_target=vt - nq, nv=nv, nx=nx,
+        mount=scenario.drogue.mount is not None,
     )  # fmt: skip
 
 
@@ -175,6 +176,7 @@ def fused_parameters(built: FusedHilDiagram, scenario: HilScenario, p: HilParame
         monitor=p.monitor.vector(),
         period=[T],
         bodies=np.array([], dtype=float),  # Set below from the layout.
+        mount=[] if p.mount is None else p.mount,
     )  # fmt: skip
     c = dict(zip(("qc", "vc", "qt", "vt"), built.layout.config[18:22].tolist()))
     values["bodies"] = [c["qc"], c["vc"], c["qt"], c["vt"]]
@@ -197,7 +199,7 @@ def reset_fused(built: FusedHilDiagram, context, scenario: HilScenario, p: HilPa
     diagram.SetRandomContext(context, RandomGenerator(rig.seed))  # First: it resets the states.
     context.SetTime(0.0)
     plant_context = plant.GetMyMutableContextFromRoot(context)
-    set_spacecraft(plant, plant_context, scenario, p.initial)
+    set_spacecraft(plant, plant_context, scenario, p.initial, hardware_drogue=True)
     plant.GetFrameByName("sensor").SetPoseInParentFrame(plant_context, p.frames.X_TS)
     loop_context = loop.GetMyMutableContextFromRoot(context)
     parameters = fused_parameters(built, scenario, p, loop_energy_of(plant, plant.GetMyContextFromRoot(context)))

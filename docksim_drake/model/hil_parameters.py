@@ -8,9 +8,10 @@ it for the run's results (the frames)."""
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 import numpy as np
+from pydrake.math import RigidTransform
 
 from docksim_drake.model.docking_contact import DockingContactParameters
 from docksim_drake.model.hil_scenario import (
@@ -30,6 +31,7 @@ from docksim_drake.model.hil_scenario import (
 from docksim_drake.model.numerical_diagram import contact_coefficients
 from docksim_drake.model.scenario import X_CP, X_TD, InitialState, drogue_profile, initial_state
 from docksim_drake.physics.geometry import DrogueProfile
+from docksim_drake.physics.hardware_mount import mount_parameters
 from docksim_drake.physics.vectors import pose_vector
 from docksim_drake.systems.contact_point_estimator import estimator_parameters
 from docksim_drake.systems.docking_monitor import MonitorParameters
@@ -55,6 +57,7 @@ class HilParameters(NamedTuple):
     link_faults: np.ndarray  # SensorLink's fault vector (empty without sensor faults).
     X_TS: np.ndarray  # The sensor frame S on the simulated target (MeasuredWrenchApplier's).
     lab_to_sensor: np.ndarray  # The 6×6 re-expression of a wrench from L axes in S axes.
+    mount: Optional[np.ndarray]  # HardwareMount's MOUNT_PARAMETERS with `drogue.mount`; None with the drogue rigid on the sensor.
 
 
 def hil_parameters(scenario: HilScenario) -> HilParameters:
@@ -81,18 +84,22 @@ def hil_parameters(scenario: HilScenario) -> HilParameters:
         link_faults=link_faults(scenario, r.period),
         X_TS=pose_vector(frames.X_TS),
         lab_to_sensor=lab_to_sensor_axes(frames),
+        mount=None if scenario.drogue.mount is None else mount_parameters(
+            scenario.drogue.mount, pose_vector(frames.X_LD), frames.X_LS.translation()
+        ),
     )
 
 
 def rig_contact_parameters(scenario: HilScenario, frames: LabFrames, profile: DrogueProfile) -> DockingContactParameters:
     """The contact unit's numbers on the rig: the tip P on the platform at X_PlP, the
-    drogue D on the sensor at X_SD."""
+    drogue D on the sensor at X_SD, or, on a compliant mount, the deflected drogue D'
+    itself the carrier (the HardwareMount's drogue kinematics; X_BD the identity)."""
     return DockingContactParameters(
         profile=profile,
         tip_radius=scenario.probe.tip_radius,
         docking_tolerance=scenario.contact.docking_tolerance,
         p_AP=tuple(frames.X_PlP.translation()),
-        X_BD=frames.X_SD,
+        X_BD=frames.X_SD if scenario.drogue.mount is None else RigidTransform(),
         # The hardware's stiction resolved over the loop period (docs/physics.md §6.7).
         coefficients=contact_coefficients(scenario)._replace(friction_damping_limit=friction_damping_limit(scenario, profile)),
     )

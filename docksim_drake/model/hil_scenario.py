@@ -542,9 +542,12 @@ def validate_rig(s: HilScenario) -> None:
     """Raise ScenarioError naming the first rig field that makes the scenario unrunnable,
     including a commanded start outside the hexapod's workspace."""
     r = s.rig
-    for path, option in (("probe.flexible", s.probe.flexible), ("probe.shaft", s.probe.shaft), ("capture", s.capture), ("drogue.mount", s.drogue.mount)):
-        if option is not None:  # The rig's probe is rigid hardware with its tip contact alone, its drogue rigid on the sensor.
+    for path, option in (("probe.flexible", s.probe.flexible), ("probe.shaft", s.probe.shaft), ("capture", s.capture)):
+        if option is not None:  # The rig's probe is rigid hardware with its tip contact alone (its drogue may be on a compliant mount).
             raise ScenarioError(path, "is an option of the numerical diagram (docs/physics.md §10); the HIL rig does not model it: set it to null")
+    if s.drogue.mount is not None and r.interlocks.unexpected_force:
+        raise ScenarioError("rig.interlocks.unexpected_force", "a drogue on a compliant mount (drogue.mount) loads the sensor while it "
+                            "rings after a contact, with the probe clear: set it false with the mount")  # fmt: skip
     validate_lab(s)
     if not (math.isfinite(r.rate_hz) and r.rate_hz > 0):
         raise ScenarioError("rig.rate_hz", f"must be positive, got {r.rate_hz} Hz")

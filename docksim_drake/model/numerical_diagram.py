@@ -288,10 +288,12 @@ def set_flexible_probe(plant: MultibodyPlant, plant_context, chain: ProbeChain, 
     plant.GetFrameByName("probe_tip_flexible").SetPoseInParentFrame(plant_context, RigidTransform([chain.tip_offset, 0.0, 0.0]))
 
 
-def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScenario, initial: InitialState) -> None:
+def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScenario, initial: InitialState, *, hardware_drogue: bool = False) -> None:
     """Writes a scenario's spacecraft into a plant Context built by `add_spacecraft_pair`:
     masses, inertias, the fixed frames' offsets and the free bodies' initial states
-    (and the flexible probe's numbers, straight and at rest in the chaser)."""
+    (and the flexible probe's numbers, straight and at rest in the chaser).
+    `hardware_drogue`: a compliantly mounted drogue is the HIL rig's hardware
+    (systems/hardware_mount.py), not a body of this plant."""
     for name in BODIES:
         body = plant.GetBodyByName(name)
         M = spatial_inertia(getattr(scenario, name))
@@ -304,7 +306,7 @@ def set_spacecraft(plant: MultibodyPlant, plant_context, scenario: NumericalScen
         body = plant.GetBodyByName(name)
         plant.SetFreeBodyPose(plant_context, body, X_WB)
         plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(w=w, v=v))
-    if scenario.drogue.mount is not None:
+    if scenario.drogue.mount is not None and not hardware_drogue:
         if not plant.HasBodyNamed(DROGUE_BODY):
             raise ScenarioError("drogue.mount", "this diagram has a rigid drogue; the compliant mount is in the numerical diagram only")
         set_drogue_mount(plant, plant_context, scenario)

@@ -106,9 +106,14 @@ class HilSim:
         self.diagram.SetDefaultContext(context)
         self.diagram.SetRandomContext(context, RandomGenerator(scenario.rig.seed))  # First: it resets the states.
         context.SetTime(0.0)
-        set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario, p.initial)
+        set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario, p.initial, hardware_drogue=True)
         b.plant.GetFrameByName("sensor").SetPoseInParentFrame(self.plant.GetMyMutableContextFromRoot(context), p.frames.X_TS)
         b.contact.SetParams(b.contact.GetMyMutableContextFromRoot(context), p.contact)
+        if p.mount is not None:  # The drogue on its compliant mount, relaxed and at rest.
+            mount = self.diagram.GetSubsystemByName("drogue_mount")
+            mount_context = mount.GetMyMutableContextFromRoot(context)
+            mount.SetParams(mount_context, p.mount)
+            mount.SetInitialState(mount_context)
         b.monitor.SetParams(b.monitor.GetMyMutableContextFromRoot(context), p.monitor)
         command_context = b.platform_command.GetMyMutableContextFromRoot(context)
         b.platform_command.SetParams(command_context, p.platform_command)

@@ -36,6 +36,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterI
 from docksim_drake.physics.compensation import passivity_step_into, predicted_command_into
 from docksim_drake.physics.contact_law import MIN_IMPACT_SPEED, ContactCoefficients
 from docksim_drake.core.jit import njit
+from docksim_drake.physics.hardware_mount import (
+    MOUNT_PARAMETERS,
+    MOUNT_STATE,
+    mount_drogue_kinematics_into,
+    mount_update_into,
+    mount_wrench_into,
+)
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY, DETECTOR_PARAMETERS, contact_geometry_into
 from docksim_drake.physics.rig_kinematics import platform_command_into, sensor_wrench_into
 from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED, RUNNING
@@ -58,24 +65,27 @@ _LOOP_ENERGY = REASONS.index("loop_energy")
 CONFIG = (
     "predict", "ideal_hexapod", "command_samples", "measurement_samples", "impact_speed", "damping", "friction",
     "ideal_sensor", "noise", "filter", "hold", "adc", "limited", "gate", "num_faults", "history", "passivity",
-    "hardware_samples", "qc", "vc", "qt", "vt", "v_chaser", "v_target", "nv", "nx",
+    "hardware_samples", "qc", "vc", "qt", "vt", "v_chaser", "v_target", "nv", "nx", "mount",
 )  # fmt: skip
 # The numeric parameters, in the order of the parameter vector: (name, size) once the
 # sizes of the structure are known (`RigLoopLayout`).
 PARAMETERS = (
     "command", "leads", "detector", "X_LS", "coefficients", "lab_to_sensor", "bias", "gauge_std", "pole",
     "resolution", "full_scale", "gate", "sensor_period", "faults", "passivity", "X_TS", "stewart", "stuck",
-    "joints", "lab", "l0", "interlock", "loop_energy", "monitor", "period", "bodies",
+    "joints", "lab", "l0", "interlock", "loop_energy", "monitor", "period", "bodies", "mount",
 )  # fmt: skip
 # The rig's state, after the plant's: the discrete state of every modular stage.
 STATE = (
     "twists", "command_delay", "kinematics", "legs", "impact_speed", "filter", "hold", "next_hold",
     "measurement_delay", "delivered", "ring", "passivity", "hardware_delay", "contact_seen", "noise", "random", "stop",
+    "mount",
 )  # fmt: skip
 # The stop latch (state "stop"): why the run ended (STOP_KINDS), the checks then, and when.
 STOP = ("kind", "reason", "value", "limit", "outcome", "time")
 STOP_KINDS = ("running", "interlock", "escaped", "docked", "diverged")
-_STOP = len(STATE) - 1  # Its segment's index in the state's offsets.
+_STOP = STATE.index("stop")  # Its segment's index in the state's offsets.
+_MOUNT = STATE.index("mount")  # The HardwareMount's state (none without `drogue.mount`).
+_MOUNT_PARAMETERS = PARAMETERS.index("mount")
 # What the loop logs every step (hil_diagram.HilLoggers' signals).
 RECORD = (
     "state", "contact_geometry", "contact_force", "platform_command", "hexapod_command", "platform_kinematics",
@@ -133,12 +143,13 @@ def make_layout(config: dict, *, num_joints: int, history: int) -> RigLoopLayout
         lab_to_sensor=36, bias=6, gauge_std=6, pole=1, resolution=6, full_scale=6, gate=1, sensor_period=1,
         faults=faults * LINK_FAULT.size, passivity=8, X_TS=7, stewart=8, stuck=3, joints=num_joints, lab=16, l0=1,
         interlock=INTERLOCK_PARAMETERS.size, loop_energy=LOOP_ENERGY_PARAMETERS.size, monitor=2, period=1, bodies=4,
+        mount=MOUNT_PARAMETERS.size if c["mount"] else 0,
     )  # fmt: skip
     state = dict(
         twists=12, command_delay=Nc * _K, kinematics=_K, legs=_LEGS, impact_speed=1, filter=6, hold=6, next_hold=1,
         measurement_delay=Nm * WRENCH_SIZE, delivered=WRENCH_SIZE + 1, ring=history * (WRENCH_SIZE + 1) + 1,
         passivity=2, hardware_delay=D * _K, contact_seen=1, noise=6, random=RANDOM_STATE_SIZE if c["noise"] else 0,
-        stop=len(STOP),
+        stop=len(STOP), mount=MOUNT_STATE.size if c["mount"] else 0,
     )  # fmt: skip
     record = dict(
         state=nx, contact_geometry=CONTACT_GEOMETRY.size, contact_force=CONTACT_FORCE.size, platform_command=_K,
@@ -385,6 +396,7 @@ def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) 
     ideal_sensor, has_noise, has_filter, has_hold, has_adc, limited, has_gate = cfg[7], cfg[8], cfg[9], cfg[10], cfg[11], cfg[12], cfg[13]
     num_faults, history, passivity, D = cfg[14], cfg[15], cfg[16], cfg[17]
     qc, vc, qt, vt, v_chaser, v_target = cfg[18], cfg[19], cfg[20], cfg[21], cfg[22], cfg[23]
+    has_mount = cfg[26]
 
     def P(n):
         return p[po[n] : po[n + 1]]
@@ -427,10 +439,15 @@ def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) 
         kinematics[:] = state[so[2] : so[3]]
         legs[:] = state[so[3] : so[4]]
         stewart_update_into(S(2), S(3), hexapod_command, P(16), joints, P(19), period, p[po[20]], P(17), t / period)
-    # The contact unit: the cone detector on the platform and the sensor frame.
+    # The contact unit: the cone detector on the platform and the sensor frame (or the
+    # drogue where its HardwareMount holds it).
     geometry = R(1)
     drogue = np.zeros(_K)
-    drogue[0:7] = P(3)
+    mount = state[so[_MOUNT] : so[_MOUNT + 1]]
+    if has_mount:
+        mount_drogue_kinematics_into(drogue, mount, P(_MOUNT_PARAMETERS))
+    else:
+        drogue[0:7] = P(3)
     contact_geometry_into(geometry, P(2), kinematics, drogue)
     # The sensor's own sample times since the last loop sample (Simulator stops in the
     # modular diagram): the hold takes this sample's signal, the latch this geometry.
@@ -450,9 +467,16 @@ def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) 
         new[so[4]] = max(geometry[_G_RATE], MIN_IMPACT_SPEED)
     else:
         new[so[4]] = impact_speed
-    # The wrench on the drogue about S, in S axes.
+    # The wrench on the drogue about S, in S axes (on a mount, the mount's on the sensor,
+    # and the mount moved on by the contact's wrench on the drogue).
     true_S = R(7)
-    _matrix_times(true_S, P(5), force[6:12])
+    if has_mount:
+        held = np.empty(WRENCH_SIZE)
+        mount_wrench_into(held, mount, P(_MOUNT_PARAMETERS))
+        _matrix_times(true_S, P(5), held)
+        mount_update_into(S(_MOUNT), mount, force[6:12], P(_MOUNT_PARAMETERS), period)
+    else:
+        _matrix_times(true_S, P(5), force[6:12])
     # The F/T table.
     filtered = R(8)
     reading = R(9)
