@@ -337,3 +337,35 @@ def test_a_reference_scenario_shares_no_section_with_its_case():
     reference.chaser.mass *= 2.0
     reference.chaser.inertia[0] += 1.0
     assert hil.chaser.mass == mass and list(hil.chaser.inertia) == inertia
+
+
+CAPTURE = """
+set:
+  initial.axial_gap: -0.15
+  duration: 3.0
+grid:
+  initial.closing_speed: [0.02, 0.0285, 0.1]
+"""
+
+
+def test_with_latches_the_report_tells_captured_from_docked_not_captured_and_the_rest(tmp_path, capsys):
+    """HeadOnCapture's latches (docs/physics.md §10.3) at three closing speeds: 0.1 m/s is
+    captured, 28.5 mm/s docks and rebounds before they close (between 27.4 and
+    29.3 mm/s), 20 mm/s is turned back by their 25 N before the tip docks."""
+    from docksim_drake.sweep.report import outcome_groups
+
+    spec_file = write_spec(tmp_path, CAPTURE, "latches", base="HeadOnCapture")
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec_file), "--workers", "1", "--out", str(out), "--no-progress"]) == 0
+    assert "captured              1/3 = 33.3 % (1 docked, not captured; 0 escaped)" in capsys.readouterr().out
+    rows = SweepStore(out / "sweep.sqlite").rows()
+    by_speed = {json.loads(r["params"])["initial.closing_speed"]: r for r in rows}
+    assert [by_speed[v]["status"] for v in (0.02, 0.0285, 0.1)] == ["timeout", "docked", "captured"]
+    summary = json.loads((out / "sweep_summary.json").read_text())
+    assert summary["capture"]["docked"] == 2 and summary["latched"]["captured"] == 1 and summary["latched"]["docked_not_captured"] == 1
+    spec, _, _ = load_sweep_spec(spec_file)
+    groups = {label: [json.loads(r["params"])["initial.closing_speed"] for r in group] for label, _, _, group in outcome_groups(spec, rows)}
+    assert groups == {"captured": [0.1], "docked, not captured": [0.0285], "escaped": [], "not docked": [0.02]}
+    html = (out / "report.html").read_text()
+    assert "captured (latches closed)" in html and "1 of 3: 33.3 %" in html
+    assert (out / "plots" / "envelope_1.png").stat().st_size > 10_000

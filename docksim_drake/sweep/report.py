@@ -120,6 +120,26 @@ def _png(fig) -> bytes:
     return png(fig)
 
 
+def captures(spec: SweepSpec, rows: list[dict]) -> bool:
+    """Whether the sweep's runs decide capture by the latches (docs/physics.md §10.3): a
+    `capture` section set by the spec, or a case that ended `captured`."""
+    return any(path == "capture" or path.startswith("capture.") for path, _ in spec.set) or any(r["status"] == "captured" for r in rows)
+
+
+def outcome_groups(spec: SweepSpec, rows: list[dict]) -> list[tuple]:
+    """The finished cases by outcome, as (label, marker, size, rows): docked or not; with
+    the latches, captured, docked but not captured (rebounded before they closed),
+    escaped, and the rest (timeout)."""
+    if not captures(spec, rows):
+        return [("docked", "o", 34, [r for r in rows if r["docked"]]), ("not docked", "X", 44, [r for r in rows if not r["docked"]])]
+    return [
+        ("captured", "o", 34, [r for r in rows if r["status"] == "captured"]),
+        ("docked, not captured", "s", 34, [r for r in rows if r["docked"] and r["status"] != "captured"]),
+        ("escaped", "^", 40, [r for r in rows if not r["docked"] and r["status"] == "escaped"]),
+        ("not docked", "X", 44, [r for r in rows if not r["docked"] and r["status"] not in ("captured", "escaped")]),
+    ]
+
+
 def fig_envelope(spec: SweepSpec, rows: list[dict], x: str, y: typing.Optional[str], segments: list) -> bytes:
     from matplotlib import colormaps
     from matplotlib.colors import Normalize
@@ -136,13 +156,10 @@ def fig_envelope(spec: SweepSpec, rows: list[dict], x: str, y: typing.Optional[s
         return [r[y] if y else r["peak_chaser_norm_N"] / 1e3 for r in group]
 
     docked = [r for r in ok if r["docked"]]
-    missed = [r for r in ok if not r["docked"]]
-    if docked:
-        ax.scatter([r[x] for r in docked], ys(docked), c=[r["peak_chaser_norm_N"] / 1e3 for r in docked], cmap=cmap, norm=norm,
-                   marker="o", s=34, edgecolors="k", linewidths=0.4, label="docked", zorder=3)
-    if missed:
-        ax.scatter([r[x] for r in missed], ys(missed), c=[r["peak_chaser_norm_N"] / 1e3 for r in missed], cmap=cmap, norm=norm,
-                   marker="X", s=44, edgecolors="k", linewidths=0.3, label="not docked", zorder=3)
+    for label, marker, size, group in outcome_groups(spec, ok):
+        if group:
+            ax.scatter([r[x] for r in group], ys(group), c=[r["peak_chaser_norm_N"] / 1e3 for r in group], cmap=cmap, norm=norm,
+                       marker=marker, s=size, edgecolors="k", linewidths=0.4, label=label, zorder=3)
     if bad and y:
         ax.scatter([r[x] for r in bad], [r[y] for r in bad], marker=".", color="0.6", s=20, label="failed / invalid", zorder=2)
     if segments and y:
@@ -154,7 +171,11 @@ def fig_envelope(spec: SweepSpec, rows: list[dict], x: str, y: typing.Optional[s
             ax.plot([xa, xb], [ya, yb], color="tab:red", lw=1.6, zorder=4, label="capture boundary" if k == 0 else None)
     ax.set_xlabel(x)
     ax.set_ylabel(y or "peak contact force on the chaser |F| [kN]")
-    ax.set_title(f"Capture envelope ({len(docked)} docked of {len(ok)})")
+    if captures(spec, ok):
+        captured = sum(1 for r in ok if r["status"] == "captured")
+        ax.set_title(f"Capture envelope ({captured} captured, {len(docked) - captured} docked not captured, of {len(ok)})")
+    else:
+        ax.set_title(f"Capture envelope ({len(docked)} docked of {len(ok)})")
     if not ax.get_legend_handles_labels()[0]:  # No case finished (every one failed or invalid): nothing to explain.
         ax.text(0.5, 0.5, "no finished case", transform=ax.transAxes, ha="center", va="center", color="0.4")
         cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, pad=0.02)
@@ -301,6 +322,11 @@ def summarize_sweep(db: typing.Union[str, Path]) -> tuple[dict, SweepSpec, list[
         "runs": [{k2: s[k2] for k2 in ("started_utc", "ended_utc", "status", "cases_run", "failures", "executor", "code_version")} for s in sweeps],
         "case_wall_time_s": percentiles([r["wall_time_s"] for r in rows], (50, 95)),
     }
+    if captures(spec, ok):  # The latches decide capture (docs/physics.md §10.3).
+        n = sum(1 for r in ok if r["status"] == "captured")
+        lo_c, hi_c = wilson_interval(n, len(ok))
+        summary["latched"] = {"captured": n, "docked_not_captured": k - n, "escaped": sum(1 for r in ok if r["status"] == "escaped"),
+                              "cases": len(ok), "probability": n / len(ok) if ok else None, "wilson95": [lo_c, hi_c]}  # fmt: skip
     if worst is not None:
         summary["worst_docked"] = {
             "case_id": worst["case_id"],
@@ -401,6 +427,11 @@ def _render(summary, spec, rows, figures, worst_file) -> str:
                   + ", ".join(f"{k} {v}" for k, v in summary["statuses"].items()) + ")"),
         ("docked", f"{cap['docked']} of {cap['cases']}: {prob}, {kind}"),
     ]
+    if "latched" in summary:
+        c = summary["latched"]
+        share = "—" if c["probability"] is None else f"{100 * c['probability']:.1f} % (95 % Wilson interval {100 * c['wilson95'][0]:.1f}–{100 * c['wilson95'][1]:.1f} %)"
+        rows_html.append(("captured (latches closed)", f"{c['captured']} of {c['cases']}: {share}; docked but not captured "
+                                                        f"(rebounded before the latches closed) {c['docked_not_captured']}, escaped {c['escaped']}"))  # fmt: skip
     for k, v in rows_html:
         parts.append(f"<tr><th>{esc(k)}</th><td>{esc(v)}</td></tr>")
     parts.append("</table>")
@@ -474,6 +505,9 @@ def report_table(summary: dict) -> str:
     lines = [f"  cases                 {summary['cases']} ({summary['failed']} failed or invalid)"]
     if cap["probability"] is not None:
         lines.append(f"  docked                {cap['docked']}/{cap['cases']} = {100 * cap['probability']:.1f} % (95 % Wilson {100 * lo:.1f}–{100 * hi:.1f} %)")
+    c = summary.get("latched")
+    if c is not None and c["probability"] is not None:
+        lines.append(f"  captured              {c['captured']}/{c['cases']} = {100 * c['probability']:.1f} % ({c['docked_not_captured']} docked, not captured; {c['escaped']} escaped)")
     q = summary["peak_force_N"]["chaser"]["norm"]
     if q["P50"] is not None:
         lines.append(f"  chaser peak |F|       P50 {q['P50']:.0f} N, P95 {q['P95']:.0f} N, P99 {q['P99']:.0f} N")

@@ -22,6 +22,7 @@ import typing
 from datetime import datetime, timezone
 from pathlib import Path
 
+from docksim_drake.run.numerical_run import STATUSES as RUN_STATUSES
 from docksim_drake.sweep.distributions import DISTRIBUTIONS
 from docksim_drake.sweep.models import RESULT_COLUMNS
 
@@ -236,7 +237,8 @@ class SweepStore:
 # before any figure, so that a tampered file is one line naming the table, row and
 # column, never a crash (README "When things go wrong").
 
-CASE_STATUSES = ("docked", "escaped", "timeout", "interrupted", "diverged", "interlock", "invalid", "error")
+# A run's statuses (`captured` with latches, `interlock` a HIL run's), and a case's failures.
+CASE_STATUSES = (*RUN_STATUSES, "invalid", "error")
 FAILED_STATUSES = ("error", "invalid")
 SWEEP_COLUMNS = ("spec_hash", "spec_name", "spec_json", "model", "base_name", "base_scenario", "code_version", "executor",
                  "started_utc", "ended_utc", "status", "cases_run", "failures")
