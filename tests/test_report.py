@@ -450,3 +450,53 @@ def test_the_thesis_requirements_are_those_derived_before_the_steps(thesis):
     reqs, table = derive_requirements(thesis["series"], thesis["scenario"])
     golden = json.loads((Path(__file__).parent / "data" / "thesis_requirements.json").read_text())
     _same(golden, json.loads(json.dumps({"requirements": reqs, "contacts": table})))
+
+
+def test_a_flexible_probes_report_draws_its_tip_deflection_against_the_cantilevers_stiffness(tmp_path):
+    """The flexible probe (docs/physics.md §10.1) on a lateral strike of the cone: the
+    report adds the tip-deflection figure; the deflection is nil before the contact and,
+    at its peak (a 13 ms contact, slow beside the probe's 664 Hz bending), the lateral
+    force over the lateral deflection is the Euler-Bernoulli cantilever's 3EI/L³ to 5 %."""
+    from docksim_drake.report.run_report import figure_names, tip_deflection_C
+    from docksim_drake.run.run_record import load_run_folder
+
+    out = tmp_path / "flexible"
+    sets = ["probe.flexible={}", "simulator_config.integration_scheme=radau3", "simulator_config.accuracy=1e-5",
+            "initial.axial_gap=0.002", "initial.lateral_offset=[0.1,0.0]", "duration=0.16"]  # fmt: skip
+    assert main(["numerical", "--scenario", "Defaults", "--out", str(out), "--no-progress", "--no-preview", "--set", *sets]) == 0
+    run = load_run_folder(out)
+    assert "probe_tip_deflection" in figure_names(run) and (out / "plots" / "probe_tip_deflection.png").stat().st_size > 10_000
+    assert "from where the straight probe would hold it" in (out / "report.html").read_text()
+    d = tip_deflection_C(run)
+    s = run.series
+    first = int(np.argmax(s["penetration"] > 0.0))
+    assert first > 0 and np.abs(d[:first]).max() < 1e-9
+    k = int(np.argmax(np.abs(d[:, 1])))
+    assert s["penetration"][k] > 0.0 and abs(d[k, 1]) > 1e-5
+    f = run.scenario.probe.flexible
+    I = math.pi * (f.outer_diameter**4 - f.inner_diameter**4) / 64.0
+    stiffness = 3.0 * f.youngs_modulus * I / run.scenario.probe.length**3
+    assert s["contact_force_on_chaser_C"][k, 1] / d[k, 1] == pytest.approx(stiffness, rel=0.05)
+
+
+def test_the_meridian_plot_marks_each_shaft_contact_on_the_mouth_lip(tmp_path):
+    """ShaftStrike (docs/physics.md §10.2): the shaft strikes the drogue's mouth lip three
+    times; each contact's deepest point, as the meridian plot draws it, is on the lip: at
+    the mouth plane (x_D = cylinder + cone length) and the mouth radius, to the lip's
+    rounding."""
+    from docksim_drake.report.html_report import lateral_coordinate
+    from docksim_drake.report.run_report import shaft_contact_points
+    from docksim_drake.report.requirements import probe_motion
+    from docksim_drake.run.run_record import load_run_folder
+
+    out = tmp_path / "shaft"
+    assert main(["numerical", "--scenario", "ShaftStrike", "--out", str(out), "--no-progress", "--no-preview"]) == 0
+    run = load_run_folder(out)
+    summary = json.loads((out / "summary.json").read_text())
+    _, u, _ = lateral_coordinate(probe_motion(run.series, run.scenario).p_DP_D)
+    points = shaft_contact_points(run, u)
+    assert len(points) == summary["shaft_contacts"]["impacts"] == 3
+    drogue = run.scenario.drogue
+    for x, rho in points:
+        assert x == pytest.approx(drogue.cylinder_length + drogue.cone_length, abs=5e-3)
+        assert abs(rho) == pytest.approx(drogue.mouth_radius, abs=5e-3)

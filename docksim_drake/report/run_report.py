@@ -47,7 +47,7 @@ from docksim_drake.report.requirements import (
     probe_motion,
 )
 from docksim_drake.run.run_record import RunRecord, load_run_folder
-from docksim_drake.model.scenario import contact_stiffness, drogue_profile
+from docksim_drake.model.scenario import X_CP, X_TD, contact_stiffness, drogue_profile
 
 # The figures, in the report's order: file stem → caption.  Captions may use {names}
 # filled in from the run (see _captions()).
@@ -67,6 +67,14 @@ FIGURES = (
     "force_penetration",
     "friction_law",
 )
+
+
+OPTIONAL_FIGURES = ("probe_tip_deflection",)  # With a flexible probe (docs/physics.md §10.1).
+
+
+def figure_names(run) -> tuple:
+    """The figures of a run's report, in order: FIGURES, and the flexible probe's."""
+    return FIGURES + (("probe_tip_deflection",) if run.scenario.probe.flexible is not None else ())
 
 
 MAX_BUCKETS = 1500  # Time plots keep each bucket's min and max sample: peaks survive.
@@ -204,6 +212,9 @@ def fig_contact_trajectory(run: RunRecord, motion, contacts, table) -> bytes:
                 (cx, cy), xytext=(tx, ty), fontsize=8, color="tab:red", ha="left", va="center", zorder=7,
                 arrowprops=dict(arrowstyle="-", color="tab:red", lw=0.6, alpha=0.7, shrinkB=4, relpos=(0.1, 0.0 if side > 0 else 1.0)),
             )
+    shaft = shaft_contact_points(run, u)
+    for cx, cy in shaft:
+        ax.plot(cx * mm, cy * mm, "P", color="tab:green", ms=8, mec="k", mew=0.5, zorder=6)
     handles = [
         Line2D([], [], color="0.15", lw=1.6, label="drogue wall (profile)"),
         Line2D([], [], color="tab:orange", lw=0.9, ls="--", label=f"tip centre touches the wall\n(one tip radius, R_p = {R_p * mm:g} mm)"),
@@ -213,6 +224,9 @@ def fig_contact_trajectory(run: RunRecord, motion, contacts, table) -> bytes:
         Line2D([], [], marker="o", color="tab:purple", lw=0, mfc="none", ms=11, label="tip at deepest penetration"),
         Line2D([], [], marker="x", color="tab:red", lw=0, ms=8, mew=2, label="contact point: number,\nonset time, zone"),
     ]
+    if shaft:
+        handles.append(Line2D([], [], marker="P", color="tab:green", mec="k", mew=0.5, lw=0, ms=8,
+                              label=f"shaft contact point, at its\ndeepest ({len(shaft)} contact{'s' if len(shaft) > 1 else ''})"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0.0)
     ax.set_xlim(x_lo * mm, x_hi * mm)
     ax.set_ylim(-r_lim * mm, r_lim * mm)
@@ -223,6 +237,41 @@ def fig_contact_trajectory(run: RunRecord, motion, contacts, table) -> bytes:
     ax.grid(True, alpha=0.25)
     ax.set_axisbelow(True)
     return png(fig)
+
+
+def shaft_contact_points(run: RunRecord, u) -> list[tuple[float, float]]:
+    """(x_D, signed ρ) [m] of each shaft contact (docs/physics.md §10.2) at its deepest
+    sample, in the meridian plot's coordinates (`u` its lateral direction); none
+    without the shaft as a contact."""
+    sr = run.series
+    if "shaft_penetration" not in sr:
+        return []
+    R_WT = rotation_matrices(sr["target_quaternion_W"])
+    X_TD_ = X_TD(run.scenario)
+    R_WD = R_WT @ X_TD_.rotation().matrix()
+    p_WD = sr["target_position_W"] + np.einsum("nij,j->ni", R_WT, X_TD_.translation())
+    points = []
+    for c in find_contacts(sr["t"], sr["shaft_penetration"]):
+        k = c.first + int(np.argmax(sr["shaft_penetration"][c.first : c.last + 1]))
+        p = R_WD[k].T @ (sr["shaft_contact_point_W"][k] - p_WD[k])
+        yz = p[1:3]
+        points.append((float(p[0]), float(np.copysign(np.hypot(yz[0], yz[1]), 1.0 if yz @ u >= 0.0 else -1.0))))
+    return points
+
+
+def tip_deflection_C(run: RunRecord) -> np.ndarray:
+    """(N, 3) [m] the flexible probe's tip centre (the contact unit's, in the drogue) from
+    where the straight probe would hold it (X_CP on the chaser), in chaser axes
+    (docs/physics.md §10.1)."""
+    sr = run.series
+    R_WC = rotation_matrices(sr["chaser_quaternion_W"])
+    R_WT = rotation_matrices(sr["target_quaternion_W"])
+    X_TD_ = X_TD(run.scenario)
+    R_WD = R_WT @ X_TD_.rotation().matrix()
+    p_WD = sr["target_position_W"] + np.einsum("nij,j->ni", R_WT, X_TD_.translation())
+    p_WP = p_WD + np.einsum("nij,nj->ni", R_WD, sr["probe_tip_in_drogue"])
+    p_WP_straight = sr["chaser_position_W"] + np.einsum("nij,j->ni", R_WC, X_CP(run.scenario).translation())
+    return np.einsum("nji,nj->ni", R_WC, p_WP - p_WP_straight)
 
 
 def _body_axes(series, body, vec_W):
@@ -341,7 +390,7 @@ def fig_friction_law(run) -> bytes:
 
 
 def make_figures(run: RunRecord, motion, contacts, table) -> dict[str, bytes]:
-    """Every figure of FIGURES as PNG bytes."""
+    """Every figure of `figure_names(run)` as PNG bytes."""
     sr = run.series
     xyz = ("x", "y", "z")
     out = {}
@@ -381,8 +430,13 @@ def make_figures(run: RunRecord, motion, contacts, table) -> dict[str, bytes]:
     for body in BODIES:
         out[f"{body}_kinetic_energy"] = fig_kinetic_energy(run, body, contacts)
     out["force_penetration"] = fig_force_penetration(run, contacts, table)
+    if run.scenario.probe.flexible is not None:
+        out["probe_tip_deflection"] = fig_triplet(
+            run, tip_deflection_C(run), contacts, "deflection [mm]",
+            "Flexible probe: the tip centre from the straight probe's, chaser axes (C)", [f"d_{a}" for a in xyz], scale=1e3,
+        )
     out["friction_law"] = fig_friction_law(run)
-    return {name: out[name] for name in FIGURES}
+    return {name: out[name] for name in figure_names(run)}
 
 
 def _captions(run: RunRecord, motion, contacts) -> dict[str, str]:
@@ -432,6 +486,11 @@ def _captions(run: RunRecord, motion, contacts) -> dict[str, str]:
         "target_kinetic_energy": (
             f"Kinetic energy of the target per body axis: translational (top) and rotational (bottom), principal "
             f"axes T (thesis Figs. 6.14, 6.15). {band}"
+        ),
+        "probe_tip_deflection": (
+            "The flexible probe's bending (docs/physics.md §10.1): its tip centre, the point the contact acts at, from "
+            "where the straight probe would hold it on the chaser, in chaser axes C (x along the probe); from the "
+            f"contact's tip position in the drogue and the two spacecraft's states. {band}"
         ),
         "force_penetration": (
             f"Normal contact force against penetration for each impact (thesis Fig. 3.15), with the undamped Hertz "
@@ -633,7 +692,7 @@ def render_html(
     else:
         body += table(_CONTACT_HEADER, [_contact_line(row) for row in requirements["contacts"]], numeric=(0, 1, 2, 5, 6, 7, 8))
     body.append(f"<h2>{next(number)}. Figures</h2>")
-    for i, name in enumerate(FIGURES, start=1):
+    for i, name in enumerate(figure_names(run), start=1):
         body.append(
             f'<figure id="{name}">{img(pngs[name], name)}'
             f"<figcaption><b>Figure {i} — <code>{name}</code>.</b> {esc(captions[name])}</figcaption></figure>"
@@ -708,7 +767,7 @@ def make_report(
         if run.hil_scenario is not None:  # A HIL run: the rig's figures and section after the numerical ones.
             hil_pngs = hil_report.make_figures(run, motion)
             comparison = hil_report.read_comparison(run_dir)
-            extra = hil_report.html_section(run, hil_pngs, hil_report.captions(run), comparison, first_figure=len(FIGURES) + 1)
+            extra = hil_report.html_section(run, hil_pngs, hil_report.captions(run), comparison, first_figure=len(figure_names(run)) + 1)
             impacts = hil_report.fig_impacts(run.series)
             lead = hil_report.verdict_section(run, comparison, impacts, number=1)
             pngs = {**pngs, **hil_pngs, **({"hil_impacts": impacts} if impacts is not None else {})}

@@ -265,6 +265,13 @@ def timeseries(run: NumericalRun) -> dict:
     # next impact, from which restitutions are measured).
     out["penetration_rate"] = interp(g[:, [G["penetration_rate"]]])[:, 0]
     out["body_properties"] = body_properties(run.mass, run.inertia)
+    if run.shaft_geometry_step is not None:  # The shaft's own contact (docs/physics.md §10.2).
+        sg, sf = run.shaft_geometry_step, run.shaft_force_step
+        shaft_penetration = interp(sg[:, [G["penetration"]]])[:, 0]
+        out["shaft_penetration"] = shaft_penetration
+        point = interp(sf[:, F["p_WC"]])
+        point[shaft_penetration <= 0.0] = 0.0
+        out["shaft_contact_point_W"] = point
     return out
 
 

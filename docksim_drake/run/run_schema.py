@@ -96,7 +96,12 @@ PER_SAMPLE_ARRAYS: dict[str, tuple] = {
     "slip_speed": ((), "f"),
     "penetration_rate": ((), "f"),
 }
-OPTIONAL_PER_SAMPLE_ARRAYS = {"contact_normal_W": _V3}
+OPTIONAL_PER_SAMPLE_ARRAYS = {
+    "contact_normal_W": _V3,
+    # Only with the shaft as a contact (probe.shaft, docs/physics.md §10.2).
+    "shaft_penetration": ((), "f"),
+    "shaft_contact_point_W": _V3,
+}
 
 
 class Nullable:
