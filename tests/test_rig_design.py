@@ -229,6 +229,41 @@ def test_a_dask_local_cluster_runs_the_rigs_the_local_worker_ran_with_the_same_o
         assert r["worst_relative_error"] == pytest.approx(mine["worst_relative_error"], rel=1e-9, nan_ok=True)
 
 
+def test_the_drogue_mount_is_a_rig_dimension_and_each_mount_has_its_own_reference(tmp_path):
+    """The compliant mount is the rig's hardware (docs/physics.md §10.4): a spec may put it
+    on every case and search its stiffness; each rig's cases are compared with a
+    reference run with that rig's mount."""
+    spec_file = tmp_path / "mount.yaml"
+    spec_file.write_text(f"""
+cases:
+  - {{label: HeadOn, file: {HIL}, name: IdealHeadOn, set: {{duration: 0.13}}, tolerances: {{peak_force_rel: 0.2}}}}
+rig:
+  drogue.mount: {{}}
+  rig.interlocks.unexpected_force: false
+dimensions:
+  drogue.mount.stiffness[0]: {{min: 2.0e5, max: 8.0e5, cheap: low}}
+modes: [none]
+search: {{grid: 2, refine: 0}}
+""")
+    spec = load_rig_design_spec(spec_file)
+    mode = spec.modes[0]
+    doc = tmp_path / "evaluation.json"
+    from docksim_drake.core.outputs import write_text
+
+    write_text(doc, evaluation_document(spec))
+    evaluator, peaks = None, []
+    for point in ((0,), (1,)):
+        evaluation = load_evaluation(doc, BASE_NAME, rig_params(spec, mode, point))
+        (_, scenario), = evaluation.cases
+        assert scenario.drogue.mount.stiffness[0] == (8.0e5, 2.0e5)[point[0]]
+        evaluator = evaluator or RigEvaluator(evaluation)
+        evaluator.reset(evaluation)
+        evaluator.run()
+        reference = evaluator._reference(scenario)
+        peaks.append(reference.summary["peak_force_N"]["chaser"]["axial"])
+    assert len(evaluator._references) == 2 and peaks[0] != pytest.approx(peaks[1], rel=1e-3)
+
+
 @pytest.mark.parametrize(
     "edit, field",
     [

@@ -173,6 +173,14 @@ def _number(v, where: str) -> float:
     return float(v)
 
 
+def _rig_path(path) -> bool:
+    """A path of the rig's hardware: rig.*, or the drogue's compliant mount
+    (drogue.mount, the rig's on the HIL diagram: docs/physics.md §10.4), whose numerical
+    reference then runs with the same mount, one per mount."""
+    path = str(path)
+    return path.startswith("rig.") or path == "drogue.mount" or path.startswith("drogue.mount.")
+
+
 def parse_rig_design_spec(text: str, file: typing.Optional[Path] = None) -> RigDesignSpec:
     """The spec's structure (the scenarios are loaded by `prepare_rig_design`).  Raises
     RigDesignSpecError naming the field."""
@@ -215,16 +223,16 @@ def parse_rig_design_spec(text: str, file: typing.Optional[Path] = None) -> RigD
                               list(_map(c.get("set"), f"{where}.set").items()), tol))
     rig = list(_map(raw.get("rig"), "rig").items())
     for p, _ in rig:
-        if not str(p).startswith("rig."):
-            raise RigDesignSpecError(f"rig.{p}", "must be a rig.* path of the HIL scenario")
+        if not _rig_path(p):
+            raise RigDesignSpecError(f"rig.{p}", "must be a rig.* path of the HIL scenario (or drogue.mount, the rig's compliant mount)")
     dims_raw = _map(raw.get("dimensions"), "dimensions")
     if not dims_raw:
         raise RigDesignSpecError("dimensions", "required: the rig fields to search, each {min, max, cheap}")
     dims = []
     for path, d in dims_raw.items():
         where = f"dimensions.{path}"
-        if not str(path).startswith("rig."):
-            raise RigDesignSpecError(where, "must be a rig.* path of the HIL scenario")
+        if not _rig_path(path):
+            raise RigDesignSpecError(where, "must be a rig.* path of the HIL scenario (or drogue.mount.*, the rig's compliant mount)")
         if path == "rig.compensation":
             raise RigDesignSpecError(where, "the compensation is searched through `modes`")
         if not isinstance(d, dict):
