@@ -246,6 +246,16 @@ def test_a_non_finite_state_latches_the_stop_as_a_divergence_and_the_stopped_rig
     np.testing.assert_array_equal(out[L.output["generalized_force"]], 0.0)
 
 
+def test_a_paced_run_counts_the_lateness_of_its_own_steps_not_the_stopped_rigs():
+    name, sets = ENDINGS["interlock"]  # Stops at 0.0211 s, in the middle of a chunk of loop steps.
+    scenario = load_hil_scenario(None, name, [parse_set(s) for s in sets])
+    sim = HilSim(scenario)
+    sim.reset(scenario)
+    hil = sim.run(realtime_rate=1.0)
+    assert hil.status == "interlock" and sim.context.get_time() > hil.run.t_step[-1]
+    assert hil.timing["steps"] == len(hil.run.t_step) - 1 == len(hil.lateness)
+
+
 def test_in_a_chunked_run_a_hook_runs_between_chunks_unless_it_needs_every_step():
     scenario = load_hil_scenario(None, "IdealThesis", [parse_set("duration=0.05")])
     sim = HilSim(scenario)

@@ -132,6 +132,12 @@ class DeadlinePacer:
         """Every loop step's lateness so far [s] (> 0: finished after its deadline)."""
         return np.array(self._lateness_ns, dtype=float) * 1e-9
 
+    def end_at(self, steps: int) -> None:
+        """Keeps the first `steps` loop steps' lateness: those of the run, without the steps
+        a stopped fused loop took after its last (HilSim.end_time)."""
+        del self._lateness_ns[max(int(steps), 0) :]
+        self._overruns = sum(1 for late in self._lateness_ns if late > 0)
+
     def status(self) -> str:
         """One line for the progress bar: the latest step's lateness and the overruns."""
         if not self._lateness_ns:
