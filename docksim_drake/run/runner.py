@@ -310,7 +310,7 @@ def advance(
 
         with signals.interruptible():
             if chunk_steps > 0:
-                k = 0
+                k = int(context.get_time() / log_period + 0.5) // chunk_steps * chunk_steps  # 0 from a reset.
                 while not stopped() and context.get_time() < duration - 1e-12:
                     k += chunk_steps  # The boundary at Drake's own periodic event time k·period.
                     simulator.AdvanceTo(min(k * log_period, duration))
