@@ -78,3 +78,45 @@ def test_bad_mount_fields_are_named(path, value):
     with pytest.raises(ScenarioError) as error:
         load_scenario(name="CompliantMountThesis", overrides=[(path, value)])
     assert str(error.value).startswith(path)
+
+
+def _forces_in_W(run):
+    """Every contact's load on the chaser and on the target in W, at every integrator
+    step (the time series leave the latches' force out while the tip is apart)."""
+    from docksim_drake.run.numerical_run import body_columns, rotation_matrices
+
+    x = body_columns(run.x_step, run.body_layout)
+    F_C = np.einsum("nij,nj->ni", rotation_matrices(x["chaser_quaternion_W"]), run.loads_step["F_C"])
+    F_T = np.einsum("nij,nj->ni", rotation_matrices(x["target_quaternion_W"]), run.loads_step["F_T"])
+    return F_C, F_T
+
+
+def test_with_the_shaft_the_mounted_drogue_takes_the_lip_strikes_and_momentum_is_kept():
+    """ShaftStrike on the mount: the shaft strikes the mounted drogue's lip (its
+    detector's drogue carrier is the drogue body), the summary's loads on the target are
+    every contact's reaction, equal and opposite to the chaser's at every sample, and
+    the momentum of the three bodies is kept."""
+    run = simulate(load_scenario(name="ShaftStrike", overrides=[("drogue.mount", {}), ("duration", 2.6)]))
+    s = summarize(run)
+    assert s["shaft_contacts"]["impacts"] > 0 and "shaft_mouth_lip" in s["zones_touched"]
+    F_C, F_T = _forces_in_W(run)
+    peak = np.abs(F_C).max()
+    assert peak > 500.0 and np.abs(F_C + F_T).max() < 1e-6 * peak
+    assert s["momentum_drift"]["linear_Ns"] < 1e-9 and s["momentum_drift"]["angular_Nms"] < 1e-7
+
+
+def test_with_the_latches_the_mounted_drogue_is_captured_and_carries_their_force_to_the_target():
+    """HeadOnCapture on the mount: captured (the latch's drogue carrier is the drogue
+    body), and the target's load is the latches' reaction."""
+    run = simulate(load_scenario(name="HeadOnCapture", overrides=[("drogue.mount", {})]))
+    s = summarize(run)
+    assert s["status"] == "captured" and s["capture"]["captured"]
+    assert s["peak_force_N"]["target"]["axial"] == pytest.approx(s["peak_force_N"]["chaser"]["axial"], rel=1e-9)
+    assert s["peak_force_N"]["chaser"]["axial"] > 20.0
+    F_C, F_T = _forces_in_W(run)
+    assert np.abs(F_C + F_T).max() < 1e-9 * np.abs(F_C).max()
+
+
+def test_the_mount_with_a_flexible_probe_is_refused():
+    with pytest.raises(ScenarioError, match="not combined with probe.flexible"):
+        load_scenario(name="FlexibleThesis", overrides=[("drogue.mount", {})])

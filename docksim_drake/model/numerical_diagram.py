@@ -148,9 +148,15 @@ def docking_contact_parameters(scenario: NumericalScenario, profile: DrogueProfi
         tip_radius=scenario.probe.tip_radius,
         docking_tolerance=scenario.contact.docking_tolerance,
         p_AP=p_AP,
-        X_BD=X_TD(scenario) if scenario.drogue.mount is None else RigidTransform(),
+        X_BD=drogue_on_carrier(scenario),
         coefficients=coefficients,
     )
+
+
+def drogue_on_carrier(scenario: NumericalScenario) -> RigidTransform:
+    """X_BD, the drogue frame D on the drogue's carrier B: on the target at X_TD, or, with
+    the compliant mount, the mounted drogue body itself (docs/physics.md §10.4)."""
+    return X_TD(scenario) if scenario.drogue.mount is None else RigidTransform()
 
 
 def monitor_stops_on_docking(scenario: NumericalScenario) -> bool:
@@ -168,7 +174,7 @@ def shaft_parameters(scenario: NumericalScenario, profile: DrogueProfile) -> np.
         (profile.mouth_radius, profile.face_radius, profile.depth, scenario.probe.shaft.radius),
         X_CPb(scenario).translation(),
         p_CP - np.array([scenario.probe.tip_radius, 0.0, 0.0]),
-        pose_vector(X_TD(scenario)),
+        pose_vector(drogue_on_carrier(scenario)),
     ))
     assert vector.shape == (SHAFT_PARAMETERS.size,)
     return vector
@@ -510,26 +516,36 @@ def AddContactForces(builder: DiagramBuilder, scenario: NumericalScenario, p: Nu
     chaser, target, tip_segment, drogue = bodies
     contact = AddDockingContact(builder, contact_laws(scenario), p.contact)
     shaft_systems = latch = None
-    if drogue is not None:
-        add_mounted_drogue_wrenches(builder, plant, contact, kinematics, chaser, target, drogue)
-    elif tip_segment is None:
-        # The generalized forces of the two free bodies, in the plant's velocity order.
-        order = sorted(((chaser.floating_velocities_start_in_v(), "probe_wrench"), (target.floating_velocities_start_in_v(), "drogue_wrench")))
-        wrenches = builder.AddNamedSystem("applied_wrenches", Multiplexer([6, 6]))
+    if tip_segment is None:
+        # The generalized forces of the free bodies, in the plant's velocity order: the
+        # probe's wrench to the chaser, the drogue's to the target, or with the compliant
+        # mount (docs/physics.md §10.4) to the mounted drogue and none to the target (the
+        # bushing carries the load to it).
+        if drogue is None:
+            entries, drogue_port = [(chaser, "probe_wrench"), (target, "drogue_wrench")], "target_kinematics"
+        else:
+            entries, drogue_port = [(chaser, "probe_wrench"), (drogue, "drogue_wrench"), (target, None)], f"{DROGUE_BODY}_kinematics"
+        order = sorted(((body.floating_velocities_start_in_v(), port) for body, port in entries), key=lambda e: e[0])
+        wrenches = builder.AddNamedSystem("applied_wrenches", Multiplexer([6] * len(order)))
         builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), contact.GetInputPort("probe_kinematics"))
+        builder.Connect(kinematics.GetOutputPort(drogue_port), contact.GetInputPort("drogue_kinematics"))
         for i, (_, port) in enumerate(order):
-            builder.Connect(contact.GetOutputPort(port), wrenches.get_input_port(i))
+            if port is None:
+                port = builder.AddNamedSystem("target_no_wrench", ConstantVectorSource(np.zeros(6))).get_output_port()
+            else:
+                port = contact.GetOutputPort(port)
+            builder.Connect(port, wrenches.get_input_port(i))
         extra = []  # Generalized forces of the shaft and the latches, beside the tip's.
         if scenario.probe.shaft is not None:
-            shaft_systems = add_shaft_contact(builder, contact_laws(scenario), p, kinematics, order)
+            shaft_systems = add_shaft_contact(builder, contact_laws(scenario), p, kinematics, order, drogue_port)
             extra.append(shaft_systems[2])
         if scenario.capture is not None:
-            latch = add_capture_latch(builder, p.latch, kinematics, order)
+            latch = add_capture_latch(builder, p.latch, kinematics, drogue_port)
             extra.append(latch_wrenches_port(builder, latch, order))
         if not extra:
             builder.Connect(wrenches.get_output_port(), plant.get_applied_generalized_force_input_port())
         else:
-            total = builder.AddNamedSystem("total_wrenches", Adder(1 + len(extra), 12))
+            total = builder.AddNamedSystem("total_wrenches", Adder(1 + len(extra), 6 * len(order)))
             for i, port in enumerate([wrenches.get_output_port(), *extra]):
                 builder.Connect(port, total.get_input_port(i))
             builder.Connect(total.get_output_port(), plant.get_applied_generalized_force_input_port())
@@ -547,7 +563,6 @@ def AddContactForces(builder: DiagramBuilder, scenario: NumericalScenario, p: Nu
         for i, port in enumerate(("probe_wrench", "drogue_wrench")):
             builder.Connect(contact.GetOutputPort(port), wrenches.get_input_port(i))
         builder.Connect(wrenches.get_forces_output_port(), plant.get_applied_spatial_force_input_port())
-    if drogue is None:
         builder.Connect(kinematics.GetOutputPort("target_kinematics"), contact.GetInputPort("drogue_kinematics"))
     return contact, shaft_systems, latch
 
@@ -621,37 +636,24 @@ def MakeNumericalDiagram(scenario: NumericalScenario) -> NumericalDiagram:
     return NumericalDiagram(diagram, plant, contact, monitor, loggers, watchdog, shaft, latch_systems)
 
 
-def add_mounted_drogue_wrenches(builder: DiagramBuilder, plant, contact, kinematics, chaser, target, drogue) -> None:
-    """With the compliant mount (docs/physics.md §10.4) the contact unit's drogue carrier
-    B is the mounted drogue body (X_BD the identity): the probe wrench goes to the
-    chaser's generalized forces, the drogue wrench to the drogue's, zero to the
-    target's (the bushing carries the load to it)."""
-    builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), contact.GetInputPort("probe_kinematics"))
-    builder.Connect(kinematics.GetOutputPort(f"{DROGUE_BODY}_kinematics"), contact.GetInputPort("drogue_kinematics"))
-    zero = builder.AddNamedSystem("target_no_wrench", ConstantVectorSource(np.zeros(6)))
-    sources = {chaser: contact.GetOutputPort("probe_wrench"), drogue: contact.GetOutputPort("drogue_wrench"), target: zero.get_output_port()}
-    order = sorted(sources, key=lambda body: body.floating_velocities_start_in_v())
-    wrenches = builder.AddNamedSystem("applied_wrenches", Multiplexer([6, 6, 6]))
-    for i, body in enumerate(order):
-        builder.Connect(sources[body], wrenches.get_input_port(i))
-    builder.Connect(wrenches.get_output_port(), plant.get_applied_generalized_force_input_port())
-
-
 def _wrench_selection(size: int, layout, order) -> np.ndarray:
     """The matrix picking a vector's probe_wrench and drogue_wrench (in `layout`) into
-    the two free bodies' generalized forces, in the plant's velocity `order`."""
-    select = np.zeros((12, size))
+    the free bodies' generalized forces, in the plant's velocity `order` ((start, the
+    wrench's name, or None for a body that takes none))."""
+    select = np.zeros((6 * len(order), size))
     for i, (_, port) in enumerate(order):
-        start = layout[port].start
-        select[6 * i : 6 * i + 6, start : start + 6] = np.eye(6)
+        if port is not None:
+            start = layout[port].start
+            select[6 * i : 6 * i + 6, start : start + 6] = np.eye(6)
     return select
 
 
-def add_capture_latch(builder: DiagramBuilder, parameters: np.ndarray, kinematics, order) -> CaptureLatch:
-    """Adds the CaptureLatch (docs/physics.md §10.3) on the chaser and target kinematics."""
+def add_capture_latch(builder: DiagramBuilder, parameters: np.ndarray, kinematics, drogue_port: str = "target_kinematics") -> CaptureLatch:
+    """Adds the CaptureLatch (docs/physics.md §10.3) on the chaser's kinematics and the
+    drogue carrier's (`drogue_port`: the target's, or the mounted drogue's)."""
     latch = builder.AddNamedSystem("capture_latch", CaptureLatch(parameters))
     builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), latch.get_probe_kinematics_input_port())
-    builder.Connect(kinematics.GetOutputPort("target_kinematics"), latch.get_drogue_kinematics_input_port())
+    builder.Connect(kinematics.GetOutputPort(drogue_port), latch.get_drogue_kinematics_input_port())
     return latch
 
 
@@ -669,20 +671,21 @@ def latch_parameters(scenario: NumericalScenario) -> np.ndarray:
         (c.ring_depth, c.ring_radius, c.latch_radius, math.radians(c.ramp_angle_deg), c.preload, c.stiffness, c.friction,
          scenario.contact.transition_velocity, c.retention_stiffness, 1.0 if scenario.stop_on_docking else 0.0),
         X_CP(scenario).translation(),
-        pose_vector(X_TD(scenario)),
+        pose_vector(drogue_on_carrier(scenario)),
     ))
     assert vector.shape == (LATCH_PARAMETERS.size,)
     return vector
 
 
-def add_shaft_contact(builder: DiagramBuilder, laws: ContactLaws, p: NumericalParameters, kinematics, order):
-    """Adds the shaft detector and its contact law (docs/physics.md §10.2) on the chaser
-    and target kinematics.  Returns (detector, contact law, the port of their
-    generalized forces in the plant's velocity `order`)."""
+def add_shaft_contact(builder: DiagramBuilder, laws: ContactLaws, p: NumericalParameters, kinematics, order,
+                      drogue_port: str = "target_kinematics"):
+    """Adds the shaft detector and its contact law (docs/physics.md §10.2) on the
+    chaser's kinematics and the drogue carrier's (`drogue_port`).  Returns (detector,
+    contact law, the port of their generalized forces in the plant's velocity `order`)."""
     detector = builder.AddNamedSystem("shaft_collision_detector", ShaftCollisionDetector(p.shaft_detector))
     contact = builder.AddNamedSystem("shaft_contact", HuntCrossleyContact(laws, p.shaft_coefficients))
     builder.Connect(kinematics.GetOutputPort("chaser_kinematics"), detector.get_probe_kinematics_input_port())
-    builder.Connect(kinematics.GetOutputPort("target_kinematics"), detector.get_drogue_kinematics_input_port())
+    builder.Connect(kinematics.GetOutputPort(drogue_port), detector.get_drogue_kinematics_input_port())
     builder.Connect(detector.get_contact_geometry_output_port(), contact.get_contact_geometry_input_port())
     # The shaft's two wrenches, picked from its contact_force into the plant's velocity order.
     shaft_wrenches = builder.AddNamedSystem("shaft_wrenches", MatrixGain(_wrench_selection(CONTACT_FORCE.size, CONTACT_FORCE, order)))

@@ -516,8 +516,7 @@ def _check_mount(s: NumericalScenario) -> None:
     for i in range(3):
         j, k = (i + 1) % 3, (i + 2) % 3
         _check(I[j] + I[k] >= I[i], f"{path}.inertia", f"non-physical: violates the triangle inequality ({list(I)} kg m²)")
-    others = [name for name, v in (("probe.flexible", s.probe.flexible), ("probe.shaft", s.probe.shaft), ("capture", s.capture)) if v is not None]
-    _check(not others, path, f"the compliant mount is not combined with {', '.join(others)} yet; set one of them to null")
+    _check(s.probe.flexible is None, path, "the compliant mount is not combined with probe.flexible yet; set one of them to null")
 
 
 def _check_capture(s: NumericalScenario) -> None:

@@ -97,8 +97,16 @@ def finish_run(run: NumericalRun, loads: Optional[dict] = None) -> NumericalRun:
                     force[:, F[wrench]] += run.shaft_force_step[: len(force), F[wrench]]
                 if run.latch_step is not None:
                     force[:, F[wrench]] += run.latch_step[: len(force), LATCH_OUTPUT[wrench]]
+        extra = []  # With the mount: the shaft's and the latches' forces on the drogue, where they act.
+        if not run.drogue_on_target:
+            if run.shaft_force_step is not None:
+                sf = run.shaft_force_step[: len(force)]
+                extra.append((sf[:, F["p_WC"]], -sf[:, F["F_W"]]))
+            if run.latch_step is not None:  # At the tip centre P, C + (R_p − δ) n.
+                g = run.geometry_step[: len(force)]
+                extra.append((g[:, G["p_WC"]] + g[:, [G["distance"]]] * g[:, G["n_W"]], run.latch_step[: len(force), LATCH_OUTPUT["drogue_wrench"]][:, 3:6]))
         loads = body_axis_loads(run.x_step, force, run.body_layout, probe_on_chaser=run.probe_on_chaser,
-                                drogue_on_target=run.drogue_on_target)
+                                drogue_on_target=run.drogue_on_target, drogue_forces=extra)
     run.loads_step = loads
     run.samples = timeseries(run)
     return run
@@ -136,7 +144,8 @@ def rotation_matrices(quat_wxyz: np.ndarray) -> np.ndarray:
     )
 
 
-def body_axis_loads(x: np.ndarray, force: np.ndarray, layout, probe_on_chaser: bool = True, drogue_on_target: bool = True) -> dict:
+def body_axis_loads(x: np.ndarray, force: np.ndarray, layout, probe_on_chaser: bool = True, drogue_on_target: bool = True,
+                    drogue_forces=()) -> dict:
     """The contact loads in each body's own axes, from plant states x (K, 26) and the
     contact unit's contact_force (K, CONTACT_FORCE.size): `F_C`, `tau_C` on the chaser
     (its torque about its CoM), `F_T`, `tau_T` on the target, (K, 3) each [N, N m].
@@ -146,7 +155,9 @@ def body_axis_loads(x: np.ndarray, force: np.ndarray, layout, probe_on_chaser: b
     (`probe_on_chaser` False, docs/physics.md §10.1) the probe's carrier is its tip piece:
     the chaser's torque is then the contact force's moment about the chaser's centre
     of mass, (p_WC − p_WCcm) × F_W.  With a compliant drogue mount (`drogue_on_target`
-    False, §10.4) the target's is the moment of −F_W about its centre of mass."""
+    False, §10.4) the target's is the moment of −F_W about its centre of mass, and of
+    each of `drogue_forces` ((K, 3) points, (K, 3) forces on the drogue, in W: the
+    shaft's and the latches' there)."""
     series = body_columns(x, layout)
     out = {}
     for body, key, wrench in (("chaser", "C", "probe_wrench"), ("target", "T", "drogue_wrench")):
@@ -156,6 +167,10 @@ def body_axis_loads(x: np.ndarray, force: np.ndarray, layout, probe_on_chaser: b
             F_W = force[:, F["F_W"]] * (1.0 if body == "chaser" else -1.0)
             arm = force[:, F["p_WC"]] - series[f"{body}_position_W"]
             W = np.concatenate((np.cross(arm, F_W) * (np.linalg.norm(F_W, axis=1) > 0.0)[:, None], F_W), axis=1)
+            if body == "target":
+                for points, forces in drogue_forces:
+                    W[:, 3:6] += forces
+                    W[:, 0:3] += np.cross(points - series["target_position_W"], forces) * (np.linalg.norm(forces, axis=1) > 0.0)[:, None]
         out[f"F_{key}"] = np.einsum("nji,nj->ni", R, W[:, 3:6])
         out[f"tau_{key}"] = np.einsum("nji,nj->ni", R, W[:, 0:3])
     return out
