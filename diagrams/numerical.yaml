@@ -77,6 +77,31 @@ FlexibleThesis:
     accuracy: 1.0e-5               # [-]
     use_error_control: true
 
+# FlexibleThesis's tube as a quasi-static probe (docs/physics.md §10.1, "The quasi-static
+# probe"): its tip compliance, L³/3EI across and L/EA along, in series with the contact,
+# without the tube's inertia.  No bending mode to resolve: the rigid probe's integrator
+# and speed, and the chain's peaks within 10 % (tests/test_flexible_probe.py).
+QuasiStaticThesis:
+  initial: !WorldPoses
+    chaser:
+      X_W:
+        translation: [-3.0651, -0.3331, 0.0]   # [m]
+        rotation: !Rpy { deg: [0.0, 0.0, 7.5] }
+      v_B: [0.1, 0.0, 0.0]                     # [m/s], chaser body axes
+      w_B: [0.0, 0.0, 0.0]                     # [rad/s]
+    target:
+      X_W:
+        translation: [0.0, 0.0, 0.0]           # [m]
+        rotation: !Rpy { deg: [0.0, 180.0, 0.0] }
+      v_B: [0.0, 0.0, 0.0]
+      w_B: [0.0, 0.0, 0.0]
+  probe:
+    flexible:
+      model: quasi_static
+      outer_diameter: 0.040        # [m]
+      inner_diameter: 0.030        # [m]
+      youngs_modulus: 68.0e+9      # [Pa], aluminium (thesis §3.4)
+
 # A yawed approach in which the probe shaft strikes the drogue's mouth lip while the
 # tip is inside the cone (docs/physics.md §10.2): the shaft, 20 mm in radius, is a contact.
 ShaftStrike:

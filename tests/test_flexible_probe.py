@@ -136,3 +136,70 @@ def test_chaser_torque_is_about_its_centre_of_mass():
     tau_W = np.cross(run.force_step[k, F["p_WC"]] - p_Wc, run.force_step[k, F["F_W"]])
     assert np.linalg.norm(run.loads_step["tau_C"][k]) == pytest.approx(np.linalg.norm(tau_W), rel=1e-12)
     assert np.linalg.norm(tau_W) > 100.0  # About 2 m of lever arm.
+
+
+# -- The quasi-static probe: the tube's tip compliance in series with the contact --------
+
+QUASI_STATIC = [("probe.flexible.model", "quasi_static")]
+
+
+def _series_potential(delta, K, n, c):
+    """K x^(n+1)/(n+1) + (δ − x)²/(2c) with K x^n = (δ − x)/c, by bisection (written here)."""
+    lo, hi = 0.0, delta
+    for _ in range(200):
+        x = 0.5 * (lo + hi)
+        lo, hi = (x, hi) if K * x**n < (delta - x) / c else (lo, x)
+    x = 0.5 * (lo + hi)
+    return K * x ** (n + 1) / (n + 1) + (delta - x) ** 2 / (2 * c)
+
+
+def test_a_quasi_static_probe_keeps_the_energy_of_an_elastic_docking_with_its_tube_as_a_spring():
+    """Undamped and frictionless, the thesis approach through its first impact: the
+    kinetic energy of both bodies plus the contact's and the tube's elastic energy in
+    series (computed here, from the tube's L³/3EI and L/EA along the normal and the
+    probe's axis) stays the initial kinetic energy at every integrator step, and the
+    impact is softer than the rigid probe's."""
+    from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
+    from docksim_drake.run.numerical_run import body_columns, rotation_matrices, total_kinetic_energy
+
+    sets = [("contact.damping", "none"), ("contact.friction", "none"), *FIRST_IMPACT]
+    run = simulate(load_scenario(name="FlexibleThesis", overrides=[*QUASI_STATIC, *sets]))
+    rigid = summarize(simulate(load_scenario(name="ThesisWorstCase", overrides=sets)))
+    assert run.steps < 2000  # No chain in the plant: the rigid probe's steps, or about.
+    f = run.scenario.probe.flexible
+    EI, _ = tube(f.youngs_modulus, f.outer_diameter, f.inner_diameter)
+    EA = f.youngs_modulus * math.pi * (f.outer_diameter**2 - f.inner_diameter**2) / 4.0
+    L = run.scenario.probe.length
+    c_lat, c_ax = L**3 / (3 * EI), L / EA
+    series = body_columns(run.x_step, run.body_layout)
+    axis = rotation_matrices(series["chaser_quaternion_W"])[:, :, 0]  # The probe along the chaser's x.
+    energy = np.asarray(total_kinetic_energy(series, run.mass, run.inertia), dtype=float).copy()
+    for k in range(len(run.t_step)):
+        delta = run.geometry_step[k, G["penetration"]]
+        if delta > 0.0:
+            cos = float(run.geometry_step[k, G["n_W"]] @ axis[k])
+            energy[k] += _series_potential(delta, run.stiffness, run.exponent, c_lat + (c_ax - c_lat) * cos * cos)
+    assert (run.geometry_step[:, G["penetration"]] > 0.0).sum() > 10
+    np.testing.assert_allclose(energy, energy[0], rtol=2e-5)
+    s = summarize(run)
+    assert s["peak_force_N"]["chaser"]["norm"] < 0.7 * rigid["peak_force_N"]["chaser"]["norm"]
+
+
+@pytest.mark.slow
+def test_the_quasi_static_probe_gives_the_chains_peaks_and_docking_on_the_thesis_case(runslow):
+    """The quasi-static probe against the segment chain (FlexibleThesis): the peaks
+    within 10 % (through the first impact; --runslow: in full, and the docking time
+    within 0.5 %)."""
+    overrides = [] if runslow else FIRST_IMPACT
+    chain = summarize(simulate(load_scenario(name="FlexibleThesis", overrides=overrides)))
+    quasi = summarize(simulate(load_scenario(name="FlexibleThesis", overrides=[*QUASI_STATIC, *overrides])))
+    if runslow:
+        assert quasi["docked"] and chain["docked"]
+        assert quasi["docking_time_s"] == pytest.approx(chain["docking_time_s"], rel=5e-3)
+    for axis in ("axial", "shear"):
+        assert quasi["peak_force_N"]["chaser"][axis] == pytest.approx(chain["peak_force_N"]["chaser"][axis], rel=0.1)
+
+
+def test_an_unknown_probe_model_is_named():
+    with pytest.raises(ScenarioError, match="probe.flexible.model"):
+        load_scenario(name="FlexibleThesis", overrides=[("probe.flexible.model", "beam")])

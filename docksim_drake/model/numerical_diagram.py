@@ -66,6 +66,7 @@ from docksim_drake.model.scenario import (
     drogue_profile,
     initial_state,
     probe_chain_of,
+    probe_compliances,
 )
 from docksim_drake.physics.flexible_probe import ProbeChain
 from docksim_drake.core.typed_yaml import ScenarioError
@@ -100,6 +101,9 @@ def contact_coefficients(scenario: NumericalScenario) -> ContactCoefficients:
         stiction_velocity=c.stiction_velocity,
         transition_velocity=c.transition_velocity,
         max_penetration=scenario.probe.tip_radius,
+        # The quasi-static flexible probe's tip in series with the contact (docs/physics.md §10.1).
+        probe_lateral_compliance=probe_compliances(scenario)[0],
+        probe_axial_compliance=probe_compliances(scenario)[1],
     )
 
 

@@ -24,6 +24,7 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from docksim_drake.physics.contact_law import DAMPING_LAWS, FRICTION_LAWS, hertz_stiffness
 from docksim_drake.physics.flexible_probe import probe_chain
+from docksim_drake.physics.probe_compliance import tube_compliances
 from docksim_drake.physics.geometry import DrogueProfile, detect
 from docksim_drake.core.resources import data_path
 from docksim_drake.core.typed_yaml import ScenarioError, YamlText, load_node, read_document, set_paths
@@ -53,6 +54,9 @@ def _default_target() -> Spacecraft:
     return Spacecraft(mass=759.0, inertia=[720.0, 791.0, 990.0], half_side=0.86)
 
 
+PROBE_MODELS = ("chain", "quasi_static")  # FlexibleProbe.model.
+
+
 @dataclass
 class FlexibleProbe:
     """The probe as a bending tube, a chain of rigid segments (docs/physics.md §10).
@@ -65,6 +69,10 @@ class FlexibleProbe:
     youngs_modulus: float = 68e9  # E [Pa]: aluminium, as the thesis's drogue.
     density: float = 2700.0  # ρ [kg/m³]: aluminium.
     damping_ratio: float = 0.02  # ζ, structural damping of the first bending mode [-].
+    # chain: the N segments with their joint springs and dampers, in the plant; quasi_static:
+    # the tube's static tip compliance in series with the contact, without its inertia
+    # (docs/physics.md §10.1, "The quasi-static probe") [-].
+    model: str = "chain"
 
 
 @dataclass
@@ -250,13 +258,23 @@ def X_CP(scenario: NumericalScenario) -> RigidTransform:
 
 
 def probe_chain_of(scenario: NumericalScenario):
-    """The flexible probe's chain (flexible_probe.ProbeChain), None for a rigid probe."""
+    """The flexible probe's chain (flexible_probe.ProbeChain), None for a rigid probe or
+    a quasi-static one (its compliance is the contact law's, `probe_compliances`)."""
     f = scenario.probe.flexible
-    if f is None:
+    if f is None or f.model == "quasi_static":
         return None
     return probe_chain(
         scenario.probe.length, f.segments, f.outer_diameter, f.inner_diameter, f.youngs_modulus, f.density, f.damping_ratio
     )
+
+
+def probe_compliances(scenario: NumericalScenario) -> tuple[float, float]:
+    """(c_lat, c_ax) [m/N] of the quasi-static flexible probe's tip (physics/
+    probe_compliance.py); (0, 0) for a rigid probe or the segment chain."""
+    f = scenario.probe.flexible
+    if f is None or f.model != "quasi_static":
+        return 0.0, 0.0
+    return tube_compliances(scenario.probe.length, f.outer_diameter, f.inner_diameter, f.youngs_modulus)
 
 
 def X_CPj(scenario: NumericalScenario) -> RigidTransform:
@@ -500,6 +518,7 @@ def _check_flexible_probe(f: FlexibleProbe, path: str) -> None:
     _check(f.youngs_modulus > 0, f"{path}.youngs_modulus", f"must be positive, got {f.youngs_modulus} Pa")
     _check(f.density > 0, f"{path}.density", f"must be positive, got {f.density} kg/m³")
     _check(f.damping_ratio >= 0, f"{path}.damping_ratio", f"must be non-negative, got {f.damping_ratio}")
+    _check(f.model in PROBE_MODELS, f"{path}.model", f"must be one of {', '.join(PROBE_MODELS)}, got {f.model!r}")
 
 
 def _check_mount(s: NumericalScenario) -> None:

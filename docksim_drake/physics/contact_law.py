@@ -181,13 +181,17 @@ class ContactCoefficients(NamedTuple):
     # resolves any slope and leaves it infinite; the HIL rig's hardware contact sets it to
     # 1/(T·w_max), the force that stops the simulated pair's slip within one loop period.
     friction_damping_limit: float = math.inf  # [N s/m].
+    # The quasi-static flexible probe's tip compliances in series with the contact
+    # (physics/probe_compliance.py, docs/physics.md §10.1); 0: the rigid probe.
+    probe_lateral_compliance: float = 0.0  # c_lat = L³/(3EI) [m/N].
+    probe_axial_compliance: float = 0.0  # c_ax = L/(EA) [m/N].
 
 
-# `contact_force_code` reads the coefficients by index, in this order.
+# `contact_force_code` and `contact_force_into` read the coefficients by index, in this order.
 assert ContactCoefficients._fields == (
     "stiffness", "exponent", "damping_ratio", "damping_exponent", "restitution",
     "mu_static", "mu_dynamic", "stiction_velocity", "transition_velocity", "max_penetration",
-    "friction_damping_limit",
+    "friction_damping_limit", "probe_lateral_compliance", "probe_axial_compliance",
 )  # fmt: skip
 
 

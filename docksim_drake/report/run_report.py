@@ -69,12 +69,13 @@ FIGURES = (
 )
 
 
-OPTIONAL_FIGURES = ("probe_tip_deflection",)  # With a flexible probe (docs/physics.md §10.1).
+OPTIONAL_FIGURES = ("probe_tip_deflection",)  # With the flexible probe's chain (docs/physics.md §10.1).
 
 
 def figure_names(run) -> tuple:
     """The figures of a run's report, in order: FIGURES, and the flexible probe's."""
-    return FIGURES + (("probe_tip_deflection",) if run.scenario.probe.flexible is not None else ())
+    chain = run.scenario.probe.flexible is not None and run.scenario.probe.flexible.model == "chain"
+    return FIGURES + (("probe_tip_deflection",) if chain else ())
 
 
 MAX_BUCKETS = 1500  # Time plots keep each bucket's min and max sample: peaks survive.
@@ -430,7 +431,7 @@ def make_figures(run: RunRecord, motion, contacts, table) -> dict[str, bytes]:
     for body in BODIES:
         out[f"{body}_kinetic_energy"] = fig_kinetic_energy(run, body, contacts)
     out["force_penetration"] = fig_force_penetration(run, contacts, table)
-    if run.scenario.probe.flexible is not None:
+    if "probe_tip_deflection" in figure_names(run):
         out["probe_tip_deflection"] = fig_triplet(
             run, tip_deflection_C(run), contacts, "deflection [mm]",
             "Flexible probe: the tip centre from the straight probe's, chaser axes (C)", [f"d_{a}" for a in xyz], scale=1e3,

@@ -16,6 +16,7 @@ from typing import Optional
 import numpy as np
 
 from docksim_drake.physics.contact_law import hertz_potential
+from docksim_drake.physics.probe_compliance import contact_potential
 from docksim_drake.physics.events import contact_onsets, crossing_time
 from docksim_drake.physics.geometry import ZONE_NAMES, ZONE_NONE
 from docksim_drake.core.outputs import write_csv, write_json, write_npz, write_text
@@ -48,6 +49,7 @@ class NumericalRun:
     capture_threshold: float  # Captured when x_D ≤ this: L_cyl [m].
     stiffness: float  # K_c in the contact law's Context [N/m^n].
     exponent: float  # n [-].
+    probe_compliance: tuple = (0.0, 0.0)  # The quasi-static flexible probe's (c_lat, c_ax) in series with the contact [m/N].
     shaft_geometry_step: Optional[np.ndarray] = None  # (K, CONTACT_GEOMETRY.size) the shaft detector's, when the shaft is a contact.
     shaft_force_step: Optional[np.ndarray] = None  # (K, CONTACT_FORCE.size) the shaft's contact law's.
     latch_step: Optional[np.ndarray] = None  # (K, LATCH_OUTPUT.size) the CaptureLatch's output, with a `capture` section.
@@ -324,7 +326,11 @@ def summarize(run: NumericalRun) -> dict:
     ends = body_columns(run.x_step[[0, -1]], run.body_layout)
     P, H = momentum(ends, run.mass, run.inertia)
     ke = total_kinetic_energy(ends, run.mass, run.inertia)
-    final_potential = hertz_potential(float(pen[-1]), run.stiffness, run.exponent)
+    # The Hertz potential; with a quasi-static flexible probe, the contact's and the tube's in series.
+    last = g[-1]
+    final_potential = float(contact_potential(
+        float(pen[-1]), float(last[G["distance"]]), *last[G["n_W"]], *last[G["p_AoC_W"]], run.stiffness, run.exponent, *run.probe_compliance
+    ))  # fmt: skip
     if run.shaft_geometry_step is not None:
         final_potential += hertz_potential(float(run.shaft_geometry_step[-1, G["penetration"]]), run.stiffness, run.exponent)
     if run.probe_ends is not None:  # The flexible probe's pieces and springs (docs/physics.md §10).

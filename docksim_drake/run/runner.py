@@ -147,6 +147,7 @@ class DockingSim:
             PhysicsWatchdog.parameter_vector(
                 mass["chaser"], inertia["chaser"], mass["target"], inertia["target"],
                 coefficients.stiffness, coefficients.exponent, tip_radius, limits,
+                (coefficients.probe_lateral_compliance, coefficients.probe_axial_compliance),
             ),
         )
 
@@ -210,6 +211,7 @@ class DockingSim:
             capture_threshold=scenario.drogue.cylinder_length,
             stiffness=unit.coefficients.stiffness,
             exponent=unit.coefficients.exponent,
+            probe_compliance=(unit.coefficients.probe_lateral_compliance, unit.coefficients.probe_axial_compliance),
             probe_ends=self._probe_ends(x_step[[0, -1]]) if self.appendages else None,
             probe_on_chaser=not self.flexible,
             drogue_on_target=not self.mounted,

@@ -14,6 +14,7 @@ from docksim_drake.physics.contact_law import (
 )
 from docksim_drake.physics.geometry import ZONE_NONE
 from docksim_drake.core.jit import njit
+from docksim_drake.physics.probe_compliance import normal_compliance, series_penetration, series_share
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
 from docksim_drake.physics.vectors import VectorLayout
 
@@ -45,6 +46,9 @@ _N_W = CONTACT_GEOMETRY["n_W"].start
 _V_R_W = CONTACT_GEOMETRY["v_r_W"].start
 _P_WC = CONTACT_GEOMETRY["p_WC"].start
 _P_AOC_W = CONTACT_GEOMETRY["p_AoC_W"].start
+_DISTANCE = CONTACT_GEOMETRY["distance"]
+_C_LAT = ContactCoefficients._fields.index("probe_lateral_compliance")
+_C_AX = ContactCoefficients._fields.index("probe_axial_compliance")
 _P_BOC_W = CONTACT_GEOMETRY["p_BoC_W"].start
 assert CONTACT_FORCE.groups == (
     ("probe_wrench", 6), ("drogue_wrench", 6), ("F_W", 3), ("p_WC", 3), ("normal_force", 1), ("friction_force", 1),
@@ -68,8 +72,15 @@ def contact_force_into(out, damping, friction, coefficients, g, impact_speed) ->
         return
     nx, ny, nz = g[_N_W], g[_N_W + 1], g[_N_W + 2]
     vrx, vry, vrz = g[_V_R_W], g[_V_R_W + 1], g[_V_R_W + 2]
-    Fx, Fy, Fz, f_n, f_t = contact_force_code(damping, friction, coefficients, delta, nx, ny, nz, vrx, vry, vrz, impact_speed)
     rax, ray, raz = g[_P_AOC_W], g[_P_AOC_W + 1], g[_P_AOC_W + 2]
+    delta_law = delta
+    c_lat, c_ax = coefficients[_C_LAT], coefficients[_C_AX]
+    if c_lat > 0.0 or c_ax > 0.0:  # The quasi-static flexible probe in series (physics/probe_compliance.py).
+        c_n = normal_compliance(g[_DISTANCE], nx, ny, nz, rax, ray, raz, c_lat, c_ax)
+        delta_law = series_penetration(delta, coefficients[0], coefficients[1], c_n)
+        rate = (vrx * nx + vry * ny + vrz * nz) * (1.0 - series_share(delta_law, coefficients[0], coefficients[1], c_n))
+        vrx, vry, vrz = vrx - rate * nx, vry - rate * ny, vrz - rate * nz  # The contact's share of the normal rate.
+    Fx, Fy, Fz, f_n, f_t = contact_force_code(damping, friction, coefficients, delta_law, nx, ny, nz, vrx, vry, vrz, impact_speed)
     rbx, rby, rbz = g[_P_BOC_W], g[_P_BOC_W + 1], g[_P_BOC_W + 2]
     vn = vrx * nx + vry * ny + vrz * nz
     sx, sy, sz = vrx - vn * nx, vry - vn * ny, vrz - vn * nz

@@ -8,7 +8,8 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, Nume
 
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY
 from docksim_drake.physics.vectors import FRAME_KINEMATICS, VectorLayout
-from docksim_drake.physics.watchdog import OK, WatchdogLimits, breach, breach_reason, hertz_potential, kinetic_energy
+from docksim_drake.physics.probe_compliance import contact_potential
+from docksim_drake.physics.watchdog import OK, WatchdogLimits, breach, breach_reason, kinetic_energy
 
 WATCHDOG_PARAMETERS = VectorLayout(
     "PhysicsWatchdogParameters",
@@ -23,6 +24,8 @@ WATCHDOG_PARAMETERS = VectorLayout(
         ("energy_tolerance", 1),  # WatchdogLimits, from the scenario's `watchdog` [-].
         ("energy_floor", 1),  # [J].
         ("max_penetration_fraction", 1),  # [-].
+        ("probe_lateral_compliance", 1),  # The quasi-static flexible probe's (physics/probe_compliance.py); 0: rigid [m/N].
+        ("probe_axial_compliance", 1),  # [m/N].
     ],
 )
 
@@ -37,7 +40,23 @@ WATCHDOG_STATUS = VectorLayout(
 )
 
 _P = {name: WATCHDOG_PARAMETERS[name] for name in WATCHDOG_PARAMETERS.names()}
+assert (_P["stiffness"], _P["exponent"], _P["probe_lateral_compliance"], _P["probe_axial_compliance"]) == (8, 9, 14, 15)
+
+
+def contact_potential_of(g, p) -> float:
+    """The contact's elastic energy [J] from a CONTACT_GEOMETRY vector `g` and the
+    WATCHDOG_PARAMETERS `p`: the Hertz potential, with a quasi-static flexible probe the
+    contact's and the tube's in series (physics/probe_compliance.py)."""
+    return contact_potential(
+        float(g[_PENETRATION]), float(g[_DISTANCE]), g[_N_W], g[_N_W + 1], g[_N_W + 2],
+        g[_P_AOC_W], g[_P_AOC_W + 1], g[_P_AOC_W + 2], p[8], p[9], p[14], p[15],
+    )  # fmt: skip
+
+
 _PENETRATION = CONTACT_GEOMETRY["penetration"]
+_DISTANCE = CONTACT_GEOMETRY["distance"]
+_N_W = CONTACT_GEOMETRY["n_W"].start
+_P_AOC_W = CONTACT_GEOMETRY["p_AoC_W"].start
 
 
 class PhysicsWatchdog(LeafSystem):
@@ -96,9 +115,10 @@ class PhysicsWatchdog(LeafSystem):
         self.DeclarePerStepPublishEvent(self._check)
 
     @staticmethod
-    def parameter_vector(chaser_mass, chaser_inertia, target_mass, target_inertia, stiffness, exponent, tip_radius, limits: WatchdogLimits) -> np.ndarray:
+    def parameter_vector(chaser_mass, chaser_inertia, target_mass, target_inertia, stiffness, exponent, tip_radius, limits: WatchdogLimits,
+                         compliances=(0.0, 0.0)) -> np.ndarray:
         return np.array(
-            [chaser_mass, *chaser_inertia, target_mass, *target_inertia, stiffness, exponent, tip_radius, *limits], dtype=float
+            [chaser_mass, *chaser_inertia, target_mass, *target_inertia, stiffness, exponent, tip_radius, *limits, *compliances], dtype=float
         )
 
     def SetParams(self, context, vector) -> None:
@@ -138,15 +158,16 @@ class PhysicsWatchdog(LeafSystem):
             float(s[WATCHDOG_STATUS["initial_energy"]]),
             float(s[WATCHDOG_STATUS["penetration"]]),
             float(p[_P["tip_radius"]]),
-            WatchdogLimits(*p[_P["energy_tolerance"] :].tolist()),
+            WatchdogLimits(*p[_P["energy_tolerance"] : _P["max_penetration_fraction"] + 1].tolist()),
         )
 
     def _energy(self, context, p) -> tuple[float, float, bool]:
         """(total energy [J], penetration [m], whether the state is finite)."""
         c = self._chaser_input.Eval(context).tolist()
         t = self._target_input.Eval(context).tolist()
-        delta = self._geometry_input.Eval(context)[_PENETRATION].item()
-        energy = kinetic_energy(c, p[0], p[1:4]) + kinetic_energy(t, p[4], p[5:8]) + hertz_potential(delta, p[8], p[9])
+        g = self._geometry_input.Eval(context)
+        delta = g[_PENETRATION].item()
+        energy = kinetic_energy(c, p[0], p[1:4]) + kinetic_energy(t, p[4], p[5:8]) + contact_potential_of(g, p)
         return energy, delta, math.isfinite(sum(c) + sum(t))
 
     def _calc_status(self, context, output) -> None:
@@ -168,10 +189,11 @@ class PhysicsWatchdog(LeafSystem):
         p = context.get_numeric_parameter(self._parameters_index).get_value().tolist()
         c = self._chaser_input.Eval(context).tolist()
         t = self._target_input.Eval(context).tolist()
-        delta = self._geometry_input.Eval(context)[_PENETRATION]
+        g = self._geometry_input.Eval(context)
+        delta = g[_PENETRATION]
         energy = kinetic_energy(c, p[0], p[1:4]) + kinetic_energy(t, p[4], p[5:8])
         if delta > 0.0:
-            energy += p[8] * delta ** (p[9] + 1.0) / (p[9] + 1.0)
+            energy += contact_potential_of(g, p) if p[14] > 0.0 or p[15] > 0.0 else p[8] * delta ** (p[9] + 1.0) / (p[9] + 1.0)
         e0 = context.get_discrete_state_vector().GetAtIndex(0)
         if energy <= e0 * (1.0 + p[11]) + p[12] and delta <= p[13] * p[10] and math.isfinite(energy + sum(c) + sum(t)):
             return EventStatus.DidNothing()
