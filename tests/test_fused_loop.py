@@ -91,6 +91,9 @@ QuickMount:  # The drogue on its compliant mount (docs/physics.md §10.4, "On th
   <<: *quick
   drogue: {mount: {}}
   rig: {<<: *quick_rig, interlocks: {unexpected_force: false}}
+QuickQuasiStatic:  # The quasi-static flexible probe: the tube in series with the hardware contact.
+  <<: *quick
+  probe: {flexible: {model: quasi_static}}
 QuickSlowSensor:  # A 4 kHz hold behind 2 and 3 samples of latency, a restitution law.
   <<: *quick
   contact: {damping: hunt_crossley}
@@ -179,7 +182,7 @@ def test_a_preset_runs_the_same_through_both_loops(name, runslow):
     assert_same_run(*runs[0::2], *runs[1::2])
 
 
-@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickRaw", "QuickSlowSensor", "QuickMount"])
+@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickRaw", "QuickSlowSensor", "QuickMount", "QuickQuasiStatic"])
 def test_every_rig_structure_runs_the_same_through_both_loops(name, scenario_file):
     runs = both_loops(lambda loop: load_scenario(scenario_file, name, [parse_set(f"rig.loop={loop}")], schema=HilScenario))
     assert_same_run(*runs[0::2], *runs[1::2])

@@ -542,8 +542,12 @@ def validate_rig(s: HilScenario) -> None:
     """Raise ScenarioError naming the first rig field that makes the scenario unrunnable,
     including a commanded start outside the hexapod's workspace."""
     r = s.rig
-    for path, option in (("probe.flexible", s.probe.flexible), ("probe.shaft", s.probe.shaft), ("capture", s.capture)):
-        if option is not None:  # The rig's probe is rigid hardware with its tip contact alone (its drogue may be on a compliant mount).
+    chain = s.probe.flexible is not None and s.probe.flexible.model != "quasi_static"
+    for path, option in (("probe.flexible", s.probe.flexible if chain else None), ("probe.shaft", s.probe.shaft), ("capture", s.capture)):
+        # The rig's probe is hardware with its tip contact alone: rigid, or the quasi-static
+        # tube in series with its contact (docs/physics.md §10.1); its drogue may be on a
+        # compliant mount.
+        if option is not None:
             raise ScenarioError(path, "is an option of the numerical diagram (docs/physics.md §10); the HIL rig does not model it: set it to null")
     if s.drogue.mount is not None and r.interlocks.unexpected_force:
         raise ScenarioError("rig.interlocks.unexpected_force", "a drogue on a compliant mount (drogue.mount) loads the sensor while it "
