@@ -36,7 +36,7 @@ def mount_state_of(sim):
             hold_context.SetDiscreteState(held)
 
         return get, put
-    mount = sim.diagram.GetSubsystemByName("drogue_mount")
+    mount = sim.built.mount
     context = mount.GetMyMutableContextFromRoot(sim.context)
     return (lambda: context.get_discrete_state_vector().CopyToVector()), (lambda state: mount.SetInitialState(context, state))
 

@@ -103,6 +103,7 @@ class HilDiagram(NamedTuple):
     estimator: ContactPointEstimator  # Reads the sensor's reading; its output is exported, not logged.
     link: object  # The SensorLink, or None (no sensor faults).
     passivity: object  # The PassivityController, or None.
+    mount: object = None  # The HardwareMount, or None (the drogue rigid on the sensor).
 
 
 def hil_structure(scenario: HilScenario) -> tuple:
@@ -197,33 +198,34 @@ def AddHexapod(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters,
     return stewart
 
 
-def AddHardwareContact(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, stewart) -> DockingContact:
+def AddHardwareContact(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, stewart):
     """The contact unit between the hexapod's achieved platform and the sensor frame S,
     fixed in the lab (the `lab` section), or, with `drogue.mount`, the drogue on its
-    HardwareMount to the sensor (docs/physics.md §10.4, "On the rig")."""
+    HardwareMount to the sensor (docs/physics.md §10.4, "On the rig").  Returns (the
+    contact unit, the HardwareMount or None)."""
     if p.mount is None:
         sensor_frame = builder.AddNamedSystem("sensor_frame", FixedFrame(pose_vector(p.frames.X_LS)))
         contact = AddDockingContact(builder, contact_laws(scenario), p.contact)
         builder.Connect(stewart.get_platform_kinematics_output_port(), contact.GetInputPort("probe_kinematics"))
         builder.Connect(sensor_frame.get_frame_kinematics_output_port(), contact.GetInputPort("drogue_kinematics"))
-        return contact
+        return contact, None
     mount = builder.AddNamedSystem("drogue_mount", HardwareMount(scenario.rig.period, p.mount))
     contact = AddDockingContact(builder, contact_laws(scenario), p.contact)
     builder.Connect(stewart.get_platform_kinematics_output_port(), contact.GetInputPort("probe_kinematics"))
     builder.Connect(mount.get_drogue_kinematics_output_port(), contact.GetInputPort("drogue_kinematics"))
     builder.Connect(contact.GetOutputPort("drogue_wrench"), mount.get_drogue_wrench_input_port())
-    return contact
+    return contact, mount
 
 
-def AddForceTorqueSensor(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, contact):
+def AddForceTorqueSensor(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, contact, mount=None):
     """The drogue's wrench (or, on a compliant mount, the mount's) in S axes through the
     F/T table (the `sensor` section) and the contact-point estimator on its reading;
     returns (the L→S gain, the table, the estimator)."""
     in_S = builder.AddNamedSystem("wrench_in_S", MatrixGain(p.lab_to_sensor))
-    if p.mount is None:
+    if mount is None:
         builder.Connect(contact.GetOutputPort("drogue_wrench"), in_S.get_input_port())
     else:
-        builder.Connect(builder.GetSubsystemByName("drogue_mount").get_mount_wrench_output_port(), in_S.get_input_port())
+        builder.Connect(mount.get_mount_wrench_output_port(), in_S.get_input_port())
     table = builder.AddSystem(ForceTorqueTable(scenario.rig.sensor, scenario.rig.period))
     builder.Connect(in_S.get_output_port(), table.GetInputPort("true_wrench_S"))
     estimator = builder.AddNamedSystem("contact_point_estimator", ContactPointEstimator(p.estimator))
@@ -349,8 +351,8 @@ def MakeHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -> Hil
     plant, layout = AddSpacecraftPlant(builder, scenario, p)
     command, delayed = AddPlatformCommand(builder, scenario, p, plant, layout)
     stewart = AddHexapod(builder, scenario, p, delayed)
-    contact = AddHardwareContact(builder, scenario, p, stewart)
-    in_S, table, estimator = AddForceTorqueSensor(builder, scenario, p, contact)
+    contact, mount = AddHardwareContact(builder, scenario, p, stewart)
+    in_S, table, estimator = AddForceTorqueSensor(builder, scenario, p, contact, mount)
     measured, to_simulation, link, passivity = AddMeasurementPath(builder, scenario, p, table, command, stewart)
     applier = AddMeasuredWrenchApplier(builder, p, plant, layout, to_simulation)
     monitor, interlock = AddSafety(builder, scenario, p, plant, layout, contact, stewart, table, measured, link)
@@ -365,5 +367,5 @@ def MakeHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -> Hil
     diagram.set_name("hil_rig")
     delay = diagram.GetSubsystemByName("command_latency") if diagram.HasSubsystemNamed("command_latency") else None
     return HilDiagram(
-        diagram, plant, command, delay, stewart, contact, table, applier, monitor, interlock, loggers, scenario.rig.period, estimator, link, passivity
+        diagram, plant, command, delay, stewart, contact, table, applier, monitor, interlock, loggers, scenario.rig.period, estimator, link, passivity, mount
     )

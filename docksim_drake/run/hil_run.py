@@ -109,11 +109,10 @@ class HilSim:
         set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario, p.initial, hardware_drogue=True)
         b.plant.GetFrameByName("sensor").SetPoseInParentFrame(self.plant.GetMyMutableContextFromRoot(context), p.frames.X_TS)
         b.contact.SetParams(b.contact.GetMyMutableContextFromRoot(context), p.contact)
-        if p.mount is not None:  # The drogue on its compliant mount, relaxed and at rest.
-            mount = self.diagram.GetSubsystemByName("drogue_mount")
-            mount_context = mount.GetMyMutableContextFromRoot(context)
-            mount.SetParams(mount_context, p.mount)
-            mount.SetInitialState(mount_context)
+        if b.mount is not None:  # The drogue on its compliant mount, relaxed and at rest.
+            mount_context = b.mount.GetMyMutableContextFromRoot(context)
+            b.mount.SetParams(mount_context, p.mount)
+            b.mount.SetInitialState(mount_context)
         b.monitor.SetParams(b.monitor.GetMyMutableContextFromRoot(context), p.monitor)
         command_context = b.platform_command.GetMyMutableContextFromRoot(context)
         b.platform_command.SetParams(command_context, p.platform_command)
