@@ -165,6 +165,23 @@ def _short(pathname: str, root: str) -> str:
     return pathname[len(prefix) :] if pathname.startswith(prefix) else pathname.lstrip(":")
 
 
+def _instrumented_rows(sim_class, scenario, name: str, repeat: int) -> list[dict]:
+    """Where the time goes: `_median_stats` of `repeat` runs of `scenario` through a copy
+    of the diagram (`sim_class`, DockingSim or HilSim, built with every Python callback
+    instrumented by a CallbackTimer), each reset and advanced as the timed runs are."""
+    timer = CallbackTimer()
+    with timer.wrapping():
+        probe = sim_class(scenario)
+    per_run = []
+    for _ in range(repeat):
+        _stop_if_interrupted()
+        probe.reset(scenario, name)
+        timer.reset()
+        probe.advance()
+        per_run.append(timer.stats())
+    return _median_stats(per_run, probe.diagram.get_name())
+
+
 def _median_stats(per_run: Sequence[dict], root: str) -> list[dict]:
     """Rows (system, callback, calls per run, µs per call, ms per run) from the per-run
     stats of several instrumented runs: medians over the runs."""
@@ -273,18 +290,8 @@ def bench_numerical(scenario, name: str, repeat: int, log: Log = lambda line: No
     integrator = sim.simulator.get_integrator()
     derivatives = integrator.get_num_derivative_evaluations()
 
-    timer = CallbackTimer()
-    with timer.wrapping():
-        probe = DockingSim(scenario)
-    per_run = []
-    for _ in range(repeat):
-        _stop_if_interrupted()
-        probe.reset(scenario, name)
-        timer.reset()
-        probe.advance()
-        per_run.append(timer.stats())
+    rows = _instrumented_rows(DockingSim, scenario, name, repeat)
     plant_s = _plant_derivative_time(sim)
-    rows = _median_stats(per_run, sim.diagram.get_name())
     plant_row = {"system": "plant", "callback": "time derivatives (C++)", "calls_per_run": derivatives,
                  "us_per_call": plant_s * 1e6, "ms_per_run": plant_s * derivatives * 1e3}  # fmt: skip
     sim_time = summary["sim_time_s"]
@@ -386,18 +393,8 @@ def _bench_hil_loop(scenario, name: str, repeat: int, log: Log) -> dict:
     sim.reset(scenario, name)
     hil, _, total = _timed(sim.run)  # Once more, for the outcome (the interlock) and the results.
 
-    timer = CallbackTimer()
-    with timer.wrapping():
-        probe = HilSim(scenario)
-    per_run = []
-    for _ in range(repeat):
-        _stop_if_interrupted()
-        probe.reset(scenario, name)
-        timer.reset()
-        probe.advance()
-        per_run.append(timer.stats())
+    rows = _instrumented_rows(HilSim, scenario, name, repeat)
     plant_s = _plant_step_time(sim)
-    rows = _median_stats(per_run, sim.diagram.get_name())
     plant_row = {"system": "plant", "callback": "discrete step (C++)", "calls_per_run": loop_steps,
                  "us_per_call": plant_s * 1e6, "ms_per_run": plant_s * loop_steps * 1e3}  # fmt: skip
     median_cpu = statistics.median(cpu)

@@ -90,6 +90,8 @@ def contact_laws(scenario: NumericalScenario) -> ContactLaws:
 
 def contact_coefficients(scenario: NumericalScenario) -> ContactCoefficients:
     c = scenario.contact
+    # The quasi-static flexible probe's tip in series with the contact (docs/physics.md §10.1).
+    c_lat, c_ax = probe_compliances(scenario)
     return ContactCoefficients(
         stiffness=contact_stiffness(scenario),
         exponent=c.exponent,
@@ -101,9 +103,8 @@ def contact_coefficients(scenario: NumericalScenario) -> ContactCoefficients:
         stiction_velocity=c.stiction_velocity,
         transition_velocity=c.transition_velocity,
         max_penetration=scenario.probe.tip_radius,
-        # The quasi-static flexible probe's tip in series with the contact (docs/physics.md §10.1).
-        probe_lateral_compliance=probe_compliances(scenario)[0],
-        probe_axial_compliance=probe_compliances(scenario)[1],
+        probe_lateral_compliance=c_lat,
+        probe_axial_compliance=c_ax,
     )
 
 

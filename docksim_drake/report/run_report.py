@@ -75,7 +75,7 @@ OPTIONAL_FIGURES = ("probe_tip_deflection",)  # With the flexible probe's chain 
 def figure_names(run) -> tuple:
     """The figures of a run's report, in order: FIGURES, and the flexible probe's."""
     chain = run.scenario.probe.flexible is not None and run.scenario.probe.flexible.model == "chain"
-    return FIGURES + (("probe_tip_deflection",) if chain else ())
+    return FIGURES + (OPTIONAL_FIGURES if chain else ())
 
 
 MAX_BUCKETS = 1500  # Time plots keep each bucket's min and max sample: peaks survive.
@@ -240,6 +240,14 @@ def fig_contact_trajectory(run: RunRecord, motion, contacts, table) -> bytes:
     return png(fig)
 
 
+def _drogue_in_world(run: RunRecord) -> tuple[np.ndarray, np.ndarray]:
+    """(R_WD (N, 3, 3), p_WD (N, 3)): the drogue frame D on the target at every sample."""
+    sr = run.series
+    R_WT = rotation_matrices(sr["target_quaternion_W"])
+    X_TD_ = X_TD(run.scenario)
+    return R_WT @ X_TD_.rotation().matrix(), sr["target_position_W"] + np.einsum("nij,j->ni", R_WT, X_TD_.translation())
+
+
 def shaft_contact_points(run: RunRecord, u) -> list[tuple[float, float]]:
     """(x_D, signed ρ) [m] of each shaft contact (docs/physics.md §10.2) at its deepest
     sample, in the meridian plot's coordinates (`u` its lateral direction); none
@@ -247,10 +255,7 @@ def shaft_contact_points(run: RunRecord, u) -> list[tuple[float, float]]:
     sr = run.series
     if "shaft_penetration" not in sr:
         return []
-    R_WT = rotation_matrices(sr["target_quaternion_W"])
-    X_TD_ = X_TD(run.scenario)
-    R_WD = R_WT @ X_TD_.rotation().matrix()
-    p_WD = sr["target_position_W"] + np.einsum("nij,j->ni", R_WT, X_TD_.translation())
+    R_WD, p_WD = _drogue_in_world(run)
     points = []
     for c in find_contacts(sr["t"], sr["shaft_penetration"]):
         k = c.first + int(np.argmax(sr["shaft_penetration"][c.first : c.last + 1]))
@@ -266,10 +271,7 @@ def tip_deflection_C(run: RunRecord) -> np.ndarray:
     (docs/physics.md §10.1)."""
     sr = run.series
     R_WC = rotation_matrices(sr["chaser_quaternion_W"])
-    R_WT = rotation_matrices(sr["target_quaternion_W"])
-    X_TD_ = X_TD(run.scenario)
-    R_WD = R_WT @ X_TD_.rotation().matrix()
-    p_WD = sr["target_position_W"] + np.einsum("nij,j->ni", R_WT, X_TD_.translation())
+    R_WD, p_WD = _drogue_in_world(run)
     p_WP = p_WD + np.einsum("nij,nj->ni", R_WD, sr["probe_tip_in_drogue"])
     p_WP_straight = sr["chaser_position_W"] + np.einsum("nij,j->ni", R_WC, X_CP(run.scenario).translation())
     return np.einsum("nji,nj->ni", R_WC, p_WP - p_WP_straight)
