@@ -117,6 +117,54 @@ CompliantMountThesis:
     interlocks:
       unexpected_force: false
 
+# The numerical model's ShaftStrike on the ideal rig (docs/physics.md §10.2, "On the
+# rig"): the probe shaft, hardware on the platform, strikes the drogue's mouth lip three
+# times (5.2 kN at the first) before the probe escapes.  The shaft's loads reach the
+# sensor with the tip clear of the drogue, so the unexpected-force interlock is off; the
+# contact-force limit (on the whole load on the probe) is above the strike's.  It
+# reproduces the numerical model: three strikes, their peaks within 0.1 %, the same
+# escape, with two tolerances wider than the defaults, each for what was measured: the
+# tip's path after three strikes differs by 2.0 mm RMS over the 5 s, and the tip's
+# friction reverses within one loop sample while the shaft presses it into the cone at
+# 5.5 kN (2.243 s: four samples of 270 N, 27 N RMS over the contact).
+IdealShaftStrike:
+  probe:
+    shaft:
+      radius: 0.020                # [m]
+  initial: !Approach
+    axial_gap: 0.020                 # [m] in front of the mouth plane
+    lateral_offset: [0.060, 0.0]     # [m] (y, z) in D
+    misalignment_deg: [0.0, 0.0, -30.0]
+    closing_speed: 0.1               # [m/s]
+  rig:
+    <<: *ideal_rig
+    name: IdealShaftStrike
+    hexapod:
+      ideal: true
+      stroke: 0.3                    # [m] the 30° yaw and the 0.3 m of travel to the escape take a leg past the default ±0.15 m
+    interlocks:
+      unexpected_force: false
+      contact_force_limit: 10000.0   # [N]
+    tolerances:
+      tip_rms_m: 0.003               # [m]
+      friction_chatter_N: 30.0       # [N]
+
+# The numerical model's HeadOnCapture on the ideal rig (docs/physics.md §10.3, "On the
+# rig"): the latches on the probe head pass the capture ring (25.2 N) and close; the
+# run ends `captured`.  It must reproduce the numerical model.
+IdealHeadOnCapture:
+  capture: {}
+  initial: !Approach
+    axial_gap: 0.020                 # [m] in front of the mouth plane
+    lateral_offset: [0.0, 0.0]       # [m] (y, z) in D
+    misalignment_deg: [0.0, 0.0, 0.0]
+    closing_speed: 0.1               # [m/s]
+  rig:
+    <<: *ideal_rig
+    name: IdealHeadOnCapture
+    interlocks:
+      unexpected_force: false
+
 # Head on through the base: on the axis, aligned, 0.1 m/s, the tip centre starting 0.19 m
 # inside the mouth plane so that it strikes the drogue's base 0.1 s later and rebounds
 # (stop_on_docking off: the run shows the rebound).  The base impact is the hardest of a

@@ -94,6 +94,25 @@ QuickMount:  # The drogue on its compliant mount (docs/physics.md §10.4, "On th
 QuickQuasiStatic:  # The quasi-static flexible probe: the tube in series with the hardware contact.
   <<: *quick
   probe: {flexible: {model: quasi_static}}
+QuickShaft:  # The shaft strikes the lip (docs/physics.md §10.2) through the noisy 7 kHz sensor, a restitution law; the
+  # tip, docked and wedged by the shaft behind two samples of latency, trips the force limit at 0.534 s.
+  <<: *quick
+  duration: 0.6
+  probe: {shaft: {radius: 0.020}}
+  contact: {damping: hunt_crossley}
+  initial: !Approach {axial_gap: -0.06, lateral_offset: [0.060, 0.0], misalignment_deg: [0.0, 0.0, -30.0], closing_speed: 0.3}
+  stop_on_docking: false
+  rig:
+    <<: *quick_rig
+    hexapod: {ideal: true}
+    sensor: {ideal: false, bias: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0], noise_std: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0], cutoff_hz: 1000.0, sample_rate_hz: 7000.0}
+    interlocks: {unexpected_force: false, contact_force_limit: 100000.0}
+QuickCapture:  # The latches close behind the ring (docs/physics.md §10.3) and end the run.
+  <<: *quick
+  duration: 0.2
+  capture: {}
+  initial: !Approach {axial_gap: -0.19, lateral_offset: [0.0, 0.0], closing_speed: 0.1}
+  rig: {<<: *quick_rig, interlocks: {unexpected_force: false}}
 QuickSlowSensor:  # A 4 kHz hold behind 2 and 3 samples of latency, a restitution law.
   <<: *quick
   contact: {damping: hunt_crossley}
@@ -134,7 +153,10 @@ def assert_same_run(modular, fused, modular_summary, fused_summary):
     assert sorted(fused.rig) == sorted(modular.rig)
     for name in sorted(modular.rig):
         assert_same_samples(fused.rig[name], modular.rig[name], name)
-    for name in ("x_step", "geometry_step", "force_step"):
+    for name in ("x_step", "geometry_step", "force_step", "shaft_geometry_step", "shaft_force_step", "latch_step"):
+        if getattr(modular.run, name) is None:
+            assert getattr(fused.run, name) is None, name
+            continue
         assert_same_samples(getattr(fused.run, name), getattr(modular.run, name), name)
     for key in ("docking_time_s", "first_contact_time_s", "max_penetration_m", "docked"):
         assert_close(fused_summary[key], modular_summary[key], key)
@@ -142,6 +164,10 @@ def assert_same_run(modular, fused, modular_summary, fused_summary):
     assert_close(fused_summary["hil"]["interlock"], modular_summary["hil"]["interlock"], "hil.interlock")
     assert_close(fused_summary["hil"]["measured_peak_force_N"], modular_summary["hil"]["measured_peak_force_N"], "hil.measured_peak_force_N")
     assert_close(fused_summary["hil"]["restitution"], modular_summary["hil"]["restitution"], "hil.restitution")
+    for key in ("shaft_contacts", "capture"):
+        assert (key in fused_summary) == (key in modular_summary), key
+        if key in modular_summary:
+            assert_close(fused_summary[key], modular_summary[key], key)
 
 
 def assert_same_samples(b, a, name):
@@ -182,7 +208,7 @@ def test_a_preset_runs_the_same_through_both_loops(name, runslow):
     assert_same_run(*runs[0::2], *runs[1::2])
 
 
-@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickRaw", "QuickSlowSensor", "QuickMount", "QuickQuasiStatic"])
+@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickRaw", "QuickSlowSensor", "QuickMount", "QuickQuasiStatic", "QuickShaft", "QuickCapture"])
 def test_every_rig_structure_runs_the_same_through_both_loops(name, scenario_file):
     runs = both_loops(lambda loop: load_scenario(scenario_file, name, [parse_set(f"rig.loop={loop}")], schema=HilScenario))
     assert_same_run(*runs[0::2], *runs[1::2])
@@ -195,6 +221,7 @@ ENDINGS = {
     "escaped": ("IdealHeadOn", ("duration=0.8", "escape_distance=0.001", "initial.closing_speed=0.3",
                                 "rig.interlocks.contact_force_limit=100000")),  # fmt: skip
     "interlock": ("IdealHeadOn", ("duration=0.4", "initial.closing_speed=0.5")),
+    "captured": ("IdealHeadOn", ("capture={}", "stop_on_docking=true", "rig.interlocks.unexpected_force=false")),
 }
 
 

@@ -1,7 +1,9 @@
-"""The options of docs/physics.md §10 but the drogue mount and the quasi-static probe
-are the numerical diagram's: a HIL scenario with any of them is refused by name when it
-is loaded, not run as if it had none (the mount is the rig's hardware:
-tests/test_hardware_mount.py; the quasi-static probe too: below)."""
+"""Of the options of docs/physics.md §10, the segmented probe is the numerical diagram's
+alone: a HIL scenario with it is refused by name when it is loaded, not run as if it had
+none.  The quasi-static probe (below), the shaft and the latches
+(tests/test_hil_shaft_and_latches.py) and the drogue mount (tests/test_hardware_mount.py)
+are the rig's hardware; those that load the sensor with the tip clear of the drogue are
+refused with the unexpected-force interlock on."""
 
 import pytest
 
@@ -10,14 +12,19 @@ from docksim_drake.model.scenario import load_scenario
 from docksim_drake.core.typed_yaml import ScenarioError
 
 
-@pytest.mark.parametrize(
-    "path, value",
-    [("probe.flexible", {}), ("probe.shaft", {"radius": 0.02}), ("capture", {})],
-)
-def test_hil_refuses(path, value):
+def test_hil_refuses_the_segmented_probe():
+    with pytest.raises(ScenarioError) as error:
+        load_scenario(DEFAULT_HIL_FILE, "IdealThesis", [("probe.flexible", {}), ("duration", 0.01)], schema=HilScenario)
+    assert str(error.value).startswith("probe.flexible") and "numerical diagram" in str(error.value)
+
+
+@pytest.mark.parametrize("path, value", [("probe.shaft", {"radius": 0.02}), ("capture", {})])
+def test_a_shaft_or_latches_with_the_unexpected_force_interlock_on_are_refused(path, value):
     with pytest.raises(ScenarioError) as error:
         load_scenario(DEFAULT_HIL_FILE, "IdealThesis", [(path, value), ("duration", 0.01)], schema=HilScenario)
-    assert str(error.value).startswith(path) and "numerical diagram" in str(error.value)
+    assert str(error.value).startswith("rig.interlocks.unexpected_force") and path in str(error.value)
+    scenario = load_scenario(DEFAULT_HIL_FILE, "IdealThesis", [(path, value), ("rig.interlocks.unexpected_force", False)], schema=HilScenario)
+    assert getattr(scenario.probe, "shaft", None) is not None or scenario.capture is not None
 
 
 def test_the_quasi_static_probe_is_the_rigs_hardware_and_softens_its_contact():

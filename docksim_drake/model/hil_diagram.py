@@ -32,7 +32,7 @@ from pydrake.multibody.plant import DiscreteContactApproximation, MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.symbolic import Variable, if_then_else
-from pydrake.systems.primitives import LogVectorOutput, MatrixGain, SymbolicVectorSystem
+from pydrake.systems.primitives import Adder, Demultiplexer, LogVectorOutput, MatrixGain, SymbolicVectorSystem
 
 from docksim_drake.model.docking_contact import AddDockingContact, DockingContact
 from docksim_drake.model.hil_parameters import HilParameters, hil_parameters
@@ -46,6 +46,8 @@ from docksim_drake.model.hil_scenario import (
 )
 from docksim_drake.model.latency import AddLatency
 from docksim_drake.model.numerical_diagram import add_spacecraft_pair, contact_laws
+from docksim_drake.physics.latch import LATCH_OUTPUT
+from docksim_drake.systems.capture_latch import CaptureLatch
 from docksim_drake.systems.docking_monitor import DockingMonitor
 from docksim_drake.systems.fixed_frame import FixedFrame
 from docksim_drake.systems.force_torque_table import ForceTorqueTable
@@ -56,6 +58,8 @@ from docksim_drake.systems.passivity_controller import PassivityController
 from docksim_drake.systems.platform_command import PlatformCommand
 from docksim_drake.systems.rig_interlock import RigInterlock
 from docksim_drake.systems.sensor_link import SensorLink
+from docksim_drake.systems.shaft_collision_detector import ShaftCollisionDetector
+from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, HuntCrossleyContact
 from docksim_drake.systems.stewart_platform import LEG_STATE, StewartPlatform
 from docksim_drake.physics.vectors import WRENCH_SIZE, pose_vector
 
@@ -85,6 +89,9 @@ class HilLoggers(NamedTuple):
     sensor_saturated: object
     sample_age: object  # The SensorLink's sample age (None without a link).
     passivity_energy: object  # The PassivityController's state (None without one).
+    shaft_geometry: object = None  # The shaft detector's contact_geometry (in L; None without `probe.shaft`).
+    shaft_force: object = None  # The shaft's contact law's contact_force (in L).
+    latch: object = None  # The CaptureLatch's LATCH_OUTPUT (its wrenches in L; None without `capture`).
 
 
 class HilDiagram(NamedTuple):
@@ -104,6 +111,20 @@ class HilDiagram(NamedTuple):
     link: object  # The SensorLink, or None (no sensor faults).
     passivity: object  # The PassivityController, or None.
     mount: object = None  # The HardwareMount, or None (the drogue rigid on the sensor).
+    shaft: object = None  # (ShaftCollisionDetector, its HuntCrossleyContact), or None (no shaft contact).
+    latch: object = None  # The CaptureLatch, or None (no `capture` section).
+
+
+class HardwareContact(NamedTuple):
+    """The rig's hardware contact (AddHardwareContact): the tip's contact unit, and
+    where the scenario has them the drogue's mount, the shaft's contact and the
+    latches, with the port of the whole wrench on the drogue's carrier."""
+
+    contact: DockingContact
+    mount: object  # The HardwareMount, or None.
+    shaft: object  # (ShaftCollisionDetector, its HuntCrossleyContact), or None.
+    latch: object  # The CaptureLatch, or None.
+    drogue_wrench: object  # The output port of every contact's wrench on the drogue's carrier, about its origin, in L.
 
 
 def hil_structure(scenario: HilScenario) -> tuple:
@@ -131,6 +152,8 @@ def hil_structure(scenario: HilScenario) -> tuple:
         measurement_delay_samples(scenario) if r.compensation == "passivity" else 0,
         r.loop,  # The fused rig loop or the modular diagram (docs/architecture.md, "The fused rig loop").
         scenario.drogue.mount is not None,  # The HardwareMount between the drogue and the sensor.
+        scenario.probe.shaft is not None,  # The shaft's contact beside the tip's (docs/physics.md §10.2).
+        scenario.capture is not None,  # The soft-capture latches (docs/physics.md §10.3).
     )
 
 
@@ -198,34 +221,63 @@ def AddHexapod(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters,
     return stewart
 
 
-def AddHardwareContact(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, stewart):
+def AddHardwareContact(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, stewart) -> HardwareContact:
     """The contact unit between the hexapod's achieved platform and the sensor frame S,
     fixed in the lab (the `lab` section), or, with `drogue.mount`, the drogue on its
-    HardwareMount to the sensor (docs/physics.md §10.4, "On the rig").  Returns (the
-    contact unit, the HardwareMount or None)."""
+    HardwareMount to the sensor (docs/physics.md §10.4, "On the rig"); with
+    `probe.shaft` and `capture`, the shaft's contact and the latches on the same two
+    carriers (docs/physics.md §10.2–10.3), their wrenches on the drogue summed with the
+    tip's."""
+    mount = None
     if p.mount is None:
-        sensor_frame = builder.AddNamedSystem("sensor_frame", FixedFrame(pose_vector(p.frames.X_LS)))
-        contact = AddDockingContact(builder, contact_laws(scenario), p.contact)
-        builder.Connect(stewart.get_platform_kinematics_output_port(), contact.GetInputPort("probe_kinematics"))
-        builder.Connect(sensor_frame.get_frame_kinematics_output_port(), contact.GetInputPort("drogue_kinematics"))
-        return contact, None
-    mount = builder.AddNamedSystem("drogue_mount", HardwareMount(scenario.rig.period, p.mount))
+        drogue = builder.AddNamedSystem("sensor_frame", FixedFrame(pose_vector(p.frames.X_LS))).get_frame_kinematics_output_port()
+    else:
+        mount = builder.AddNamedSystem("drogue_mount", HardwareMount(scenario.rig.period, p.mount))
+        drogue = mount.get_drogue_kinematics_output_port()
+    probe = stewart.get_platform_kinematics_output_port()
     contact = AddDockingContact(builder, contact_laws(scenario), p.contact)
-    builder.Connect(stewart.get_platform_kinematics_output_port(), contact.GetInputPort("probe_kinematics"))
-    builder.Connect(mount.get_drogue_kinematics_output_port(), contact.GetInputPort("drogue_kinematics"))
-    builder.Connect(contact.GetOutputPort("drogue_wrench"), mount.get_drogue_wrench_input_port())
-    return contact, mount
+    builder.Connect(probe, contact.GetInputPort("probe_kinematics"))
+    builder.Connect(drogue, contact.GetInputPort("drogue_kinematics"))
+    wrenches = [contact.GetOutputPort("drogue_wrench")]
+    shaft = latch = None
+    if p.shaft_detector is not None:
+        detector = builder.AddNamedSystem("shaft_collision_detector", ShaftCollisionDetector(p.shaft_detector))
+        law = builder.AddNamedSystem("shaft_contact", HuntCrossleyContact(contact_laws(scenario), p.shaft_coefficients))
+        builder.Connect(probe, detector.get_probe_kinematics_input_port())
+        builder.Connect(drogue, detector.get_drogue_kinematics_input_port())
+        builder.Connect(detector.get_contact_geometry_output_port(), law.get_contact_geometry_input_port())
+        split = builder.AddNamedSystem("shaft_wrench_split", Demultiplexer([WRENCH_SIZE, WRENCH_SIZE, CONTACT_FORCE.size - 2 * WRENCH_SIZE]))
+        builder.Connect(law.get_contact_force_output_port(), split.get_input_port())
+        wrenches.append(split.get_output_port(1))
+        shaft = (detector, law)
+    if p.latch is not None:
+        # At the loop samples, as the DockingMonitor: the latch closes on the state of a sample.
+        latch = builder.AddNamedSystem("capture_latch", CaptureLatch(p.latch, period=scenario.rig.period))
+        builder.Connect(probe, latch.get_probe_kinematics_input_port())
+        builder.Connect(drogue, latch.get_drogue_kinematics_input_port())
+        split = builder.AddNamedSystem("latch_wrench_split", Demultiplexer([WRENCH_SIZE, WRENCH_SIZE, LATCH_OUTPUT.size - 2 * WRENCH_SIZE]))
+        builder.Connect(latch.get_latch_output_port(), split.get_input_port())
+        wrenches.append(split.get_output_port(1))
+    total = wrenches[0]
+    if len(wrenches) > 1:
+        adder = builder.AddNamedSystem("drogue_wrenches", Adder(len(wrenches), WRENCH_SIZE))
+        for i, port in enumerate(wrenches):
+            builder.Connect(port, adder.get_input_port(i))
+        total = adder.get_output_port()
+    if mount is not None:
+        builder.Connect(total, mount.get_drogue_wrench_input_port())
+    return HardwareContact(contact, mount, shaft, latch, total)
 
 
-def AddForceTorqueSensor(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, contact, mount=None):
+def AddForceTorqueSensor(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, hardware: HardwareContact):
     """The drogue's wrench (or, on a compliant mount, the mount's) in S axes through the
     F/T table (the `sensor` section) and the contact-point estimator on its reading;
     returns (the L→S gain, the table, the estimator)."""
     in_S = builder.AddNamedSystem("wrench_in_S", MatrixGain(p.lab_to_sensor))
-    if mount is None:
-        builder.Connect(contact.GetOutputPort("drogue_wrench"), in_S.get_input_port())
+    if hardware.mount is None:
+        builder.Connect(hardware.drogue_wrench, in_S.get_input_port())
     else:
-        builder.Connect(mount.get_mount_wrench_output_port(), in_S.get_input_port())
+        builder.Connect(hardware.mount.get_mount_wrench_output_port(), in_S.get_input_port())
     table = builder.AddSystem(ForceTorqueTable(scenario.rig.sensor, scenario.rig.period))
     builder.Connect(in_S.get_output_port(), table.GetInputPort("true_wrench_S"))
     estimator = builder.AddNamedSystem("contact_point_estimator", ContactPointEstimator(p.estimator))
@@ -280,9 +332,35 @@ def AddMeasuredWrenchApplier(builder: DiagramBuilder, p: HilParameters, plant, l
     return applier
 
 
-def AddSafety(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, plant, layout, contact, stewart, table, measured, link):
+def interlock_force_port(builder: DiagramBuilder, hardware: HardwareContact):
+    """What the interlock's contact-force limit sees: the tip's CONTACT_FORCE with the
+    shaft's and the latches' forces on the probe added to its F_W (the whole load on the
+    probe), or the tip's alone (C++ gains and an Adder, no Python on the step)."""
+    contact = hardware.contact
+    if hardware.shaft is None and hardware.latch is None:
+        return contact.GetOutputPort("contact_force")
+    F_W = CONTACT_FORCE["F_W"]
+    ports = [contact.GetOutputPort("contact_force")]
+    for name, system, port, size, start in (
+        ("shaft_force_on_probe", hardware.shaft, lambda: hardware.shaft[1].get_contact_force_output_port(), CONTACT_FORCE.size, F_W.start),
+        ("latch_force_on_probe", hardware.latch, lambda: hardware.latch.get_latch_output_port(), LATCH_OUTPUT.size, LATCH_OUTPUT["probe_wrench"].start + 3),
+    ):
+        if system is not None:
+            select = np.zeros((CONTACT_FORCE.size, size))
+            select[F_W, start : start + 3] = np.eye(3)
+            gain = builder.AddNamedSystem(name, MatrixGain(select))
+            builder.Connect(port(), gain.get_input_port())
+            ports.append(gain.get_output_port())
+    total = builder.AddNamedSystem("interlock_contact_force", Adder(len(ports), CONTACT_FORCE.size))
+    for i, port in enumerate(ports):
+        builder.Connect(port, total.get_input_port(i))
+    return total.get_output_port()
+
+
+def AddSafety(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, plant, layout, hardware: HardwareContact, stewart, table, measured, link):
     """The docking monitor and the rig's interlocks (the `interlocks` section)."""
     rig = scenario.rig
+    contact = hardware.contact
     monitor = builder.AddNamedSystem("docking_monitor", DockingMonitor(p.monitor, period=rig.period))
     builder.Connect(contact.GetOutputPort("contact_geometry"), monitor.get_contact_geometry_input_port())
     with_legs = not rig.hexapod.ideal  # An ideal hexapod computes no leg state per step.
@@ -299,7 +377,7 @@ def AddSafety(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, 
             bodies=(*layout["chaser"], *layout["target"]),
         ),
     )
-    builder.Connect(contact.GetOutputPort("contact_force"), interlock.GetInputPort("contact_force"))
+    builder.Connect(interlock_force_port(builder, hardware), interlock.GetInputPort("contact_force"))
     if with_legs:
         builder.Connect(stewart.get_leg_state_output_port(), interlock.GetInputPort("leg_state"))
     builder.Connect(table.GetOutputPort("saturated"), interlock.GetInputPort("sensor_saturated"))
@@ -310,7 +388,7 @@ def AddSafety(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, 
     return monitor, interlock
 
 
-def AddHilLoggers(builder: DiagramBuilder, scenario: HilScenario, plant, contact, command, delayed, stewart, in_S, table, measured, link, passivity) -> HilLoggers:
+def AddHilLoggers(builder: DiagramBuilder, scenario: HilScenario, plant, hardware: HardwareContact, command, delayed, stewart, in_S, table, measured, link, passivity) -> HilLoggers:
     """One logger per signal of HilLoggers, at the loop period."""
     rig = scenario.rig
 
@@ -321,6 +399,7 @@ def AddHilLoggers(builder: DiagramBuilder, scenario: HilScenario, plant, contact
         logger.set_name(f"{name}_logger")
         return logger
 
+    contact, shaft, latch = hardware.contact, hardware.shaft, hardware.latch
     return HilLoggers(
         state=log(plant.get_state_output_port(), "state"),
         contact_geometry=log(contact.GetOutputPort("contact_geometry"), "contact_geometry"),
@@ -338,6 +417,9 @@ def AddHilLoggers(builder: DiagramBuilder, scenario: HilScenario, plant, contact
         sensor_saturated=log(table.GetOutputPort("saturated"), "sensor_saturated"),
         sample_age=None if link is None else log(link.get_sample_age_output_port(), "sample_age"),
         passivity_energy=None if passivity is None else log(passivity.get_energy_output_port(), "passivity_energy"),
+        shaft_geometry=None if shaft is None else log(shaft[0].get_contact_geometry_output_port(), "shaft_geometry"),
+        shaft_force=None if shaft is None else log(shaft[1].get_contact_force_output_port(), "shaft_force"),
+        latch=None if latch is None else log(latch.get_latch_output_port(), "latch"),
     )
 
 
@@ -351,12 +433,13 @@ def MakeHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -> Hil
     plant, layout = AddSpacecraftPlant(builder, scenario, p)
     command, delayed = AddPlatformCommand(builder, scenario, p, plant, layout)
     stewart = AddHexapod(builder, scenario, p, delayed)
-    contact, mount = AddHardwareContact(builder, scenario, p, stewart)
-    in_S, table, estimator = AddForceTorqueSensor(builder, scenario, p, contact, mount)
+    hardware = AddHardwareContact(builder, scenario, p, stewart)
+    contact = hardware.contact
+    in_S, table, estimator = AddForceTorqueSensor(builder, scenario, p, hardware)
     measured, to_simulation, link, passivity = AddMeasurementPath(builder, scenario, p, table, command, stewart)
     applier = AddMeasuredWrenchApplier(builder, p, plant, layout, to_simulation)
-    monitor, interlock = AddSafety(builder, scenario, p, plant, layout, contact, stewart, table, measured, link)
-    loggers = AddHilLoggers(builder, scenario, plant, contact, command, delayed, stewart, in_S, table, measured, link, passivity)
+    monitor, interlock = AddSafety(builder, scenario, p, plant, layout, hardware, stewart, table, measured, link)
+    loggers = AddHilLoggers(builder, scenario, plant, hardware, command, delayed, stewart, in_S, table, measured, link, passivity)
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(contact.GetOutputPort("contact_geometry"), "contact_geometry")
     builder.ExportOutput(contact.GetOutputPort("contact_force"), "contact_force")
@@ -367,5 +450,6 @@ def MakeHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -> Hil
     diagram.set_name("hil_rig")
     delay = diagram.GetSubsystemByName("command_latency") if diagram.HasSubsystemNamed("command_latency") else None
     return HilDiagram(
-        diagram, plant, command, delay, stewart, contact, table, applier, monitor, interlock, loggers, scenario.rig.period, estimator, link, passivity, mount
-    )
+        diagram, plant, command, delay, stewart, contact, table, applier, monitor, interlock, loggers, scenario.rig.period, estimator, link,
+        passivity, hardware.mount, hardware.shaft, hardware.latch,
+    )  # fmt: skip

@@ -90,6 +90,8 @@ def fused_config(scenario: HilScenario, nx: int, nv: int, layout: dict) -> dict:
         hardware_samples=measurement_delay_samples(scenario) if r.compensation == "passivity" else 0,
         qc=qc, vc=vc, qt=qt, vt=vt, v_chaser=vc - nq, v_target=vt - nq, nv=nv, nx=nx,
         mount=scenario.drogue.mount is not None,
+        shaft=scenario.probe.shaft is not None,
+        capture=scenario.capture is not None,
     )  # fmt: skip
 
 
@@ -177,6 +179,9 @@ def fused_parameters(built: FusedHilDiagram, scenario: HilScenario, p: HilParame
         period=[T],
         bodies=np.array([], dtype=float),  # Set below from the layout.
         mount=[] if p.mount is None else p.mount,
+        shaft_detector=[] if p.shaft_detector is None else p.shaft_detector,
+        shaft_coefficients=[] if p.shaft_coefficients is None else np.asarray(p.shaft_coefficients, dtype=float),
+        latch=[] if p.latch is None else p.latch,
     )  # fmt: skip
     c = dict(zip(("qc", "vc", "qt", "vt"), built.layout.config[18:22].tolist()))
     values["bodies"] = [c["qc"], c["vc"], c["qt"], c["vt"]]
@@ -206,6 +211,7 @@ def reset_fused(built: FusedHilDiagram, context, scenario: HilScenario, p: HilPa
     loop.SetParams(loop_context, parameters)
 
     state = np.zeros(L.state.size)
+    state[L.state["latched"]] = [0.0, np.nan][: L.state["latched"].stop - L.state["latched"].start]  # CaptureLatch's: open.
     x = plant.get_state_output_port().Eval(plant.GetMyContextFromRoot(context))
     c = dict(zip(("qc", "vc", "qt", "vt"), L.config[18:22].tolist()))
     simulated = np.array(platform_command(parameters[L.parameters["command"]], x, (c["qc"], c["vc"]), (c["qt"], c["vt"])))
@@ -286,4 +292,8 @@ def fused_logs(built: FusedHilDiagram, context, scenario: HilScenario, end: floa
         names.append("sample_age")
     if rig.compensation == "passivity":
         names.append("passivity_energy")
+    if scenario.probe.shaft is not None:
+        names += ["shaft_geometry", "shaft_force"]
+    if scenario.capture is not None:
+        names.append("latch")
     return t, {name: record[:, L.record[name]].copy() for name in names}

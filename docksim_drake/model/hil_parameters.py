@@ -28,10 +28,13 @@ from docksim_drake.model.hil_scenario import (
     sensor_faults,
     stewart_parameters,
 )
-from docksim_drake.model.numerical_diagram import contact_coefficients
+from docksim_drake.model.numerical_diagram import contact_coefficients, latch_parameters, monitor_stops_on_docking, shaft_parameters
 from docksim_drake.model.scenario import X_CP, X_TD, InitialState, drogue_profile, initial_state
 from docksim_drake.physics.geometry import DrogueProfile
+from docksim_drake.physics.contact_law import ContactCoefficients
 from docksim_drake.physics.hardware_mount import mount_parameters
+from docksim_drake.physics.latch import LATCH_PARAMETERS
+from docksim_drake.physics.shaft_geometry import SHAFT_PARAMETERS
 from docksim_drake.physics.vectors import pose_vector
 from docksim_drake.systems.contact_point_estimator import estimator_parameters
 from docksim_drake.systems.docking_monitor import MonitorParameters
@@ -58,6 +61,9 @@ class HilParameters(NamedTuple):
     X_TS: np.ndarray  # The sensor frame S on the simulated target (MeasuredWrenchApplier's).
     lab_to_sensor: np.ndarray  # The 6×6 re-expression of a wrench from L axes in S axes.
     mount: Optional[np.ndarray]  # HardwareMount's MOUNT_PARAMETERS with `drogue.mount`; None with the drogue rigid on the sensor.
+    shaft_detector: Optional[np.ndarray] = None  # The ShaftCollisionDetector's, the shaft on the platform (None: no shaft contact).
+    shaft_coefficients: Optional[ContactCoefficients] = None  # The shaft's contact law's.
+    latch: Optional[np.ndarray] = None  # The CaptureLatch's, P on the platform (None: no latches).
 
 
 def hil_parameters(scenario: HilScenario) -> HilParameters:
@@ -66,12 +72,14 @@ def hil_parameters(scenario: HilScenario) -> HilParameters:
     profile = drogue_profile(scenario)
     r = scenario.rig
     stuck = leg_stuck_fault(scenario)
+    contact = rig_contact_parameters(scenario, frames, profile)
+    shaft = scenario.probe.shaft
     return HilParameters(
         frames=frames,
         profile=profile,
         initial=initial_state(scenario, profile),
-        contact=rig_contact_parameters(scenario, frames, profile),
-        monitor=MonitorParameters(profile.depth + scenario.escape_distance, scenario.stop_on_docking),
+        contact=contact,
+        monitor=MonitorParameters(profile.depth + scenario.escape_distance, monitor_stops_on_docking(scenario)),
         platform_command=np.concatenate(
             (X_CP(scenario).translation(), pose_vector(X_TD(scenario)), pose_vector(frames.X_LD), pose_vector(frames.X_PlP))
         ),
@@ -87,7 +95,24 @@ def hil_parameters(scenario: HilScenario) -> HilParameters:
         mount=None if scenario.drogue.mount is None else mount_parameters(
             scenario.drogue.mount, pose_vector(frames.X_LD), frames.X_LS.translation()
         ),
+        shaft_detector=None if shaft is None else on_the_rig(shaft_parameters(scenario, profile), SHAFT_PARAMETERS, ("p_APb", "p_APs"), scenario, frames, contact),
+        shaft_coefficients=None if shaft is None else contact.coefficients._replace(max_penetration=shaft.radius),
+        latch=None if scenario.capture is None else on_the_rig(latch_parameters(scenario), LATCH_PARAMETERS, ("p_AP",), scenario, frames, contact),
     )
+
+
+def on_the_rig(vector: np.ndarray, layout, points, scenario: HilScenario, frames: LabFrames, contact: DockingContactParameters) -> np.ndarray:
+    """A numerical-model parameter vector (`layout`) of the shaft detector or the latches
+    moved onto the rig (docs/physics.md §10.2–10.3, "On the rig"): each of its `points`
+    fixed in the chaser C now in the platform Pl (p_PlE = X_PlP · X_CP⁻¹ · p_CE, the
+    probe P carried by the platform as by the chaser), and X_BD the contact unit's (the
+    drogue D on the sensor, or the mounted drogue itself)."""
+    out = np.array(vector, dtype=float)
+    X_PlC = frames.X_PlP @ X_CP(scenario).inverse()
+    for name in points:
+        out[layout[name]] = X_PlC.multiply(out[layout[name]])
+    out[layout["X_BD"]] = pose_vector(contact.X_BD)
+    return out
 
 
 def rig_contact_parameters(scenario: HilScenario, frames: LabFrames, profile: DrogueProfile) -> DockingContactParameters:

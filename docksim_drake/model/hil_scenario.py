@@ -543,15 +543,19 @@ def validate_rig(s: HilScenario) -> None:
     including a commanded start outside the hexapod's workspace."""
     r = s.rig
     chain = s.probe.flexible is not None and s.probe.flexible.model != "quasi_static"
-    for path, option in (("probe.flexible", s.probe.flexible if chain else None), ("probe.shaft", s.probe.shaft), ("capture", s.capture)):
-        # The rig's probe is hardware with its tip contact alone: rigid, or the quasi-static
-        # tube in series with its contact (docs/physics.md §10.1); its drogue may be on a
-        # compliant mount.
-        if option is not None:
-            raise ScenarioError(path, "is an option of the numerical diagram (docs/physics.md §10); the HIL rig does not model it: set it to null")
-    if s.drogue.mount is not None and r.interlocks.unexpected_force:
-        raise ScenarioError("rig.interlocks.unexpected_force", "a drogue on a compliant mount (drogue.mount) loads the sensor while it "
-                            "rings after a contact, with the probe clear: set it false with the mount")  # fmt: skip
+    if chain:
+        # The rig's probe is hardware: rigid, or the quasi-static tube in series with its
+        # contact (docs/physics.md §10.1); the chain's bending modes are far above the loop
+        # rate.  Its shaft, its latches and the drogue's mount are the rig's too (§10.2–10.4).
+        raise ScenarioError("probe.flexible", "the segmented probe (model: chain) is an option of the numerical diagram "
+                            "(docs/physics.md §10.1): on the HIL rig use model: quasi_static, or null")  # fmt: skip
+    for path, option, why in (
+        ("drogue.mount", s.drogue.mount, "a drogue on a compliant mount loads the sensor while it rings after a contact, with the probe clear"),
+        ("probe.shaft", s.probe.shaft, "the shaft's contact loads the sensor with the tip clear of the drogue"),
+        ("capture", s.capture, "the latches load the sensor with the tip clear of the drogue's wall"),
+    ):
+        if option is not None and r.interlocks.unexpected_force:
+            raise ScenarioError("rig.interlocks.unexpected_force", f"{why} ({path}): set it false with {path}")
     validate_lab(s)
     if not (math.isfinite(r.rate_hz) and r.rate_hz > 0):
         raise ScenarioError("rig.rate_hz", f"must be positive, got {r.rate_hz} Hz")

@@ -43,6 +43,7 @@ from docksim_drake.core.outputs import write_csv, write_json, write_npz, write_t
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY as G
 from docksim_drake.model.scenario import BODIES, X_CP, X_TD, scenario_file_text
 from docksim_drake.physics.contact_point import ESTIMATED_CONTACT
+from docksim_drake.physics.latch import LATCH_OUTPUT
 from docksim_drake.run.delay_budget import measure_loop_delay
 from docksim_drake.run.reference import Reference, load_warnings, reference_peak_contact_force
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE as F
@@ -118,9 +119,9 @@ def _rotate(R, v):
     return np.einsum("nij,nj->ni", R, v)
 
 
-def lab_to_world(geometry_L, force_L, x, layout, scenario, frames):
-    """The contact unit's logs re-expressed from L in the simulation's W, through the
-    drogue: X_WL = X_WD · X_LD⁻¹ at every step (D is the same frame in both)."""
+def lab_in_world(x, layout, scenario, frames) -> tuple[np.ndarray, np.ndarray]:
+    """(R_WL (K,3,3), p_WL (K,3)): the lab L in the simulation's W at every step, through
+    the drogue: X_WL = X_WD · X_LD⁻¹ (D is the same frame in both)."""
     series = body_columns(x, layout)
     R_WT = rotation_matrices(series["target_quaternion_W"])
     X_TD_ = X_TD(scenario)
@@ -128,7 +129,13 @@ def lab_to_world(geometry_L, force_L, x, layout, scenario, frames):
     p_WD = series["target_position_W"] + _rotate(R_WT, np.broadcast_to(X_TD_.translation(), (len(x), 3)))
     R_DL = frames.X_LD.rotation().inverse().matrix()
     R_WL = R_WD @ R_DL
-    p_WL = p_WD - _rotate(R_WL, np.broadcast_to(frames.X_LD.translation(), (len(x), 3)))
+    return R_WL, p_WD - _rotate(R_WL, np.broadcast_to(frames.X_LD.translation(), (len(x), 3)))
+
+
+def lab_to_world(geometry_L, force_L, x, layout, scenario, frames):
+    """A contact's logs (the tip's or the shaft's: CONTACT_GEOMETRY, CONTACT_FORCE)
+    re-expressed from L in the simulation's W (`lab_in_world`)."""
+    R_WL, p_WL = lab_in_world(x, layout, scenario, frames)
 
     def point(v):
         return p_WL + _rotate(R_WL, v)
@@ -149,11 +156,25 @@ def lab_to_world(geometry_L, force_L, x, layout, scenario, frames):
     return g, f
 
 
-def rig_loads(force_L: np.ndarray, platform_pose: np.ndarray, scenario: HilScenario, frames: LabFrames) -> dict:
+def latch_to_world(latch_L, x, layout, scenario, frames) -> np.ndarray:
+    """The CaptureLatch's logs (LATCH_OUTPUT) with their wrenches' directions in W
+    (`lab_in_world`); the axial force, deflection, state and x_DP are the drogue's own."""
+    R_WL, _ = lab_in_world(x, layout, scenario, frames)
+    out = latch_L.copy()
+    for name in ("probe_wrench", "drogue_wrench"):
+        w = latch_L[:, LATCH_OUTPUT[name]]
+        out[:, LATCH_OUTPUT[name]] = np.concatenate((_rotate(R_WL, w[:, :3]), _rotate(R_WL, w[:, 3:])), axis=1)
+    return out
+
+
+def rig_loads(force_L: np.ndarray, platform_pose: np.ndarray, scenario: HilScenario, frames: LabFrames,
+              shaft_force_L: Optional[np.ndarray] = None, latch_L: Optional[np.ndarray] = None) -> dict:
     """The hardware contact's loads in each body's axes about its centre of mass (the
     `body_axis_loads` of the numerical model): the chaser carried by the achieved
     platform (X_LC = X_LPl · X_PlP · X_CP⁻¹, P parallel to C), the target by the table
-    (X_LT = X_LD · X_TD⁻¹)."""
+    (X_LT = X_LD · X_TD⁻¹).  The tip's force at its contact point, and with them the
+    shaft's at its own (`shaft_force_L`, CONTACT_FORCE) and the latches' at the tip
+    centre P (`latch_L`, LATCH_OUTPUT), docs/physics.md §10.2–10.3."""
     R_LPl, p_LPl = _poses(platform_pose)
     K = len(force_L)
     R_PlP = frames.X_PlP.rotation().matrix()
@@ -162,13 +183,22 @@ def rig_loads(force_L: np.ndarray, platform_pose: np.ndarray, scenario: HilScena
     p_LCo = p_LP - _rotate(R_LC, np.broadcast_to(X_CP(scenario).translation(), (K, 3)))
     X_LT = frames.X_LD @ X_TD(scenario).inverse()
     R_LT = X_LT.rotation().matrix()
-    F_L = force_L[:, F["F_W"]]
-    p_LC = force_L[:, F["p_WC"]]
-    apart = np.all(F_L == 0.0, axis=1)
-    tau_C_L = np.cross(p_LC - p_LCo, F_L)
-    tau_T_L = np.cross(p_LC - X_LT.translation(), -F_L)
-    tau_C_L[apart] = 0.0
-    tau_T_L[apart] = 0.0
+    # Each force on the probe (L) and its point of application (L).
+    forces = [(force_L[:, F["F_W"]], force_L[:, F["p_WC"]])]
+    if shaft_force_L is not None:
+        forces.append((shaft_force_L[:, F["F_W"]], shaft_force_L[:, F["p_WC"]]))
+    if latch_L is not None:
+        forces.append((latch_L[:, LATCH_OUTPUT["probe_wrench"]][:, 3:6], p_LP))
+    F_L = np.zeros((K, 3))
+    tau_C_L = np.zeros((K, 3))
+    tau_T_L = np.zeros((K, 3))
+    for f, p_LC in forces:
+        apart = np.all(f == 0.0, axis=1)
+        tau_C = np.cross(p_LC - p_LCo, f)
+        tau_T = np.cross(p_LC - X_LT.translation(), -f)
+        tau_C[apart] = 0.0
+        tau_T[apart] = 0.0
+        F_L, tau_C_L, tau_T_L = F_L + f, tau_C_L + tau_C, tau_T_L + tau_T
     return {
         "F_C": np.einsum("nji,nj->ni", R_LC, F_L),
         "tau_C": np.einsum("nji,nj->ni", R_LC, tau_C_L),
@@ -191,12 +221,20 @@ def loop_energy(hil: HilRun) -> np.ndarray:
     force along the hardware's sampled motion.  The Hertz potential and the energy the
     contact law dissipated are inside that work, so a perfect loop keeps the ledger at
     zero (within 1e-6 J over the thesis run); what remains is the energy the loop
-    injected (> 0) or removed."""
-    run, g, f = hil.run, hil.rig["contact_geometry"], hil.rig["contact_force"]
+    injected (> 0) or removed.  The shaft's contact counts as the tip's; the latches'
+    axial force F_x[n] works along the tip centre's axial motion, F_x[n] (x[n+1] − x[n])
+    (docs/physics.md §10.2–10.3)."""
+    run, rig = hil.run, hil.rig
     ke = total_kinetic_energy(body_columns(run.x_step, run.body_layout), run.mass, run.inertia)
-    v_r = g[:, G["v_r_W"]]  # Both in L.
-    power = np.einsum("ij,ij->i", f[:-1, F["F_W"]], 0.5 * (v_r[1:] + v_r[:-1]))
+    power = np.zeros(max(len(run.t_step) - 1, 0))
+    for geometry, force in ((rig["contact_geometry"], rig["contact_force"]), (rig.get("shaft_geometry"), rig.get("shaft_force"))):
+        if geometry is not None:
+            v_r = geometry[:, G["v_r_W"]]  # Both in L.
+            power = power + np.einsum("ij,ij->i", force[:-1, F["F_W"]], 0.5 * (v_r[1:] + v_r[:-1]))
     work = np.concatenate(([0.0], np.cumsum(power * np.diff(run.t_step))))
+    if "latch" in rig:
+        latch = rig["latch"]
+        work = work + np.concatenate(([0.0], np.cumsum(latch[:-1, LATCH_OUTPUT["axial_force"]] * np.diff(latch[:, LATCH_OUTPUT["x_DP"]]))))
     return ke - ke[0] - work
 
 
@@ -463,6 +501,9 @@ def compare(hil_summary: dict, hil: HilRun, reference: Reference) -> dict:
         "probe_tip_rms": _check(tip_rms, 0.0, {"absolute": tol.tip_rms_m, "unit": "m"}, tip_rms <= tol.tip_rms_m),
         "friction_chatter": _check(chatter, 0.0, {"absolute": tol.friction_chatter_N, "unit": "N"}, chatter <= tol.friction_chatter_N),
     }
+    if "capture" in hil_summary and "capture" in reference_summary:  # The latches decide capture (docs/physics.md §10.3).
+        captured, reference_captured = hil_summary["capture"]["captured"], reference_summary["capture"]["captured"]
+        details["same_capture"] = _check(captured, reference_captured, None, captured == reference_captured)
     checks = {name: d["passed"] for name, d in details.items()}
     result = verdict(details, hil.interlock, reference, hil_summary["impacts"])
     return {

@@ -35,7 +35,7 @@ from docksim_drake.run.numerical_run import (
     finish_run,
 )
 from docksim_drake.run.runner import StepHook, StructureError, advance
-from docksim_drake.run.hil_results import HilRun, lab_to_world, rig_loads
+from docksim_drake.run.hil_results import HilRun, lab_to_world, latch_to_world, rig_loads
 from docksim_drake.core.jit import CompileClock
 from docksim_drake.run.pacing import DeadlinePacer, gc_paused
 from docksim_drake.systems.contact_point_estimator import estimate_rows
@@ -109,6 +109,12 @@ class HilSim:
         set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario, p.initial, hardware_drogue=True)
         b.plant.GetFrameByName("sensor").SetPoseInParentFrame(self.plant.GetMyMutableContextFromRoot(context), p.frames.X_TS)
         b.contact.SetParams(b.contact.GetMyMutableContextFromRoot(context), p.contact)
+        if b.shaft is not None:
+            detector, law = b.shaft
+            detector.SetParams(detector.GetMyMutableContextFromRoot(context), p.shaft_detector)
+            law.SetParams(law.GetMyMutableContextFromRoot(context), p.shaft_coefficients)
+        if b.latch is not None:
+            b.latch.SetParams(b.latch.GetMyMutableContextFromRoot(context), p.latch)
         if b.mount is not None:  # The drogue on its compliant mount, relaxed and at rest.
             mount_context = b.mount.GetMyMutableContextFromRoot(context)
             b.mount.SetParams(mount_context, p.mount)
@@ -197,7 +203,8 @@ class HilSim:
         run = self._spacecraft_run(status, message, t, data, wall, clock.seconds)
         data = self._rig_data(data)
         frames = self.parameters.frames
-        run = finish_run(run, loads=rig_loads(data["contact_force"], data["platform_kinematics"][:, :7], scenario, frames))
+        loads = rig_loads(data["contact_force"], data["platform_kinematics"][:, :7], scenario, frames, data.get("shaft_force"), data.get("latch"))
+        run = finish_run(run, loads=loads)
         return HilRun(
             scenario_name=self.scenario_name,
             scenario=scenario,
@@ -261,6 +268,11 @@ class HilSim:
         mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(self.context))
         coefficients = p.contact.coefficients if self.fused else b.contact.GetParams(b.contact.GetMyContextFromRoot(self.context)).coefficients
         geometry_W, force_W = lab_to_world(data["contact_geometry"], data["contact_force"], data["state"], self.body_layout, scenario, p.frames)
+        shaft_W, latch_W = (None, None), None
+        if "shaft_geometry" in data:  # The shaft's contact and the latches, in W as the tip's (docs/physics.md §10.2–10.3).
+            shaft_W = lab_to_world(data["shaft_geometry"], data["shaft_force"], data["state"], self.body_layout, scenario, p.frames)
+        if "latch" in data:
+            latch_W = latch_to_world(data["latch"], data["state"], self.body_layout, scenario, p.frames)
         return NumericalRun(
             scenario_name=self.scenario_name,
             scenario=numerical_part(scenario),
@@ -280,6 +292,10 @@ class HilSim:
             capture_threshold=scenario.drogue.cylinder_length,
             stiffness=coefficients.stiffness,
             exponent=coefficients.exponent,
+            shaft_geometry_step=shaft_W[0],
+            shaft_force_step=shaft_W[1],
+            latch_step=latch_W if "latch" in data else None,
+            capture_threshold_latch=scenario.capture.ring_depth if scenario.capture is not None else None,
         )
 
     def _rig_data(self, data: dict) -> dict:

@@ -59,8 +59,8 @@ class Reference:
         return np.stack([np.interp(t, s["t"], c) for c in s["probe_tip_in_drogue"].T], axis=1)
 
 # The sections of a scenario that decide the physics: a reference must agree on each.
-REFERENCE_FIELDS = ("initial", "chaser", "target", "probe", "drogue", "contact")
-FINISHED_STATUSES = ("docked", "escaped", "timeout")
+REFERENCE_FIELDS = ("initial", "chaser", "target", "probe", "drogue", "contact", "capture")
+FINISHED_STATUSES = ("docked", "escaped", "timeout", "captured")
 
 
 def _dumped(value) -> str:
@@ -73,7 +73,7 @@ def scenario_difference(reference, expected) -> typing.Optional[str]:
     """The first of REFERENCE_FIELDS in which two numerical scenarios differ, or None."""
     for name in REFERENCE_FIELDS:
         a, b = getattr(reference, name), getattr(expected, name)
-        if type(a) is not type(b) or _dumped(a) != _dumped(b):
+        if type(a) is not type(b) or (a is not None and _dumped(a) != _dumped(b)):
             return name
     return None
 

@@ -30,11 +30,13 @@ class CaptureLatch(LeafSystem):
     ``latch`` is LATCH_OUTPUT.  The latch-closed state is discrete state
     [latched, time of latching] in the Context, set by a per-step update once the tip
     centre is past the ring; a per-step publish ends the simulation then
-    (``EventStatus.ReachedTermination``) when ``stop_on_capture`` is set.  The numbers
-    are one numeric parameter (LATCH_PARAMETERS).
+    (``EventStatus.ReachedTermination``) when ``stop_on_capture`` is set.  With a
+    ``period`` (a sampled diagram, the HIL rig) both events are periodic instead, at the
+    loop samples only, as the DockingMonitor's.  The numbers are one numeric parameter
+    (LATCH_PARAMETERS).
     """
 
-    def __init__(self, parameters):
+    def __init__(self, parameters, period: float | None = None):
         super().__init__()
         parameters = np.asarray(parameters, dtype=float)
         if parameters.shape != (LATCH_PARAMETERS.size,):
@@ -54,8 +56,12 @@ class CaptureLatch(LeafSystem):
                 self.numeric_parameter_ticket(NumericParameterIndex(self._parameters_index)),
             },
         )
-        self.DeclarePerStepDiscreteUpdateEvent(self._update)
-        self.DeclarePerStepPublishEvent(self._check)
+        if period is None:
+            self.DeclarePerStepDiscreteUpdateEvent(self._update)
+            self.DeclarePerStepPublishEvent(self._check)
+        else:
+            self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+            self.DeclarePeriodicPublishEvent(period, 0.0, self._check)
 
     def get_probe_kinematics_input_port(self):
         return self._probe_input

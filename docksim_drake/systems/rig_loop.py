@@ -43,7 +43,9 @@ from docksim_drake.physics.hardware_mount import (
     mount_update_into,
     mount_wrench_into,
 )
+from docksim_drake.physics.latch import LATCH_OUTPUT, LATCH_PARAMETERS, latch_into
 from docksim_drake.physics.relative_kinematics import CONTACT_GEOMETRY, DETECTOR_PARAMETERS, contact_geometry_into
+from docksim_drake.physics.shaft_geometry import SHAFT_PARAMETERS, shaft_geometry_into
 from docksim_drake.physics.rig_kinematics import platform_command_into, sensor_wrench_into
 from docksim_drake.systems.docking_monitor import DOCKED, ESCAPED, RUNNING
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, contact_force_into
@@ -65,32 +67,40 @@ _LOOP_ENERGY = REASONS.index("loop_energy")
 CONFIG = (
     "predict", "ideal_hexapod", "command_samples", "measurement_samples", "impact_speed", "damping", "friction",
     "ideal_sensor", "noise", "filter", "hold", "adc", "limited", "gate", "num_faults", "history", "passivity",
-    "hardware_samples", "qc", "vc", "qt", "vt", "v_chaser", "v_target", "nv", "nx", "mount",
+    "hardware_samples", "qc", "vc", "qt", "vt", "v_chaser", "v_target", "nv", "nx", "mount", "shaft", "capture",
 )  # fmt: skip
 # The numeric parameters, in the order of the parameter vector: (name, size) once the
 # sizes of the structure are known (`RigLoopLayout`).
 PARAMETERS = (
     "command", "leads", "detector", "X_LS", "coefficients", "lab_to_sensor", "bias", "gauge_std", "pole",
     "resolution", "full_scale", "gate", "sensor_period", "faults", "passivity", "X_TS", "stewart", "stuck",
-    "joints", "lab", "l0", "interlock", "loop_energy", "monitor", "period", "bodies", "mount",
+    "joints", "lab", "l0", "interlock", "loop_energy", "monitor", "period", "bodies", "mount", "shaft_detector",
+    "shaft_coefficients", "latch",
 )  # fmt: skip
 # The rig's state, after the plant's: the discrete state of every modular stage.
 STATE = (
     "twists", "command_delay", "kinematics", "legs", "impact_speed", "filter", "hold", "next_hold",
     "measurement_delay", "delivered", "ring", "passivity", "hardware_delay", "contact_seen", "noise", "random", "stop",
-    "mount",
+    "mount", "shaft_impact_speed", "latched",
 )  # fmt: skip
 # The stop latch (state "stop"): why the run ended (STOP_KINDS), the checks then, and when.
 STOP = ("kind", "reason", "value", "limit", "outcome", "time")
-STOP_KINDS = ("running", "interlock", "escaped", "docked", "diverged")
+STOP_KINDS = ("running", "interlock", "escaped", "docked", "diverged", "captured")
 _STOP = STATE.index("stop")  # Its segment's index in the state's offsets.
 _MOUNT = STATE.index("mount")  # The HardwareMount's state (none without `drogue.mount`).
 _MOUNT_PARAMETERS = PARAMETERS.index("mount")
+_SHAFT_DETECTOR, _SHAFT_COEFFICIENTS, _LATCH = (PARAMETERS.index(name) for name in ("shaft_detector", "shaft_coefficients", "latch"))
+_SHAFT_SPEED, _LATCHED = STATE.index("shaft_impact_speed"), STATE.index("latched")
+_X_DP = LATCH_OUTPUT["x_DP"]
+_LATCH_PROBE_FORCE = LATCH_OUTPUT["probe_wrench"].start + 3
+_F_W = CONTACT_FORCE["F_W"].start
+_RING_DEPTH = LATCH_PARAMETERS["ring_depth"]
+_STOP_ON_CAPTURE = LATCH_PARAMETERS["stop_on_capture"]
 # What the loop logs every step (hil_diagram.HilLoggers' signals).
 RECORD = (
     "state", "contact_geometry", "contact_force", "platform_command", "hexapod_command", "platform_kinematics",
     "leg_state", "true_wrench_S", "filtered_wrench_S", "sensor_reading_S", "measured_wrench_S", "sensor_saturated",
-    "sample_age", "passivity_energy",
+    "sample_age", "passivity_energy", "shaft_geometry", "shaft_force", "latch",
 )  # fmt: skip
 # The checks: the interlock's (reason, value, limit) and the monitor's outcome.
 CHECKS = ("reason", "value", "limit", "outcome")
@@ -143,18 +153,22 @@ def make_layout(config: dict, *, num_joints: int, history: int) -> RigLoopLayout
         lab_to_sensor=36, bias=6, gauge_std=6, pole=1, resolution=6, full_scale=6, gate=1, sensor_period=1,
         faults=faults * LINK_FAULT.size, passivity=8, X_TS=7, stewart=8, stuck=3, joints=num_joints, lab=16, l0=1,
         interlock=INTERLOCK_PARAMETERS.size, loop_energy=LOOP_ENERGY_PARAMETERS.size, monitor=2, period=1, bodies=4,
-        mount=MOUNT_PARAMETERS.size if c["mount"] else 0,
+        mount=MOUNT_PARAMETERS.size if c["mount"] else 0, shaft_detector=SHAFT_PARAMETERS.size if c["shaft"] else 0,
+        shaft_coefficients=len(ContactCoefficients._fields) if c["shaft"] else 0, latch=LATCH_PARAMETERS.size if c["capture"] else 0,
     )  # fmt: skip
     state = dict(
         twists=12, command_delay=Nc * _K, kinematics=_K, legs=_LEGS, impact_speed=1, filter=6, hold=6, next_hold=1,
         measurement_delay=Nm * WRENCH_SIZE, delivered=WRENCH_SIZE + 1, ring=history * (WRENCH_SIZE + 1) + 1,
         passivity=2, hardware_delay=D * _K, contact_seen=1, noise=6, random=RANDOM_STATE_SIZE if c["noise"] else 0,
-        stop=len(STOP), mount=MOUNT_STATE.size if c["mount"] else 0,
+        stop=len(STOP), mount=MOUNT_STATE.size if c["mount"] else 0, shaft_impact_speed=1 if c["shaft"] else 0,
+        latched=2 if c["capture"] else 0,
     )  # fmt: skip
     record = dict(
         state=nx, contact_geometry=CONTACT_GEOMETRY.size, contact_force=CONTACT_FORCE.size, platform_command=_K,
         hexapod_command=_K, platform_kinematics=_K, leg_state=_LEGS, true_wrench_S=6, filtered_wrench_S=6,
         sensor_reading_S=6, measured_wrench_S=6, sensor_saturated=1, sample_age=1, passivity_energy=2,
+        shaft_geometry=CONTACT_GEOMETRY.size if c["shaft"] else 0, shaft_force=CONTACT_FORCE.size if c["shaft"] else 0,
+        latch=LATCH_OUTPUT.size if c["capture"] else 0,
     )  # fmt: skip
     state_segments = Segments((name, state[name]) for name in STATE)
     record_segments = Segments((name, record[name]) for name in RECORD)
@@ -358,6 +372,10 @@ def _latch_stop(out, t, p, po, so, ro, oo) -> None:
         kind = 2.0
     elif outcome == DOCKED and p[po[23] + 1] > 0.5:
         kind = 3.0
+    elif po[_LATCH + 1] > po[_LATCH]:  # The latches, with `stop_on_capture`: closed now (CaptureLatch's check).
+        latch = p[po[_LATCH] : po[_LATCH + 1]]
+        if latch[_STOP_ON_CAPTURE] > 0.5 and out[oo[2] + ro[16] + _X_DP] < latch[_RING_DEPTH]:
+            kind = 5.0
     if kind > 0.0:
         stop = out[oo[1] + so[_STOP] : oo[1] + so[_STOP + 1]]
         stop[0] = kind
@@ -396,7 +414,7 @@ def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) 
     ideal_sensor, has_noise, has_filter, has_hold, has_adc, limited, has_gate = cfg[7], cfg[8], cfg[9], cfg[10], cfg[11], cfg[12], cfg[13]
     num_faults, history, passivity, D = cfg[14], cfg[15], cfg[16], cfg[17]
     qc, vc, qt, vt, v_chaser, v_target = cfg[18], cfg[19], cfg[20], cfg[21], cfg[22], cfg[23]
-    has_mount = cfg[26]
+    has_mount, has_shaft, has_capture = cfg[26], cfg[27], cfg[28]
 
     def P(n):
         return p[po[n] : po[n + 1]]
@@ -467,6 +485,33 @@ def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) 
         new[so[4]] = max(geometry[_G_RATE], MIN_IMPACT_SPEED)
     else:
         new[so[4]] = impact_speed
+    # The shaft's contact (its own detector, the same law and impact-speed latch) and the
+    # capture latches, on the same carriers; their wrenches on the drogue add to the tip's.
+    on_drogue = force[6:12].copy()
+    if has_shaft:
+        shaft_geometry = R(14)
+        shaft_geometry_into(shaft_geometry, P(_SHAFT_DETECTOR), kinematics, drogue)
+        shaft_speed = state[so[_SHAFT_SPEED]]
+        if latch and pending and not shaft_geometry[_G_PENETRATION] > 0.0:
+            shaft_speed = max(shaft_geometry[_G_RATE], MIN_IMPACT_SPEED)
+        shaft_force = R(15)
+        contact_force_into(shaft_force, damping, friction, P(_SHAFT_COEFFICIENTS), shaft_geometry, shaft_speed)
+        if latch and not shaft_geometry[_G_PENETRATION] > 0.0:
+            new[so[_SHAFT_SPEED]] = max(shaft_geometry[_G_RATE], MIN_IMPACT_SPEED)
+        else:
+            new[so[_SHAFT_SPEED]] = shaft_speed
+        for i in range(WRENCH_SIZE):
+            on_drogue[i] = on_drogue[i] + shaft_force[6 + i]
+    if has_capture:
+        latch_out = R(16)
+        latched = state[so[_LATCHED] : so[_LATCHED + 1]]
+        latch_parameters = P(_LATCH)
+        latch_into(latch_out, latch_parameters, latched[0], kinematics, drogue)
+        if latched[0] < 0.5 and latch_out[_X_DP] < latch_parameters[_RING_DEPTH]:  # CaptureLatch's update.
+            closed = S(_LATCHED)
+            closed[0], closed[1] = 1.0, t
+        for i in range(WRENCH_SIZE):
+            on_drogue[i] = on_drogue[i] + latch_out[6 + i]
     # The wrench on the drogue about S, in S axes (on a mount, the mount's on the sensor,
     # and the mount moved on by the contact's wrench on the drogue).
     true_S = R(7)
@@ -474,9 +519,9 @@ def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) 
         held = np.empty(WRENCH_SIZE)
         mount_wrench_into(held, mount, P(_MOUNT_PARAMETERS))
         _matrix_times(true_S, P(5), held)
-        mount_update_into(S(_MOUNT), mount, force[6:12], P(_MOUNT_PARAMETERS), period)
+        mount_update_into(S(_MOUNT), mount, on_drogue, P(_MOUNT_PARAMETERS), period)
     else:
-        _matrix_times(true_S, P(5), force[6:12])
+        _matrix_times(true_S, P(5), on_drogue)
     # The F/T table.
     filtered = R(8)
     reading = R(9)
@@ -552,8 +597,16 @@ def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) 
     sensor_wrench_into(out[oo[0] : oo[1]], P(15), to_simulation, x, qc, qt, v_chaser, v_target)
     # RigInterlock and DockingMonitor.
     bodies = P(25)
+    checked = force  # The force limit on the whole load on the probe: the shaft's and the latches' added to F_W.
+    if has_shaft or has_capture:
+        checked = force.copy()
+        for i in range(3):
+            if has_shaft:
+                checked[_F_W + i] = checked[_F_W + i] + R(15)[_F_W + i]
+            if has_capture:
+                checked[_F_W + i] = checked[_F_W + i] + R(16)[_LATCH_PROBE_FORCE + i]
     code, value, limit = interlock_step(
-        P(21), force, legs[_FLAGS : _FLAGS + 5], not ideal_hexapod, saturated, x, measured, age, num_faults > 0,
+        P(21), checked, legs[_FLAGS : _FLAGS + 5], not ideal_hexapod, saturated, x, measured, age, num_faults > 0,
         P(22), bodies.astype(np.int64),
     )  # fmt: skip
     checks[0], checks[1], checks[2] = code, value, limit
