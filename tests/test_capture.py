@@ -3,9 +3,10 @@ written here, captured / docked-not-captured runs, and nothing changed without t
 
 import math
 
+import numpy as np
 import pytest
 
-from docksim_drake.physics.latch import latch_axial_force, latch_deflection
+from docksim_drake.physics.latch import LATCH_OUTPUT, latch_axial_force, latch_deflection
 from docksim_drake.run.numerical_run import summarize
 from docksim_drake.run.run_schema import check_summary
 from docksim_drake.run.runner import DockingSim, StructureError, simulate
@@ -92,3 +93,22 @@ def test_bad_capture_fields_are_named(path, value):
     with pytest.raises(ScenarioError) as error:
         load_scenario(name="HeadOn", overrides=[("capture", {}), (path, value)])
     assert str(error.value).startswith(path)
+
+
+def test_the_quasi_static_probe_is_captured_with_the_rigid_probes_latches():
+    """The latches on the quasi-static probe's head (docs/physics.md §10.1, §10.3): the
+    segmented probe is refused; the quasi-static one runs step for step as without
+    latches until the integrator's steps first reach into the ring's chamfer (a step
+    into it is refused and shortened: a few steps before the first logged touch), then
+    is captured, after docking."""
+    with pytest.raises(ScenarioError, match="capture"):
+        load_scenario(name="FlexibleThesis", overrides=[("capture", {})])
+    free = simulate(load_scenario(name="QuasiStaticThesis", overrides=[("stop_on_docking", False), ("duration", 2.6)]))
+    latched = simulate(load_scenario(name="QuasiStaticThesis", overrides=[("capture", {}), ("duration", 2.6)]))
+    s = summarize(latched)
+    assert s["status"] == "captured" and s["capture"]["captured"] and s["capture"]["latch_time_s"] > s["docking_time_s"]
+    touched = int(np.argmax(latched.latch_step[:, LATCH_OUTPUT["deflection"]] > 0.0))  # First step with the latches on the chamfer.
+    n = min(len(free.t_step), len(latched.t_step))
+    first = int(np.argmax((latched.t_step[:n] != free.t_step[:n]) | np.any(latched.x_step[:n] != free.x_step[:n], axis=1)))
+    assert touched - 10 <= first <= touched
+    np.testing.assert_array_equal(latched.x_step[:first], free.x_step[:first])

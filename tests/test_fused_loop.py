@@ -113,6 +113,14 @@ QuickCapture:  # The latches close behind the ring (docs/physics.md §10.3) and 
   capture: {}
   initial: !Approach {axial_gap: -0.19, lateral_offset: [0.0, 0.0], closing_speed: 0.1}
   rig: {<<: *quick_rig, interlocks: {unexpected_force: false}}
+QuickQuasiStaticMountCapture:  # The quasi-static probe's latches closing in the drogue on its mount.
+  <<: *quick
+  duration: 0.2
+  capture: {}
+  probe: {flexible: {model: quasi_static}}
+  drogue: {mount: {}}
+  initial: !Approach {axial_gap: -0.19, lateral_offset: [0.0, 0.0], closing_speed: 0.1}
+  rig: {<<: *quick_rig, interlocks: {unexpected_force: false}}
 QuickSlowSensor:  # A 4 kHz hold behind 2 and 3 samples of latency, a restitution law.
   <<: *quick
   contact: {damping: hunt_crossley}
@@ -208,7 +216,8 @@ def test_a_preset_runs_the_same_through_both_loops(name, runslow):
     assert_same_run(*runs[0::2], *runs[1::2])
 
 
-@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickRaw", "QuickSlowSensor", "QuickMount", "QuickQuasiStatic", "QuickShaft", "QuickCapture"])
+@pytest.mark.parametrize("name", ["QuickPassivity", "QuickFaults", "QuickNan", "QuickUnfiltered", "QuickRaw", "QuickSlowSensor", "QuickMount", "QuickQuasiStatic", "QuickShaft", "QuickCapture",
+                                  "QuickQuasiStaticMountCapture"])
 def test_every_rig_structure_runs_the_same_through_both_loops(name, scenario_file):
     runs = both_loops(lambda loop: load_scenario(scenario_file, name, [parse_set(f"rig.loop={loop}")], schema=HilScenario))
     assert_same_run(*runs[0::2], *runs[1::2])

@@ -117,6 +117,13 @@ def test_with_the_latches_the_mounted_drogue_is_captured_and_carries_their_force
     assert np.abs(F_C + F_T).max() < 1e-9 * np.abs(F_C).max()
 
 
-def test_the_mount_with_a_flexible_probe_is_refused():
-    with pytest.raises(ScenarioError, match="not combined with probe.flexible"):
+def test_the_mount_with_the_segmented_probe_is_refused_and_with_the_quasi_static_one_runs():
+    with pytest.raises(ScenarioError, match="segmented probe"):
         load_scenario(name="FlexibleThesis", overrides=[("drogue.mount", {})])
+    # The quasi-static probe is the rigid probe's bodies: its tube in series with the tip's
+    # contact, against the mounted drogue (docs/physics.md §10.1, §10.4); the three bodies
+    # keep their momentum, and the mount's compliance in series lowers the first impact.
+    quasi = summarize(simulate(load_scenario(name="QuasiStaticThesis", overrides=[("duration", 1.2)])))
+    mounted = summarize(simulate(load_scenario(name="QuasiStaticThesis", overrides=[("drogue.mount", {}), ("duration", 1.2)])))
+    assert mounted["impacts"] >= 1 and mounted["momentum_drift"]["linear_Ns"] < 1e-9 and mounted["momentum_drift"]["angular_Nms"] < 1e-7
+    assert mounted["peak_force_N"]["chaser"]["norm"] < quasi["peak_force_N"]["chaser"]["norm"]

@@ -535,7 +535,8 @@ def _check_mount(s: NumericalScenario) -> None:
     for i in range(3):
         j, k = (i + 1) % 3, (i + 2) % 3
         _check(I[j] + I[k] >= I[i], f"{path}.inertia", f"non-physical: violates the triangle inequality ({list(I)} kg m²)")
-    _check(s.probe.flexible is None, path, "the compliant mount is not combined with probe.flexible yet; set one of them to null")
+    _check(not _is_chain(s.probe.flexible), path, "the compliant mount is not combined with the segmented probe (probe.flexible.model: chain); "
+           "use model: quasi_static, or set one of them to null")  # fmt: skip
 
 
 def _check_capture(s: NumericalScenario) -> None:
@@ -564,7 +565,14 @@ def _check_capture(s: NumericalScenario) -> None:
         "capture.ramp_angle_deg",
         f"must be in (0°, 90° − atan(capture.friction) = {90 - phi:.3g}°), got {c.ramp_angle_deg}°",
     )
-    _check(p.flexible is None, "capture", "the latches are for the rigid probe only; set probe.flexible: null or capture: null")
+    _check(not _is_chain(p.flexible), "capture", "the latches are for a rigid or quasi-static probe (the segmented probe's head is a "
+           "segment of the chain); set probe.flexible.model: quasi_static, probe.flexible: null or capture: null")  # fmt: skip
+
+
+def _is_chain(flexible) -> bool:
+    """Whether `probe.flexible` is the segmented probe (the quasi-static probe is the rigid
+    probe's bodies with a compliance in its contact law, docs/physics.md §10.1)."""
+    return flexible is not None and flexible.model != "quasi_static"
 
 
 def _check_vector(v: list, n: int, path: str) -> None:

@@ -409,10 +409,10 @@ def _noisy_step(out, x, previous, t, p, po, cfg, so, ro, oo, joints, scratch) ->
 def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) -> None:
     """`rig_loop_step` with the noise samples given: `logged` for what is logged and
     checked at t (the sample of the last loop sample), `now` for the updates at t."""
-    predict, ideal_hexapod, Nc, Nm = cfg[0], cfg[1], cfg[2], cfg[3]
+    predict, ideal_hexapod, Nm = cfg[0], cfg[1], cfg[3]  # cfg[2], cfg[17]: the delays' sizes, in their state segments.
     latch, damping, friction = cfg[4], cfg[5], cfg[6]
     ideal_sensor, has_noise, has_filter, has_hold, has_adc, limited, has_gate = cfg[7], cfg[8], cfg[9], cfg[10], cfg[11], cfg[12], cfg[13]
-    num_faults, history, passivity, D = cfg[14], cfg[15], cfg[16], cfg[17]
+    num_faults, history, passivity = cfg[14], cfg[15], cfg[16]
     qc, vc, qt, vt, v_chaser, v_target = cfg[18], cfg[19], cfg[20], cfg[21], cfg[22], cfg[23]
     has_mount, has_shaft, has_capture = cfg[26], cfg[27], cfg[28]
 
