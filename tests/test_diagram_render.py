@@ -31,7 +31,7 @@ def test_checked_in_render_matches_the_builder(name):
         ),
         (
             "hil",
-            ("plant", "platform_command", "command_latency", "stewart_platform", "sensor_frame", "docking_contact",
+            ("spacecraft", "platform_command", "command_latency", "stewart_platform", "sensor_frame", "docking_contact",
              "force_torque_table", "measurement_latency", "contact_gate", "measured_wrench_applier", "rig_interlock",
              "docking_monitor"),
         ),

@@ -253,8 +253,7 @@ def test_a_run_ends_on_the_step_the_modular_checks_end_it_on_and_the_stopped_rig
     # The fused simulation went on past the end, to its chunk's end, on a stopped rig: no
     # force on the spacecraft, which coast at their last velocities.
     assert sim.context.get_time() > end or math.isclose(end % (100 * sim.built.period), 0.0, abs_tol=1e-12)
-    plant_context = sim.plant.GetMyContextFromRoot(sim.context)
-    np.testing.assert_array_equal(sim.plant.get_applied_generalized_force_input_port().Eval(plant_context), 0.0)
+    np.testing.assert_array_equal(sim.diagram.GetOutputPort("generalized_force").Eval(sim.context), 0.0)
 
 
 def test_a_non_finite_state_latches_the_stop_as_a_divergence_and_the_stopped_rig_holds():
@@ -268,21 +267,26 @@ def test_a_non_finite_state_latches_the_stop_as_a_divergence_and_the_stopped_rig
     loop = sim.built.rig_loop
     context = loop.GetMyContextFromRoot(sim.context)
     L = loop.layout
-    x = np.array(loop.get_plant_state_input_port().Eval(context))
     previous = np.array(loop.get_loop_state_input_port().Eval(context))
     p = loop.GetParams(context)
     out = np.zeros(L.output.size)
-    rig_loop_step(out, x, previous, 0.0, p, L.meta(), loop._joints, np.zeros(L.output.size))
+    rig_loop_step(out, previous, 0.0, p, L.meta(), loop._joints, np.zeros(L.output.size))
     stop = out[L.output["state"]][L.state["stop"]]
     assert STOP_KINDS[int(stop[0])] == "running"
-    x[4] = math.nan  # A position: the contact is non-finite (a non-finite quaternion stops the kernel itself: ZeroDivisionError).
-    rig_loop_step(out, x, previous, 0.5, p, L.meta(), loop._joints, np.zeros(L.output.size))
+    x = slice(L.output["state"].start + L.state["plant"].start, L.output["state"].start + L.state["plant"].stop)  # The spacecraft's.
+    start = previous[x].copy()
+    previous[x.start + 4] = math.nan  # A position: the contact is non-finite (a non-finite quaternion stops the kernel itself: ZeroDivisionError).
+    rig_loop_step(out, previous, 0.5, p, L.meta(), loop._joints, np.zeros(L.output.size))
     stop = dict(zip(STOP, out[L.output["state"]][L.state["stop"]]))
     assert STOP_KINDS[int(stop["kind"])] == "diverged" and stop["time"] == 0.5
     held = out.copy()
-    rig_loop_step(out, x * 0.0, held, 0.6, p, L.meta(), loop._joints, np.zeros(L.output.size))
-    np.testing.assert_array_equal(out[L.output["state"]], held[L.output["state"]])
+    held[x] = start  # The spacecraft finite again: the stopped rig still holds, and the spacecraft coast.
+    rig_loop_step(out, held, 0.6, p, L.meta(), loop._joints, np.zeros(L.output.size))
+    state = L.output["state"]
+    rig = np.r_[state.start : x.start, x.stop : state.stop]
+    np.testing.assert_array_equal(out[rig], held[rig])
     np.testing.assert_array_equal(out[L.output["generalized_force"]], 0.0)
+    assert not np.array_equal(out[x], start)
 
 
 def test_a_paced_run_counts_the_lateness_of_its_own_steps_not_the_stopped_rigs():
@@ -337,8 +341,9 @@ def test_the_loop_is_structure_and_an_unknown_one_is_refused():
 
 
 def test_the_hil_bench_times_both_loops_and_both_plants(scenario_file):
-    """`docksim bench --diagram hil`: both loops side by side, the modular one per stage,
-    and the plant's own step on TAMSI and SAP (no timing asserted)."""
+    """`docksim bench --diagram hil`: both loops side by side, the modular one per stage
+    (the spacecraft's step among them), and the spacecraft's own step: the free-body
+    step, and Drake's plant on TAMSI and SAP (no timing asserted)."""
     from docksim_drake.cli.bench import bench_hil, bench_table
 
     out = bench_hil(scenario_file, ["Quick"], repeat=1)["Quick"]
@@ -346,8 +351,8 @@ def test_the_hil_bench_times_both_loops_and_both_plants(scenario_file):
     for loop, h in out["loops"].items():
         assert h["loop"] == loop and h["status"] == out["loops"]["modular"]["status"] and h["loop_steps"] > 0
     assert out["loops"]["fused"]["simulator_steps"] == out["loops"]["fused"]["loop_steps"]  # One stop per loop step.
-    assert {r["system"] for r in out["loops"]["modular"]["systems"]} >= {"stewart_platform", "rig_interlock", "plant"}
-    assert {r["system"] for r in out["loops"]["fused"]["systems"]} >= {"rig_loop", "plant"}
-    assert out["plant_step_us"]["tamsi"] > 0.0 and out["plant_step_us"]["sap"] > 0.0
+    assert {r["system"] for r in out["loops"]["modular"]["systems"]} >= {"stewart_platform", "rig_interlock", "spacecraft"}
+    assert {r["system"] for r in out["loops"]["fused"]["systems"]} >= {"rig_loop"}
+    assert all(out["plant_step_us"][k] > 0.0 for k in ("free_bodies", "tamsi", "sap"))
     table = bench_table({"machine": {"python": "", "drake": "", "numba": "", "cpus": 2, "load_average": None}, "repeat": 1, "hil": {"Quick": out}})
     assert "hil Quick (fused)" in table and "hil Quick (modular)" in table and "on SAP" in table

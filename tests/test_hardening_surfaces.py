@@ -526,7 +526,7 @@ def test_the_loop_energy_guard_computes_the_plant_s_own_kinetic_energy():
     scenario = load_hil_scenario(name="IdealOffNominal", overrides=[("duration", 0.01), ("initial.angular_velocity", [0.3, -0.2, 0.1])])
     sim = HilSim(scenario)
     sim.reset(scenario)
-    plant, plant_context = sim.plant, sim.plant.GetMyContextFromRoot(sim.context)
+    plant, plant_context = sim.plant, sim.plant_context()
     state = np.array(plant.GetPositionsAndVelocities(plant_context))
     body = {}
     for name in ("chaser", "target"):

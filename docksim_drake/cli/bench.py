@@ -13,8 +13,10 @@ Three benchmarks, each figure the median of `repeat` runs in one process:
   `HilSim`, through both loops (`rig.loop`: the fused rig loop and the modular diagram,
   docs/architecture.md "The fused rig loop") in one process: CPU and wall time per
   10 kHz loop step, the real-time factor, the post-processing of `HilSim.run`, the same
-  per-system breakdown (the plant's discrete step instead of its derivatives; per stage
-  for the modular diagram), and the plant's own step on TAMSI and on SAP;
+  per-system breakdown (per stage for the modular diagram; the spacecraft's step is
+  the SpacecraftPair's there, inside the RigLoop's call in the fused loop), and the
+  spacecraft's own step: the free-body step both loops take (physics/free_bodies.py)
+  beside Drake's discrete MultibodyPlant of the same bodies on TAMSI and on SAP;
 - **sweep**: cases per minute of a Monte Carlo sweep with 1 and 2 worker processes and
   the speed-up, when `docksim sweep` is installed.
 
@@ -40,7 +42,7 @@ import platform
 import statistics
 import sys
 import time
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Iterable, Optional, Sequence
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
@@ -228,9 +230,10 @@ def _per_call(function, calls: int = 2000, rounds: int = 5) -> float:
     return statistics.median(results)
 
 
-def _breakdown(rows: list[dict], plant_row: dict, total_s: float) -> list[dict]:
-    """The per-system rows, the plant's, and what remains of `total_s` (Drake's own work)."""
-    rows = rows + [plant_row]
+def _breakdown(rows: list[dict], plant_row: Optional[dict], total_s: float) -> list[dict]:
+    """The per-system rows, the plant's (if timed apart), and what remains of `total_s`
+    (Drake's own work)."""
+    rows = rows + ([] if plant_row is None else [plant_row])
     rest = total_s * 1e3 - sum(r["ms_per_run"] for r in rows)
     return rows + [{"system": "(Drake framework)", "callback": "integrator/events, cache, loggers, C++ primitives, C++→Python calls",
                     "calls_per_run": None, "us_per_call": None, "ms_per_run": rest}]  # fmt: skip
@@ -324,7 +327,7 @@ def _plant_step_time(sim, steps: int = 2000, rounds: int = 5) -> float:
 
     plant = sim.plant
     context = plant.CreateDefaultContext()
-    context.SetTimeStateAndParametersFrom(plant.GetMyContextFromRoot(sim.context))
+    context.SetTimeStateAndParametersFrom(sim.plant_context())
     plant.get_applied_generalized_force_input_port().FixValue(context, np.zeros(plant.num_velocities()))
     simulator = Simulator(plant, context)
     simulator.Initialize()
@@ -338,6 +341,21 @@ def _plant_step_time(sim, steps: int = 2000, rounds: int = 5) -> float:
 
 
 HIL_LOOPS = ("fused", "modular")  # rig.loop: both, side by side (the first is the default).
+
+
+def _free_body_step_time(sim, calls: int = 20000, rounds: int = 5) -> float:
+    """Seconds per step of the HIL's spacecraft pair (physics/free_bodies.py, compiled,
+    called from Python: the call's own overhead included) from the run's start."""
+    from docksim_drake.physics.free_bodies import free_bodies_step_into
+    from docksim_drake.systems.spacecraft_pair import pair_layout, pair_properties
+
+    plant, context = sim.plant, sim.plant_context()
+    x = np.array(plant.GetPositionsAndVelocities(context))
+    out, tau = np.empty_like(x), np.zeros(plant.num_velocities())
+    layout = np.array(pair_layout(sim.body_layout, plant.num_positions()), dtype=np.int64)
+    properties, h = pair_properties(plant, context), plant.time_step()
+    free_bodies_step_into(out, x, tau, layout, properties, h)  # Compiled before the clock.
+    return _per_call(lambda: free_bodies_step_into(out, x, tau, layout, properties, h), calls, rounds)
 
 
 def _sap_plant_step_time(scenario, steps: int = 2000, rounds: int = 5) -> float:
@@ -369,8 +387,9 @@ def _sap_plant_step_time(scenario, steps: int = 2000, rounds: int = 5) -> float:
     return statistics.median(results)
 
 
-def _bench_hil_loop(scenario, name: str, repeat: int, log: Log) -> dict:
-    """The HIL benchmark of one scenario through the loop its `rig.loop` names."""
+def _bench_hil_loop(scenario, name: str, repeat: int, log: Log) -> tuple[dict, object]:
+    """The HIL benchmark of one scenario through the loop its `rig.loop` names, and its
+    HilSim."""
     from docksim_drake.run.hil_run import HilSim
 
     loop = scenario.rig.loop
@@ -393,10 +412,7 @@ def _bench_hil_loop(scenario, name: str, repeat: int, log: Log) -> dict:
     sim.reset(scenario, name)
     hil, _, total = _timed(sim.run)  # Once more, for the outcome (the interlock) and the results.
 
-    rows = _instrumented_rows(HilSim, scenario, name, repeat)
-    plant_s = _plant_step_time(sim)
-    plant_row = {"system": "plant", "callback": "discrete step (C++)", "calls_per_run": loop_steps,
-                 "us_per_call": plant_s * 1e6, "ms_per_run": plant_s * loop_steps * 1e3}  # fmt: skip
+    rows = _instrumented_rows(HilSim, scenario, name, repeat)  # The spacecraft's step among them (a Python system's, or the RigLoop's).
     median_cpu = statistics.median(cpu)
     return {
         "loop": loop,
@@ -412,30 +428,35 @@ def _bench_hil_loop(scenario, name: str, repeat: int, log: Log) -> dict:
         "post_processing_s": max(total - hil.run.wall_time_s, 0.0),  # HilSim.run after the loop (one run).
         "systems": [
             dict(row, us_per_loop_step=row["ms_per_run"] * 1e3 / loop_steps)
-            for row in _breakdown(rows, plant_row, median_cpu)
+            for row in _breakdown(rows, None, median_cpu)
         ],
-    }
+    }, sim
 
 
 def bench_hil(scenario_file, names: Iterable[str], repeat: int, log: Log = lambda line: None) -> dict:
     """The HIL benchmark of the presets `names` of `scenario_file` (module docstring),
     through both loops (HIL_LOOPS) in this process: each preset's figures are the fused
     loop's, with the modular diagram's under `loops.modular` (both under `loops`), and
-    the plant's own step on TAMSI (the HIL plant) and on SAP (Drake's default) under
-    `plant_step_us`."""
+    the spacecraft's own step under `plant_step_us`: the free-body step of both loops
+    (`free_bodies`) and Drake's discrete MultibodyPlant of the same bodies on TAMSI and
+    on SAP (Drake's default), the plant the HIL stepped before."""
     from docksim_drake.model.hil_scenario import HilScenario
 
     out = {}
     for name in names:
-        loops = {}
+        loops, sims = {}, {}
         for loop in HIL_LOOPS:
             scenario = load_scenario(scenario_file, name, [("rig.loop", loop)], schema=HilScenario)
-            loops[loop] = _bench_hil_loop(scenario, name, repeat, log)
-        plant = next(r for r in loops[HIL_LOOPS[0]]["systems"] if r["system"] == "plant")
+            loops[loop], sims[loop] = _bench_hil_loop(scenario, name, repeat, log)
+        sim = sims[HIL_LOOPS[0]]
         out[name] = dict(
             loops[HIL_LOOPS[0]],
             loops=loops,
-            plant_step_us={"tamsi": plant["us_per_call"], "sap": _sap_plant_step_time(scenario) * 1e6},
+            plant_step_us={
+                "free_bodies": _free_body_step_time(sim) * 1e6,
+                "tamsi": _plant_step_time(sim) * 1e6,
+                "sap": _sap_plant_step_time(scenario) * 1e6,
+            },
         )
     return out
 
@@ -602,7 +623,8 @@ def bench_table(result: dict) -> str:
                                   _f(r["us_per_call"], 2), _f(r["us_per_loop_step"], 2)) for r in h["systems"]]))  # fmt: skip
         if "plant_step_us" in hil:
             p = hil["plant_step_us"]
-            parts.append(f"hil {name}: the plant's own step {p['tamsi']:.2f} µs on TAMSI (the HIL plant), {p['sap']:.2f} µs on SAP (Drake's default)")
+            parts.append(f"hil {name}: the spacecraft's own step {p['free_bodies']:.2f} µs (the free-body step of both loops), "
+                         f"{p['tamsi']:.2f} µs as Drake's MultibodyPlant on TAMSI, {p['sap']:.2f} µs on SAP (Drake's default)")
     s = result.get("sweep")
     if s is not None:
         rates = ", ".join(f"{rate:.1f} cases/min with {w} worker(s)" for w, rate in s["cases_per_minute"].items())

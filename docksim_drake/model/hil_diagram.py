@@ -2,7 +2,7 @@
 the loop rate, closed through a simulated Stewart platform, the contact "hardware" and a
 simulated force/torque reaction table.  Every system is periodic at 1/rate_hz.
 
-    plant.state ─▶ platform_command ─▶ [command latency] ─▶ stewart_platform ─▶ probe_kinematics ─┐
+spacecraft.state ─▶ platform_command ─▶ [command latency] ─▶ stewart_platform ─▶ probe_kinematics─┐
         ▲                                                                                           ▼
         │                                 sensor_frame (the drogue's carrier, fixed in L) ─▶ docking_contact
         │                                                                                           │ drogue_wrench (L)
@@ -12,7 +12,9 @@ The contact unit is the numerical model's own (the same detector and contact law
 fed with the hexapod's achieved platform pose and twist in the lab L and with the
 sensor frame S, where the drogue is mounted at X_SD; the wrench on the drogue about S
 goes through the sensor's stages to the simulation, on the target at S and its negative
-on the chaser.  No system has a contact model of its own.
+on the chaser.  No system has a contact model of its own.  The simulated spacecraft are
+the SpacecraftPair (docs/physics.md §6.6, "The HIL's spacecraft"): the two free bodies of
+a discrete MultibodyPlant built beside the diagram, stepped with that plant's own step.
 
 Safety and insight (docs/hil_rig.md): the RigInterlock checks the loop after every step;
 a SensorLink between the measurement latency and the contact gate injects the sensor
@@ -59,6 +61,7 @@ from docksim_drake.systems.platform_command import PlatformCommand
 from docksim_drake.systems.rig_interlock import RigInterlock
 from docksim_drake.systems.sensor_link import SensorLink
 from docksim_drake.systems.shaft_collision_detector import ShaftCollisionDetector
+from docksim_drake.systems.spacecraft_pair import SpacecraftPair, pair_layout, pair_properties
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, HuntCrossleyContact
 from docksim_drake.systems.stewart_platform import LEG_STATE, StewartPlatform
 from docksim_drake.physics.vectors import WRENCH_SIZE, pose_vector
@@ -113,6 +116,8 @@ class HilDiagram(NamedTuple):
     mount: object = None  # The HardwareMount, or None (the drogue rigid on the sensor).
     shaft: object = None  # (ShaftCollisionDetector, its HuntCrossleyContact), or None (no shaft contact).
     latch: object = None  # The CaptureLatch, or None (no `capture` section).
+    spacecraft: object = None  # The SpacecraftPair: the simulated spacecraft in the diagram.
+    plant_context: object = None  # The MultibodyPlant's (beside the diagram) Context: the run's start.
 
 
 class HardwareContact(NamedTuple):
@@ -164,22 +169,35 @@ def link_structure(scenario: HilScenario) -> tuple:
     return (len(faults), latency_spike_samples(scenario)) if faults else (0, 0)
 
 
-def AddSpacecraftPlant(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters) -> tuple[MultibodyPlant, dict]:
-    """The simulated spacecraft: a discrete plant at the loop period with the two free
-    bodies and the sensor frame S on the target; returns it and each body's (first
-    position, first velocity) index in its state (both HIL diagrams build it so)."""
-    plant = builder.AddNamedSystem("plant", MultibodyPlant(time_step=scenario.rig.period))
+def AddSpacecraft(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters) -> tuple[SpacecraftPair, MultibodyPlant, dict]:
+    """The simulated spacecraft: the SpacecraftPair in the diagram, stepping at the loop
+    period the two free bodies of the MultibodyPlant beside it (`spacecraft_plant`: their
+    numbers, the sensor frame S on the target, the state's layout and the initial state
+    come from it).  Returns (the pair, the plant, each body's (first position, first
+    velocity) index in the state)."""
+    plant, layout = spacecraft_plant(scenario, p)
+    nq = plant.num_positions()
+    pair = SpacecraftPair(nq, plant.num_velocities(), pair_layout(layout, nq), scenario.rig.period, pair_properties(plant, plant.CreateDefaultContext()))
+    return builder.AddNamedSystem("spacecraft", pair), plant, layout
+
+
+def spacecraft_plant(scenario: HilScenario, p: HilParameters) -> tuple[MultibodyPlant, dict]:
+    """The HIL diagrams' spacecraft as a MultibodyPlant, on its own (not in a diagram):
+    the two free bodies and the sensor frame S on the target, discrete at the loop
+    period.  Both HIL diagrams step its bodies with physics/free_bodies.py (the
+    SpacecraftPair, the fused RigLoop), which is this plant's own discrete step on them
+    (tests/test_spacecraft_pair.py); it keeps their numbers, the state's layout and the
+    initial state (set_spacecraft), and `docksim bench` times its own step beside."""
+    plant = MultibodyPlant(time_step=scenario.rig.period)
     chaser, target = add_spacecraft_pair(plant, scenario)
     plant.AddFrame(FixedOffsetFrame("sensor", target.body_frame(), p.frames.X_TS))
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-    # The plant's step in the same discrete phase as every other stage of the loop
-    # (docs/physics.md §6.6): with sampled output ports (Drake's default) the plant steps
-    # in an unrestricted update, before the discrete updates of the same tick, and the
-    # first discrete stage downstream of it would read the new state: every delay in
-    # the loop one sample short.
+    # As it would be in the loop (docs/physics.md §6.6): its step in the same discrete
+    # phase as every other stage (with sampled output ports, Drake's default, the plant
+    # steps in an unrestricted update, before the discrete updates of the same tick, and
+    # every delay of the loop would be one sample short), on TAMSI (no SAP contact
+    # problem to build each step for two free bodies without contact).
     plant.SetUseSampledOutputPorts(False)
-    # The lean plant: two free bodies and no contact in the plant, so TAMSI, which has no
-    # SAP contact problem to build each step.
     plant.set_discrete_contact_approximation(DiscreteContactApproximation.kTamsi)
     plant.Finalize()
     nq = plant.num_positions()
@@ -187,7 +205,7 @@ def AddSpacecraftPlant(builder: DiagramBuilder, scenario: HilScenario, p: HilPar
     return plant, layout
 
 
-def AddPlatformCommand(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, plant, layout):
+def AddPlatformCommand(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, spacecraft, layout):
     """The platform command from the simulated pair (with `prediction` built in) and the
     command latency; returns (PlatformCommand, the port the hexapod receives)."""
     rig = scenario.rig
@@ -197,12 +215,12 @@ def AddPlatformCommand(builder: DiagramBuilder, scenario: HilScenario, p: HilPar
             p.platform_command,
             layout["chaser"],
             layout["target"],
-            plant.num_multibody_states(),
+            spacecraft.num_multibody_states(),
             predict=rig.compensation == "prediction",
             period=rig.period,
         ),
     )
-    builder.Connect(plant.get_state_output_port(), command.get_plant_state_input_port())
+    builder.Connect(spacecraft.get_state_output_port(), command.get_plant_state_input_port())
     # Python systems connect to each other directly: Drake's memoryless C++ primitives
     # (Demultiplexer, Multiplexer, ...) depend on time, and a system downstream of one is
     # evaluated again when the Simulator sets the time at the start of a step.
@@ -320,15 +338,15 @@ def AddMeasurementPath(builder: DiagramBuilder, scenario: HilScenario, p: HilPar
     return measured, to_simulation, link, passivity
 
 
-def AddMeasuredWrenchApplier(builder: DiagramBuilder, p: HilParameters, plant, layout, to_simulation) -> MeasuredWrenchApplier:
+def AddMeasuredWrenchApplier(builder: DiagramBuilder, p: HilParameters, spacecraft, layout, to_simulation) -> MeasuredWrenchApplier:
     """The measured wrench on the simulated target at S, its negative on the chaser."""
     applier = builder.AddNamedSystem(
         "measured_wrench_applier",
-        MeasuredWrenchApplier(p.X_TS, layout["chaser"], layout["target"], plant.num_positions(), plant.num_velocities()),
+        MeasuredWrenchApplier(p.X_TS, layout["chaser"], layout["target"], spacecraft.num_positions(), spacecraft.num_velocities()),
     )
     builder.Connect(to_simulation, applier.get_measured_wrench_input_port())
-    builder.Connect(plant.get_state_output_port(), applier.get_plant_state_input_port())
-    builder.Connect(applier.get_generalized_force_output_port(), plant.get_applied_generalized_force_input_port())
+    builder.Connect(spacecraft.get_state_output_port(), applier.get_plant_state_input_port())
+    builder.Connect(applier.get_generalized_force_output_port(), spacecraft.get_applied_generalized_force_input_port())
     return applier
 
 
@@ -357,7 +375,7 @@ def interlock_force_port(builder: DiagramBuilder, hardware: HardwareContact):
     return total.get_output_port()
 
 
-def AddSafety(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, plant, layout, hardware: HardwareContact, stewart, table, measured, link):
+def AddSafety(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, spacecraft, layout, hardware: HardwareContact, stewart, table, measured, link):
     """The docking monitor and the rig's interlocks (the `interlocks` section)."""
     rig = scenario.rig
     contact = hardware.contact
@@ -370,7 +388,7 @@ def AddSafety(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, 
             p.interlock,
             leg_state_size=LEG_STATE.size,
             flags_slice=LEG_STATE["limit_flags"],
-            state_size=plant.num_multibody_states(),
+            state_size=spacecraft.num_multibody_states(),
             with_legs=with_legs,
             with_link=link is not None,
             period=rig.period,
@@ -381,14 +399,14 @@ def AddSafety(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, 
     if with_legs:
         builder.Connect(stewart.get_leg_state_output_port(), interlock.GetInputPort("leg_state"))
     builder.Connect(table.GetOutputPort("saturated"), interlock.GetInputPort("sensor_saturated"))
-    builder.Connect(plant.get_state_output_port(), interlock.GetInputPort("plant_state"))
+    builder.Connect(spacecraft.get_state_output_port(), interlock.GetInputPort("plant_state"))
     builder.Connect(measured, interlock.GetInputPort("measured_wrench_S"))
     if link is not None:
         builder.Connect(link.get_sample_age_output_port(), interlock.GetInputPort("sensor_sample_age"))
     return monitor, interlock
 
 
-def AddHilLoggers(builder: DiagramBuilder, scenario: HilScenario, plant, hardware: HardwareContact, command, delayed, stewart, in_S, table, measured, link, passivity) -> HilLoggers:
+def AddHilLoggers(builder: DiagramBuilder, scenario: HilScenario, spacecraft, hardware: HardwareContact, command, delayed, stewart, in_S, table, measured, link, passivity) -> HilLoggers:
     """One logger per signal of HilLoggers, at the loop period."""
     rig = scenario.rig
 
@@ -401,7 +419,7 @@ def AddHilLoggers(builder: DiagramBuilder, scenario: HilScenario, plant, hardwar
 
     contact, shaft, latch = hardware.contact, hardware.shaft, hardware.latch
     return HilLoggers(
-        state=log(plant.get_state_output_port(), "state"),
+        state=log(spacecraft.get_state_output_port(), "state"),
         contact_geometry=log(contact.GetOutputPort("contact_geometry"), "contact_geometry"),
         contact_force=log(contact.GetOutputPort("contact_force"), "contact_force"),
         platform_command=log(command.get_platform_command_output_port(), "platform_command"),
@@ -430,17 +448,17 @@ def MakeHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -> Hil
     `docksim_drake.run.hil_run.HilSim.reset` rewrites for each scenario."""
     p = hil_parameters(scenario) if p is None else p
     builder = DiagramBuilder()
-    plant, layout = AddSpacecraftPlant(builder, scenario, p)
-    command, delayed = AddPlatformCommand(builder, scenario, p, plant, layout)
+    spacecraft, plant, layout = AddSpacecraft(builder, scenario, p)
+    command, delayed = AddPlatformCommand(builder, scenario, p, spacecraft, layout)
     stewart = AddHexapod(builder, scenario, p, delayed)
     hardware = AddHardwareContact(builder, scenario, p, stewart)
     contact = hardware.contact
     in_S, table, estimator = AddForceTorqueSensor(builder, scenario, p, hardware)
     measured, to_simulation, link, passivity = AddMeasurementPath(builder, scenario, p, table, command, stewart)
-    applier = AddMeasuredWrenchApplier(builder, p, plant, layout, to_simulation)
-    monitor, interlock = AddSafety(builder, scenario, p, plant, layout, hardware, stewart, table, measured, link)
-    loggers = AddHilLoggers(builder, scenario, plant, hardware, command, delayed, stewart, in_S, table, measured, link, passivity)
-    builder.ExportOutput(plant.get_state_output_port(), "plant_state")
+    applier = AddMeasuredWrenchApplier(builder, p, spacecraft, layout, to_simulation)
+    monitor, interlock = AddSafety(builder, scenario, p, spacecraft, layout, hardware, stewart, table, measured, link)
+    loggers = AddHilLoggers(builder, scenario, spacecraft, hardware, command, delayed, stewart, in_S, table, measured, link, passivity)
+    builder.ExportOutput(spacecraft.get_state_output_port(), "plant_state")
     builder.ExportOutput(contact.GetOutputPort("contact_geometry"), "contact_geometry")
     builder.ExportOutput(contact.GetOutputPort("contact_force"), "contact_force")
     builder.ExportOutput(stewart.get_platform_kinematics_output_port(), "platform_kinematics")
@@ -451,5 +469,5 @@ def MakeHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -> Hil
     delay = diagram.GetSubsystemByName("command_latency") if diagram.HasSubsystemNamed("command_latency") else None
     return HilDiagram(
         diagram, plant, command, delay, stewart, contact, table, applier, monitor, interlock, loggers, scenario.rig.period, estimator, link,
-        passivity, hardware.mount, hardware.shaft, hardware.latch,
+        passivity, hardware.mount, hardware.shaft, hardware.latch, spacecraft, plant.CreateDefaultContext(),
     )  # fmt: skip

@@ -1,13 +1,16 @@
 """The fused HIL diagram (docs/architecture.md, "The fused rig loop"): the spacecraft
 plant and the whole rig as one RigLoop (systems/rig_loop.py), for `rig.loop: fused`.
 
-    plant.state ──▶ rig_loop ──▶ loop_split ─▶ generalized force ──▶ plant
-                       ▲   │                 └▶ record ──▶ record_logger
-                       └── loop_state (ZeroOrderHold at the loop period) ◀┘
+    rig_loop ──▶ loop_split ──▶ record ──▶ record_logger
+      ▲   │
+      └── loop_state (ZeroOrderHold at the loop period) ◀┘
 
 The RigLoop runs, in one compiled call per loop step, the stages the modular diagram
-(hil_diagram.MakeHilDiagram, the reference) has one system each for; its state is the
-ZeroOrderHold's, in the Context.  One logger records every signal the modular diagram's
+(hil_diagram.MakeHilDiagram, the reference) has one system each for, and steps the
+simulated spacecraft as the modular diagram's discrete plant does (physics/
+free_bodies.py); its state, the spacecraft's among it, is the ZeroOrderHold's, in the
+Context.  The spacecraft plant itself is built beside the diagram, not in it: its
+numbers and the initial state come from it (`reset_fused`), as the modular diagram's.  One logger records every signal the modular diagram's
 HilLoggers log (`fused_logs` gives them by the same names), so post-processing is the
 same.  Built once per `hil_structure`; `reset_fused` writes a scenario's numbers, as
 HilSim.reset does for the modular diagram.
@@ -26,7 +29,7 @@ from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, ZeroOrder
 from docksim_drake.physics.contact_law import damping_code, friction_code, uses_impact_speed
 from docksim_drake.physics.compensation import predicted_command_into
 from docksim_drake.model.hil_parameters import HilParameters, hil_parameters
-from docksim_drake.model.hil_diagram import AddSpacecraftPlant
+from docksim_drake.model.hil_diagram import spacecraft_plant
 from docksim_drake.model.hil_diagram import (
     link_structure,
 )
@@ -41,13 +44,15 @@ from docksim_drake.physics.rig_kinematics import platform_command
 from docksim_drake.systems.force_torque_table import ANTI_ALIAS_FILTER, ForceTorqueTable, lowpass_noise_ratio, lowpass_pole
 from docksim_drake.systems.rig_loop import RigLoop, RigLoopLayout, gaussian_samples_into, make_layout, seeded_random_state
 from docksim_drake.systems.sensor_link import SensorLink
+from docksim_drake.systems.spacecraft_pair import PAIR_LAYOUT, pair_layout, pair_properties
 from docksim_drake.systems.stewart_platform import StewartPlatform
 from docksim_drake.physics.vectors import WRENCH_SIZE, pose_vector, rigid_transform
 
 
 class FusedHilDiagram(NamedTuple):
     diagram: Diagram
-    plant: MultibodyPlant
+    plant: MultibodyPlant  # Not in the diagram: the spacecraft's numbers and initial state (the RigLoop steps them).
+    plant_context: object  # Its Context: the run's start.
     rig_loop: RigLoop  # Also the monitor and the interlock (outcome, status).
     loop_state: ZeroOrderHold  # The rig's state: the RigLoop's last output.
     logger: object  # The record's VectorLogSink, every loop step.
@@ -92,6 +97,7 @@ def fused_config(scenario: HilScenario, nx: int, nv: int, layout: dict) -> dict:
         mount=scenario.drogue.mount is not None,
         shaft=scenario.probe.shaft is not None,
         capture=scenario.capture is not None,
+        **{f"pair_{name}": value for name, value in zip(PAIR_LAYOUT, pair_layout(layout, nx - nv))},
     )  # fmt: skip
 
 
@@ -103,8 +109,8 @@ def MakeFusedHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -
     rig = scenario.rig
     period = rig.period
     builder = DiagramBuilder()
-    # The same plant as the modular diagram's (the lean plant, the sampled ports off).
-    plant, layout = AddSpacecraftPlant(builder, scenario, p)
+    # The modular diagram's plant, beside the diagram: the RigLoop steps the spacecraft.
+    plant, layout = spacecraft_plant(scenario, p)
     nv = plant.num_velocities()
     nx = plant.num_multibody_states()
     geometry = stewart_geometry(scenario)
@@ -117,14 +123,12 @@ def MakeFusedHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -
         "loop_split",
         Demultiplexer([loop_layout.output[name].stop - loop_layout.output[name].start for name in ("generalized_force", "state", "record", "checks")]),
     )
-    builder.Connect(plant.get_state_output_port(), loop.get_plant_state_input_port())
     builder.Connect(hold.get_output_port(), loop.get_loop_state_input_port())
     builder.Connect(loop.get_loop_output_port(), hold.get_input_port())
     builder.Connect(loop.get_loop_output_port(), split.get_input_port())
-    builder.Connect(split.get_output_port(0), plant.get_applied_generalized_force_input_port())
     logger = LogVectorOutput(split.get_output_port(2), builder, publish_period=period)
     logger.set_name("record_logger")
-    builder.ExportOutput(plant.get_state_output_port(), "plant_state")
+    builder.ExportOutput(split.get_output_port(0), "generalized_force")
     builder.ExportOutput(split.get_output_port(2), "record")
     diagram = builder.Build()
     diagram.set_name("hil_rig_fused")
@@ -135,7 +139,7 @@ def MakeFusedHilDiagram(scenario: HilScenario, p: HilParameters | None = None) -
     link = None
     if faults:
         link = SensorLink(period, sensor_period=sensor_period(scenario), latency_samples=rig.latency.measurement_samples, num_faults=faults, history=history)
-    return FusedHilDiagram(diagram, plant, loop, hold, logger, period, loop_layout, stewart, table, link)
+    return FusedHilDiagram(diagram, plant, plant.CreateDefaultContext(), loop, hold, logger, period, loop_layout, stewart, table, link)
 
 
 def fused_parameters(built: FusedHilDiagram, scenario: HilScenario, p: HilParameters, loop_energy) -> np.ndarray:
@@ -182,6 +186,7 @@ def fused_parameters(built: FusedHilDiagram, scenario: HilScenario, p: HilParame
         shaft_detector=[] if p.shaft_detector is None else p.shaft_detector,
         shaft_coefficients=[] if p.shaft_coefficients is None else np.asarray(p.shaft_coefficients, dtype=float),
         latch=[] if p.latch is None else p.latch,
+        free_bodies=pair_properties(built.plant, built.plant_context),
     )  # fmt: skip
     c = dict(zip(("qc", "vc", "qt", "vt"), built.layout.config[18:22].tolist()))
     values["bodies"] = [c["qc"], c["vc"], c["qt"], c["vt"]]
@@ -203,16 +208,18 @@ def reset_fused(built: FusedHilDiagram, context, scenario: HilScenario, p: HilPa
     diagram.SetDefaultContext(context)
     diagram.SetRandomContext(context, RandomGenerator(rig.seed))  # First: it resets the states.
     context.SetTime(0.0)
-    plant_context = plant.GetMyMutableContextFromRoot(context)
+    plant_context = built.plant_context
+    plant.SetDefaultContext(plant_context)
     set_spacecraft(plant, plant_context, scenario, p.initial, hardware_drogue=True)
     plant.GetFrameByName("sensor").SetPoseInParentFrame(plant_context, p.frames.X_TS)
     loop_context = loop.GetMyMutableContextFromRoot(context)
-    parameters = fused_parameters(built, scenario, p, loop_energy_of(plant, plant.GetMyContextFromRoot(context)))
+    parameters = fused_parameters(built, scenario, p, loop_energy_of(plant, plant_context))
     loop.SetParams(loop_context, parameters)
 
     state = np.zeros(L.state.size)
+    x = plant.get_state_output_port().Eval(plant_context)
+    state[L.state["plant"]] = x
     state[L.state["latched"]] = [0.0, np.nan][: L.state["latched"].stop - L.state["latched"].start]  # CaptureLatch's: open.
-    x = plant.get_state_output_port().Eval(plant.GetMyContextFromRoot(context))
     c = dict(zip(("qc", "vc", "qt", "vt"), L.config[18:22].tolist()))
     simulated = np.array(platform_command(parameters[L.parameters["command"]], x, (c["qc"], c["vc"]), (c["qt"], c["vt"])))
     kinematics = simulated

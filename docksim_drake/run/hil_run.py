@@ -39,6 +39,7 @@ from docksim_drake.run.hil_results import HilRun, lab_to_world, latch_to_world, 
 from docksim_drake.core.jit import CompileClock
 from docksim_drake.run.pacing import DeadlinePacer, gc_paused
 from docksim_drake.systems.contact_point_estimator import estimate_rows
+from docksim_drake.systems.spacecraft_pair import pair_properties
 from docksim_drake.systems.rig_loop import STOP_CHECK_STEPS
 from docksim_drake.physics.vectors import rigid_transform
 
@@ -84,6 +85,11 @@ class HilSim:
         self._tripped = False
         self.lateness: Optional[DeadlinePacer] = None  # The running paced run's pacer, for a progress display.
 
+    def plant_context(self):
+        """The spacecraft plant's Context (the plant beside the diagram, whose bodies the
+        SpacecraftPair or the RigLoop steps): the run's start."""
+        return self.built.plant_context
+
     @staticmethod
     def structure(scenario: HilScenario):
         """What must agree for two scenarios to share one HilSim."""
@@ -106,8 +112,13 @@ class HilSim:
         self.diagram.SetDefaultContext(context)
         self.diagram.SetRandomContext(context, RandomGenerator(scenario.rig.seed))  # First: it resets the states.
         context.SetTime(0.0)
-        set_spacecraft(self.plant, self.plant.GetMyMutableContextFromRoot(context), scenario, p.initial, hardware_drogue=True)
-        b.plant.GetFrameByName("sensor").SetPoseInParentFrame(self.plant.GetMyMutableContextFromRoot(context), p.frames.X_TS)
+        plant_context = b.plant_context  # The spacecraft's start, in the plant beside the diagram.
+        self.plant.SetDefaultContext(plant_context)
+        set_spacecraft(self.plant, plant_context, scenario, p.initial, hardware_drogue=True)
+        self.plant.GetFrameByName("sensor").SetPoseInParentFrame(plant_context, p.frames.X_TS)
+        spacecraft_context = b.spacecraft.GetMyMutableContextFromRoot(context)
+        b.spacecraft.SetParams(spacecraft_context, pair_properties(self.plant, plant_context))
+        b.spacecraft.SetState(spacecraft_context, self.plant.GetPositionsAndVelocities(plant_context))
         b.contact.SetParams(b.contact.GetMyMutableContextFromRoot(context), p.contact)
         if b.shaft is not None:
             detector, law = b.shaft
@@ -131,7 +142,7 @@ class HilSim:
         b.stewart.SetStuckLeg(stewart_context, *p.stuck_leg)
         interlock_context = b.interlock.GetMyMutableContextFromRoot(context)
         b.interlock.SetParams(interlock_context, p.interlock)
-        b.interlock.SetLoopEnergyParameters(interlock_context, loop_energy_parameters(self.plant, self.plant.GetMyContextFromRoot(context)))
+        b.interlock.SetLoopEnergyParameters(interlock_context, loop_energy_parameters(self.plant, plant_context))
         b.estimator.SetParams(b.estimator.GetMyMutableContextFromRoot(context), p.estimator)
         # The rig starts where the simulation starts, moving as it moves: the hexapod on
         # the initial command, the command delay full of it (no start-up transient).
@@ -265,7 +276,7 @@ class HilSim:
         """The simulated spacecraft and the hardware contact (in W) as a NumericalRun."""
         b, scenario, p = self.built, self.scenario, self.parameters
         n = len(t)
-        mass, inertia = body_properties_in(self.plant, self.plant.GetMyContextFromRoot(self.context))
+        mass, inertia = body_properties_in(self.plant, self.plant_context())
         coefficients = p.contact.coefficients if self.fused else b.contact.GetParams(b.contact.GetMyContextFromRoot(self.context)).coefficients
         geometry_W, force_W = lab_to_world(data["contact_geometry"], data["contact_force"], data["state"], self.body_layout, scenario, p.frames)
         shaft_W, latch_W = (None, None), None

@@ -14,9 +14,11 @@ modular diagram (the F/T table's, the contact gate, the L→S MatrixGain, the la
 are written here with the primitives' own arithmetic, term by term in their order.
 
 Timing (docs/physics.md §6.6, unchanged): every stage of the modular diagram is a
-discrete update at t_k that reads the Context of t_k; here the output at t_k is computed
-from the plant's state and the rig's state of t_k and holds the rig's state for t_{k+1},
-which a ZeroOrderHold at the loop period feeds back (hil_fused_diagram).  The sensor's
+discrete update at t_k that reads the Context of t_k, the spacecraft plant's step among
+them; here the output at t_k is computed from the state of t_k (the rig's and the
+spacecraft's) and holds the state for t_{k+1}, the spacecraft stepped under the step's
+force as the plant steps (physics/free_bodies.py), which a ZeroOrderHold at the loop
+period feeds back (hil_fused_diagram).  The sensor's
 own sample times, Simulator stops of their own in the modular diagram, are emulated in
 the step: the hold's next sample time is rig state, advanced with Drake's own periodic
 event times (`next_sample_time`); a sample strictly between two loop samples takes the
@@ -34,6 +36,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
 from docksim_drake.physics.compensation import passivity_step_into, predicted_command_into
+from docksim_drake.physics.free_bodies import free_bodies_step_into
 from docksim_drake.physics.contact_law import MIN_IMPACT_SPEED, ContactCoefficients
 from docksim_drake.core.jit import njit
 from docksim_drake.physics.hardware_mount import (
@@ -68,6 +71,7 @@ CONFIG = (
     "predict", "ideal_hexapod", "command_samples", "measurement_samples", "impact_speed", "damping", "friction",
     "ideal_sensor", "noise", "filter", "hold", "adc", "limited", "gate", "num_faults", "history", "passivity",
     "hardware_samples", "qc", "vc", "qt", "vt", "v_chaser", "v_target", "nv", "nx", "mount", "shaft", "capture",
+    "pair_q_chaser", "pair_v_chaser", "pair_f_chaser", "pair_q_target", "pair_v_target", "pair_f_target",
 )  # fmt: skip
 # The numeric parameters, in the order of the parameter vector: (name, size) once the
 # sizes of the structure are known (`RigLoopLayout`).
@@ -75,13 +79,13 @@ PARAMETERS = (
     "command", "leads", "detector", "X_LS", "coefficients", "lab_to_sensor", "bias", "gauge_std", "pole",
     "resolution", "full_scale", "gate", "sensor_period", "faults", "passivity", "X_TS", "stewart", "stuck",
     "joints", "lab", "l0", "interlock", "loop_energy", "monitor", "period", "bodies", "mount", "shaft_detector",
-    "shaft_coefficients", "latch",
+    "shaft_coefficients", "latch", "free_bodies",
 )  # fmt: skip
 # The rig's state, after the plant's: the discrete state of every modular stage.
 STATE = (
     "twists", "command_delay", "kinematics", "legs", "impact_speed", "filter", "hold", "next_hold",
     "measurement_delay", "delivered", "ring", "passivity", "hardware_delay", "contact_seen", "noise", "random", "stop",
-    "mount", "shaft_impact_speed", "latched",
+    "mount", "shaft_impact_speed", "latched", "plant",
 )  # fmt: skip
 # The stop latch (state "stop"): why the run ended (STOP_KINDS), the checks then, and when.
 STOP = ("kind", "reason", "value", "limit", "outcome", "time")
@@ -90,7 +94,9 @@ _STOP = STATE.index("stop")  # Its segment's index in the state's offsets.
 _MOUNT = STATE.index("mount")  # The HardwareMount's state (none without `drogue.mount`).
 _MOUNT_PARAMETERS = PARAMETERS.index("mount")
 _SHAFT_DETECTOR, _SHAFT_COEFFICIENTS, _LATCH = (PARAMETERS.index(name) for name in ("shaft_detector", "shaft_coefficients", "latch"))
-_SHAFT_SPEED, _LATCHED = STATE.index("shaft_impact_speed"), STATE.index("latched")
+_SHAFT_SPEED, _LATCHED, _PLANT = STATE.index("shaft_impact_speed"), STATE.index("latched"), STATE.index("plant")
+_FREE_BODIES = PARAMETERS.index("free_bodies")
+_PAIR_LAYOUT = CONFIG.index("pair_q_chaser")  # The spacecraft pair's PAIR_LAYOUT, six ints from here.
 _X_DP = LATCH_OUTPUT["x_DP"]
 _LATCH_PROBE_FORCE = LATCH_OUTPUT["probe_wrench"].start + 3
 _F_W = CONTACT_FORCE["F_W"].start
@@ -155,13 +161,14 @@ def make_layout(config: dict, *, num_joints: int, history: int) -> RigLoopLayout
         interlock=INTERLOCK_PARAMETERS.size, loop_energy=LOOP_ENERGY_PARAMETERS.size, monitor=2, period=1, bodies=4,
         mount=MOUNT_PARAMETERS.size if c["mount"] else 0, shaft_detector=SHAFT_PARAMETERS.size if c["shaft"] else 0,
         shaft_coefficients=len(ContactCoefficients._fields) if c["shaft"] else 0, latch=LATCH_PARAMETERS.size if c["capture"] else 0,
+        free_bodies=8,
     )  # fmt: skip
     state = dict(
         twists=12, command_delay=Nc * _K, kinematics=_K, legs=_LEGS, impact_speed=1, filter=6, hold=6, next_hold=1,
         measurement_delay=Nm * WRENCH_SIZE, delivered=WRENCH_SIZE + 1, ring=history * (WRENCH_SIZE + 1) + 1,
         passivity=2, hardware_delay=D * _K, contact_seen=1, noise=6, random=RANDOM_STATE_SIZE if c["noise"] else 0,
         stop=len(STOP), mount=MOUNT_STATE.size if c["mount"] else 0, shaft_impact_speed=1 if c["shaft"] else 0,
-        latched=2 if c["capture"] else 0,
+        latched=2 if c["capture"] else 0, plant=nx,
     )  # fmt: skip
     record = dict(
         state=nx, contact_geometry=CONTACT_GEOMETRY.size, contact_force=CONTACT_FORCE.size, platform_command=_K,
@@ -326,33 +333,41 @@ def _delay(out, buffer, value, size) -> None:
 
 
 @njit
-def rig_loop_step(out, x, previous, t, p, meta, joints, scratch) -> None:
-    """One loop step of the rig into `out` (RigLoopLayout.output: the plant's applied
-    generalized force, the rig's state for the next step, the record, the checks) from
-    the plant's state `x`, the last step's output `previous` (its state segment is the
-    rig's state now) and the time t; `p` the parameters; `meta` the offsets of the
-    parameters' segments, the CONFIG ints and the offsets of the state's, the record's
-    and the output's segments (`RigLoopLayout.meta`); `joints` the hexapod's
-    StewartGeometry.joint_array (its `joints` parameter segment, as a matrix);
-    `scratch` an output-sized work array.
+def rig_loop_step(out, previous, t, p, meta, joints, scratch) -> None:
+    """One loop step of the rig into `out` (RigLoopLayout.output: the applied generalized
+    force on the simulated spacecraft, the rig's state for the next step, the record, the
+    checks) from the last step's output `previous` (its state segment is the rig's state
+    now, the spacecraft's state x among it) and the time t; `p` the parameters; `meta`
+    the offsets of the parameters' segments, the CONFIG ints and the offsets of the
+    state's, the record's and the output's segments (`RigLoopLayout.meta`); `joints` the
+    hexapod's StewartGeometry.joint_array (its `joints` parameter segment, as a
+    matrix); `scratch` an output-sized work array.
 
-    The gauges' noise is drawn here, as the modular table's RandomSource draws it at
-    every loop sample, before the discrete updates: what the loop logs and checks at
-    t_k sees the sample drawn at t_{k−1}, the updates at t_k the new one.  Where the
-    noise reaches the reading at once (no filter, no hold) the step is computed with
-    each: the record and the checks with the old sample, the rest with the new."""
+    The spacecraft step last, under the step's force (the discrete plant's step at t_k,
+    physics/free_bodies.py), into the next state.  The gauges' noise is drawn here, as
+    the modular table's RandomSource draws it at every loop sample, before the discrete
+    updates: what the loop logs and checks at t_k sees the sample drawn at t_{k−1}, the
+    updates at t_k the new one.  Where the noise reaches the reading at once (no filter,
+    no hold) the step is computed with each: the record and the checks with the old
+    sample, the rest with the new."""
     po = meta[meta[0] : meta[1]]
     cfg = meta[meta[1] : meta[2]]
     so = meta[meta[2] : meta[3]]
     ro = meta[meta[3] : meta[4]]
     oo = meta[meta[4] : meta[5]]
     state = previous[oo[1] : oo[2]]
-    if state[so[_STOP]] > 0.0:  # Stopped (the stop latch): the rig holds, the plant coasts.
+    x = state[so[_PLANT] : so[_PLANT + 1]]
+    if state[so[_STOP]] > 0.0:  # Stopped (the stop latch): the rig holds, the spacecraft coast.
         out[:] = previous
         out[oo[0] : oo[1]] = 0.0
-        return
-    _noisy_step(out, x, previous, t, p, po, cfg, so, ro, oo, joints, scratch)
-    _latch_stop(out, t, p, po, so, ro, oo)
+    else:
+        _noisy_step(out, x, previous, t, p, po, cfg, so, ro, oo, joints, scratch)
+        _latch_stop(out, t, p, po, so, ro, oo)
+    # The spacecraft (the modular diagram's SpacecraftPair), under the step's force.
+    free_bodies_step_into(
+        out[oo[1] + so[_PLANT] : oo[1] + so[_PLANT + 1]], x, out[oo[0] : oo[1]], cfg[_PAIR_LAYOUT : _PAIR_LAYOUT + 6],
+        p[po[_FREE_BODIES] : po[_FREE_BODIES + 1]], p[po[24]],
+    )  # fmt: skip
 
 
 @njit
@@ -629,17 +644,16 @@ class RigLoop(LeafSystem):
 
         name: RigLoop
         input_ports:
-        - plant_state
         - loop_state
         output_ports:
         - loop
 
-    ``plant_state`` is the spacecraft plant's state; ``loop_state`` this system's last
-    output as a ZeroOrderHold at the loop period holds it (its ``state`` segment is the
-    rig's discrete state, with the F/T gauges' noise generator: `rig_loop_step`).
-    ``loop`` is laid out as
-    `RigLoopLayout.output`: the plant's applied generalized force, the rig's state for
-    the next loop sample, the record (RECORD: what the modular diagram's HilLoggers
+    ``loop_state`` is this system's last output as a ZeroOrderHold at the loop period
+    holds it (its ``state`` segment is the rig's discrete state, with the F/T gauges'
+    noise generator, and the simulated spacecraft's state, which the step advances as
+    the HIL diagrams' discrete plant does: physics/free_bodies.py).  ``loop`` is laid
+    out as `RigLoopLayout.output`: the generalized force applied to the spacecraft in
+    the step, the state for the next loop sample, the record (RECORD: what the modular diagram's HilLoggers
     log), and the checks (the interlock's reason, value and limit, the monitor's
     outcome).  Every number is one numeric parameter vector (`RigLoopLayout.parameters`).
     No Python callback checks the loop: the step's compiled call latches the first step
@@ -656,7 +670,6 @@ class RigLoop(LeafSystem):
         self._layout = layout
         self._joints = np.ascontiguousarray(joints, dtype=float)
         self._config = layout.config
-        c = dict(zip(CONFIG, layout.config.tolist()))
         self._po = layout.parameters.offsets()
         self._ro = layout.record.offsets()
         self._oo = layout.output.offsets()
@@ -667,10 +680,8 @@ class RigLoop(LeafSystem):
         if parameters.shape != (layout.parameters.size,):
             raise ValueError(f"RigLoop: {layout.parameters.size} parameters expected, got {parameters.shape}")
         self._parameters_index = self.DeclareNumericParameter(BasicVector(parameters))
-        self._state_input = self.DeclareVectorInputPort("plant_state", c["nx"])
         self._loop_input = self.DeclareVectorInputPort("loop_state", layout.output.size)
         prerequisites = {
-            self._state_input.ticket(),
             self._loop_input.ticket(),
             self.time_ticket(),
             self.numeric_parameter_ticket(NumericParameterIndex(self._parameters_index)),
@@ -682,9 +693,6 @@ class RigLoop(LeafSystem):
     @property
     def layout(self) -> RigLoopLayout:
         return self._layout
-
-    def get_plant_state_input_port(self):
-        return self._state_input
 
     def get_loop_state_input_port(self):
         return self._loop_input
@@ -703,7 +711,6 @@ class RigLoop(LeafSystem):
         # The loop's one Python callback per step: one compiled call, written in place.
         rig_loop_step(
             output.get_mutable_value(),
-            self._state_input.Eval(context),
             self._loop_input.Eval(context),
             context.get_time(),
             context.get_numeric_parameter(self._parameters_index).get_value(),
