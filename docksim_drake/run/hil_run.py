@@ -40,7 +40,7 @@ from docksim_drake.core.jit import CompileClock
 from docksim_drake.run.pacing import DeadlinePacer, gc_paused
 from docksim_drake.systems.contact_point_estimator import estimate_rows
 from docksim_drake.systems.spacecraft_pair import pair_properties
-from docksim_drake.systems.rig_loop import STOP_CHECK_STEPS
+from docksim_drake.systems.rig_loop import PACED_STOP_CHECK_STEPS, STOP_CHECK_STEPS
 from docksim_drake.physics.vectors import rigid_transform
 
 
@@ -231,8 +231,10 @@ class HilSim:
     def advance(self, hooks: Sequence[StepHook] = (), clock=None) -> tuple[str, str, float]:
         """The loop alone (runner.advance: status, message, wall time), from the last
         `reset`; what `run` and `docksim bench` time.  The fused loop ends on its stop
-        latch, read every STOP_CHECK_STEPS loop steps."""
-        chunk = STOP_CHECK_STEPS if self.fused else 0
+        latch, read every STOP_CHECK_STEPS loop steps (PACED_STOP_CHECK_STEPS when a
+        DeadlinePacer paces it)."""
+        paced = any(isinstance(hook, DeadlinePacer) for hook in hooks)
+        chunk = (PACED_STOP_CHECK_STEPS if paced else STOP_CHECK_STEPS) if self.fused else 0
         return advance(self.simulator, self.monitor, self.scenario.duration, self.built.period, hooks, clock=clock, chunk_steps=chunk)
 
     def end_time(self) -> float:

@@ -761,3 +761,7 @@ class RigLoop(LeafSystem):
 # Loop steps between two reads of the stop latch by the runner: a stopped rig's steps
 # cost a copy each, so a run ends at most this many cheap steps after its last step.
 STOP_CHECK_STEPS = 100
+# ... in a paced run: each read, the simulator's return to Python and its start again,
+# costs about a loop period's spare time, so that the step after it is late; a paced
+# run reads the latch every 0.1 s at 10 kHz (docs/performance.md, "Paced runs").
+PACED_STOP_CHECK_STEPS = 1000
