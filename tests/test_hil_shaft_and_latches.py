@@ -51,28 +51,30 @@ def test_the_sensor_reads_the_latches_pass_through_force_and_the_run_ends_captur
     assert x[-1] < c.ring_depth <= x[-2]
 
 
-def test_the_ideal_rig_reproduces_head_on_capture():
-    scenario = load_scenario(DEFAULT_HIL_FILE, "IdealHeadOnCapture", schema=HilScenario)
-    hil = hil_run("IdealHeadOnCapture")
-    reference = reference_from_run(simulate(numerical_part(scenario), "HeadOnCapture"))
+def compared_with_the_numerical_model(name, numerical_name):
+    """(HilRun, its summary, the reference's summary) of the HIL preset `name`, checked
+    `reproduced` against the numerical model's run of its numerical part."""
+    scenario = load_scenario(DEFAULT_HIL_FILE, name, schema=HilScenario)
+    hil = hil_run(name)
+    reference = reference_from_run(simulate(numerical_part(scenario), numerical_name))
     summary = summarize_hil(hil, reference)
     comparison = compare(summary, hil, reference)
     assert comparison["verdict"]["verdict"] == "reproduced", verdict_text(comparison)
-    assert comparison["check_details"]["same_capture"]["passed"] and summary["status"] == reference.summary["status"] == "captured"
-    assert summary["capture"]["latch_time_s"] == pytest.approx(reference.summary["capture"]["latch_time_s"], abs=2 * hil.period)
+    return hil, summary, reference.summary, comparison
+
+
+def test_the_ideal_rig_reproduces_head_on_capture():
+    hil, summary, reference, comparison = compared_with_the_numerical_model("IdealHeadOnCapture", "HeadOnCapture")
+    assert comparison["check_details"]["same_capture"]["passed"] and summary["status"] == reference["status"] == "captured"
+    assert summary["capture"]["latch_time_s"] == pytest.approx(reference["capture"]["latch_time_s"], abs=2 * hil.period)
     assert abs(summary["hil"]["loop_energy_J"]["final"]) < 1e-4  # The latches' work is in the ledger.
 
 
 @pytest.mark.slow
 def test_the_ideal_rig_reproduces_the_shaft_strike():
-    scenario = load_scenario(DEFAULT_HIL_FILE, "IdealShaftStrike", schema=HilScenario)
-    hil = hil_run("IdealShaftStrike")
-    reference = reference_from_run(simulate(numerical_part(scenario), "ShaftStrike"))
-    summary = summarize_hil(hil, reference)
-    comparison = compare(summary, hil, reference)
-    assert comparison["verdict"]["verdict"] == "reproduced", verdict_text(comparison)
-    shaft, ref_shaft = summary["shaft_contacts"], reference.summary["shaft_contacts"]
-    assert shaft["impacts"] == ref_shaft["impacts"] == 3 and summary["status"] == reference.summary["status"] == "escaped"
+    hil, summary, reference, _ = compared_with_the_numerical_model("IdealShaftStrike", "ShaftStrike")
+    shaft, ref_shaft = summary["shaft_contacts"], reference["shaft_contacts"]
+    assert shaft["impacts"] == ref_shaft["impacts"] == 3 and summary["status"] == reference["status"] == "escaped"
     assert shaft["first_contact_time_s"] == pytest.approx(ref_shaft["first_contact_time_s"], abs=hil.period)
     assert shaft["peak_normal_force_N"] == pytest.approx(ref_shaft["peak_normal_force_N"], rel=0.005)
     assert abs(summary["hil"]["loop_energy_J"]["max"]) < 1e-3  # The shaft's work is in the ledger.
