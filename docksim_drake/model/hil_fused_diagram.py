@@ -18,8 +18,6 @@ HilSim.reset does for the modular diagram.
 
 from __future__ import annotations
 
-import math
-
 from typing import NamedTuple
 
 import numpy as np
@@ -44,7 +42,7 @@ from docksim_drake.model.hil_scenario import (
 from docksim_drake.model.numerical_diagram import contact_laws, set_spacecraft
 from docksim_drake.physics.rig_kinematics import platform_command
 from docksim_drake.systems.force_torque_table import ANTI_ALIAS_FILTER, ForceTorqueTable, lowpass_noise_ratio, lowpass_pole
-from docksim_drake.systems.rig_loop import PACED_STOP_CHECK_STEPS, RigLoop, RigLoopLayout, gaussian_samples_into, make_layout, seeded_random_state
+from docksim_drake.systems.rig_loop import RigLoop, RigLoopLayout, gaussian_samples_into, make_layout, seeded_random_state
 from docksim_drake.systems.sensor_link import SensorLink
 from docksim_drake.systems.spacecraft_pair import PAIR_LAYOUT, pair_layout, pair_properties
 from docksim_drake.systems.stewart_platform import StewartPlatform
@@ -278,16 +276,7 @@ def reset_fused(built: FusedHilDiagram, context, scenario: HilScenario, p: HilPa
         state[L.state["delivered"]] = link_context.get_discrete_state(0).get_value()
         state[L.state["ring"]] = link_context.get_discrete_state(1).get_value()
         put(state)
-    log = built.logger.FindMutableLog(context)
-    log.Clear()
-    log.Reserve(log_capacity(scenario))
-
-
-def log_capacity(scenario: HilScenario) -> int:
-    """Samples a loop log is reserved for at a reset: the run's loop steps and the
-    stopped ones a fused run may take after its end.  A log that grows in the run copies
-    itself at each doubling (milliseconds for a long run's, late steps in a paced run)."""
-    return int(math.ceil(scenario.duration / scenario.rig.period)) + PACED_STOP_CHECK_STEPS + 2
+    built.logger.FindMutableLog(context).Clear()
 
 
 def fused_logs(built: FusedHilDiagram, context, scenario: HilScenario, end: float = np.inf) -> tuple[np.ndarray, dict]:

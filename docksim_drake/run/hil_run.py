@@ -24,7 +24,7 @@ from docksim_drake.model.hil_diagram import (
     hil_structure,
 )
 from docksim_drake.model.hil_parameters import HilParameters, hil_parameters
-from docksim_drake.model.hil_fused_diagram import MakeFusedHilDiagram, fused_logs, log_capacity, reset_fused
+from docksim_drake.model.hil_fused_diagram import MakeFusedHilDiagram, fused_logs, reset_fused
 from docksim_drake.model.hil_scenario import (
     HilScenario,
     numerical_part,
@@ -171,9 +171,7 @@ class HilSim:
                 delay_context.SetDiscreteState(np.tile(start, size // len(start)))
         for logger in b.loggers:
             if logger is not None:
-                log = logger.FindMutableLog(context)
-                log.Clear()
-                log.Reserve(log_capacity(scenario))
+                logger.FindMutableLog(context).Clear()
         self._reset_simulator(scenario, name)
 
     def _reset_simulator(self, scenario: HilScenario, name: str) -> None:
