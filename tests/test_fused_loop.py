@@ -10,6 +10,7 @@ approach that touches the cone at 0.12 s.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +19,8 @@ from docksim_drake.run.hil_results import summarize_hil
 from docksim_drake.run.hil_run import HilSim
 from docksim_drake.model.hil_scenario import HilScenario, load_hil_scenario
 from docksim_drake.model.scenario import load_scenario, parse_set
+
+QUICK_RIG = (Path(__file__).parent / "data" / "quick_rig.yaml").read_text()  # Quick, *quick and *quick_rig.
 
 # Past the first impact (the thesis approach touches at 1.09 s).
 PRESETS = {
@@ -29,33 +32,9 @@ PRESETS = {
     "DefaultHeadOn": (),  # Trips the force interlock.
 }
 
-# A quick first contact on the DefaultThesis rig (tests/test_hil_safety.py's), and the
+# The quick first contact on the DefaultThesis rig (tests/data/quick_rig.yaml), and the
 # structures no preset has.
-SCENARIOS = """
-Quick: &quick
-  duration: 0.15
-  initial: !Approach
-    axial_gap: 0.002
-    lateral_offset: [0.100, 0.0]
-    closing_speed: 0.1
-  rig: &quick_rig
-    name: Quick
-    seed: 7
-    hexapod:
-      ideal: false
-      servo: {natural_frequency_hz: 100.0, damping_ratio: 0.7}
-      velocity_limit: 0.5
-      acceleration_limit: 300.0
-    sensor:
-      ideal: false
-      bias: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0]
-      noise_std: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0]
-      cutoff_hz: 1000.0
-      sample_rate_hz: 7000.0
-      resolution: [0.05, 0.05, 0.05, 0.5, 0.5, 0.5]
-      range: [2000.0, 2000.0, 2000.0, 6000.0, 6000.0, 6000.0]
-    contact_gate_N: 10.0
-    latency: {command_samples: 1, measurement_samples: 1}
+SCENARIOS = QUICK_RIG + """
 QuickPassivity:
   <<: *quick
   rig: {<<: *quick_rig, compensation: passivity}

@@ -16,37 +16,13 @@ from docksim_drake.run.numerical_run import write_run
 from docksim_drake.run.runner import simulate
 from docksim_drake.model.scenario import load_scenario
 
+QUICK_RIG = (Path(__file__).parent / "data" / "quick_rig.yaml").read_text()  # Quick, *quick and *quick_rig.
+
 ROOT = Path(__file__).resolve().parent.parent
 
-# A quick first contact (the tip 2 mm in front of the mouth plane, 100 mm off the
-# axis, at 0.1 m/s: it touches the cone at 0.122 s) on the DefaultThesis rig (a torque
-# range of 2 kN m: this impact's lever about S is longer than the thesis run's), and
-# one entry per fault, each injected at 0.02 s while the probe is in free flight.
-SCENARIOS = """
-Quick: &quick
-  duration: 0.15
-  initial: !Approach
-    axial_gap: 0.002
-    lateral_offset: [0.100, 0.0]
-    closing_speed: 0.1
-  rig: &quick_rig
-    name: Quick
-    seed: 1
-    hexapod:
-      ideal: false
-      servo: {natural_frequency_hz: 100.0, damping_ratio: 0.7}
-      velocity_limit: 0.5
-      acceleration_limit: 300.0
-    sensor:
-      ideal: false
-      bias: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0]
-      noise_std: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0]
-      cutoff_hz: 1000.0
-      sample_rate_hz: 7000.0
-      resolution: [0.05, 0.05, 0.05, 0.5, 0.5, 0.5]
-      range: [2000.0, 2000.0, 2000.0, 6000.0, 6000.0, 6000.0]
-    contact_gate_N: 10.0
-    latency: {command_samples: 1, measurement_samples: 1}
+# The quick first contact (tests/data/quick_rig.yaml), and one entry per fault, each
+# injected at 0.02 s while the probe is in free flight.
+SCENARIOS = QUICK_RIG + """
 QuickDropout:
   <<: *quick
   rig: {<<: *quick_rig, faults: [!SensorDropout {start_s: 0.02}]}
