@@ -109,3 +109,19 @@ def test_a_reference_without_the_hil_scenarios_latches_is_refused(tmp_path, caps
                  "--no-progress", "--no-report", "--no-recording"])  # fmt: skip
     assert code == 2 and not out.exists()
     assert "the reference's capture differs" in capsys.readouterr().err
+
+
+def test_the_spacecrafts_restitution_leaves_out_impacts_the_shaft_loads_too():
+    """`hil.restitution.hil` is the tip's impact seen in the spacecraft's velocity: an
+    impact during which the shaft also pushed the pair has no such number (None); the
+    last of `IdealShaftStrike`'s four tip impacts, after the strikes, keeps its own, as
+    the hardware's restitution of the same impact."""
+    hil = hil_run("IdealShaftStrike")
+    restitution = summarize_hil(hil)["hil"]["restitution"]
+    shaft = np.flatnonzero(np.any(hil.rig["shaft_force"][:, F["F_W"]] != 0.0, axis=1))
+    penetration = hil.rig["contact_geometry"][:, G["penetration"]]
+    onsets = np.flatnonzero((penetration[1:] > 0.0) & (penetration[:-1] <= 0.0)) + 1
+    assert len(restitution["hil"]) == len(onsets) == 4
+    assert onsets[0] < shaft[0] and shaft[-1] < onsets[-1]  # The strikes fall within the first three tip contacts' spans.
+    assert restitution["hil"][:3] == [None, None, None]
+    assert restitution["hil"][3] == pytest.approx(restitution["hardware"][3], abs=0.01)

@@ -280,13 +280,20 @@ def spacecraft_restitutions(hil: HilRun, v_D: np.ndarray) -> list[Optional[float
     gate and 1 % of the impact's peak, before the next impact).  With a lagging rig it
     differs from the hardware's penetration-rate restitution: it is the energy the
     spacecraft gained or lost.  `v_D` is the simulated tip's velocity in D at every step
-    (`simulated_tip_velocity_in_drogue`).  None for an impact cut by the run's start or end."""
+    (`simulated_tip_velocity_in_drogue`).  None for an impact cut by the run's start or
+    end, and for one during which the shaft or the latches loaded the pair too (the
+    velocity change is then not the tip's alone: docs/physics.md §10.2–10.3)."""
     run, rig = hil.run, hil.rig
     g = rig["contact_geometry"]
     K = len(run.t_step)
     intervals = contact_intervals(g[:, G["penetration"]])
     if not intervals:
         return []
+    others = np.zeros(K, dtype=bool)  # Steps with the shaft's or the latches' force on the pair.
+    if "shaft_force" in rig:
+        others |= np.any(rig["shaft_force"][:, F["F_W"]] != 0.0, axis=1)
+    if "latch" in rig:
+        others |= rig["latch"][:, LATCH_OUTPUT["axial_force"]] != 0.0
     R_DL = hil.frames.X_LD.rotation().inverse().matrix()
     received = np.linalg.norm(rig["measured_wrench_S"][:, 3:6], axis=1)
     received = np.where(np.isfinite(received), received, 0.0)
@@ -303,6 +310,9 @@ def spacecraft_restitutions(hil: HilRun, v_D: np.ndarray) -> list[Optional[float
         above = np.flatnonzero(span > threshold)
         after = a + (int(above[-1]) + 1 if len(above) else b - a + 1)
         if after >= following or after >= K:  # Still receiving the impact's force at the next impact or the run's end.
+            out.append(None)
+            continue
+        if np.any(others[a - 1 : after + 1]):
             out.append(None)
             continue
         v_in, v_out = float(v_D[a - 1] @ normal), float(v_D[after] @ normal)
