@@ -276,6 +276,9 @@ def test_a_paced_run_counts_the_lateness_of_its_own_steps_not_the_stopped_rigs()
     hil = sim.run(realtime_rate=1.0)
     assert hil.status == "interlock" and sim.context.get_time() > hil.run.t_step[-1]
     assert hil.timing["steps"] == len(hil.run.t_step) - 1 == len(hil.lateness)
+    # Its wall time is its own steps', to the last one's end (the stopped rig's paced
+    # steps after it are not the run's): the deadlines' k periods plus the last lateness.
+    assert hil.run.wall_time_s == pytest.approx(hil.timing["steps"] * sim.built.period + hil.lateness[-1], rel=1e-9)
 
 
 def test_in_a_chunked_run_a_hook_runs_between_chunks_unless_it_needs_every_step():

@@ -65,6 +65,9 @@ def test_the_pacer_waits_for_each_loop_deadline_and_counts_late_steps(monkeypatc
     clock.ns = epoch + 6_000_000
     pacer(FakeContext(3e-3))
     assert pacer.lateness[-1] == pytest.approx((6_001_000 - 16_000_000) * 1e-9)
+    # Its wall time to the end of the last step, the compile time left out: 6.001 ms
+    # less 10 ms of compile, from the epoch.
+    assert pacer.elapsed_s() == pytest.approx((6_001_000 - 10_000_000) * 1e-9)
     summary = pacer.summary()
     assert summary["steps"] == 3 and summary["overruns"] == 1
     assert summary["overrun_fraction"] == pytest.approx(1 / 3)

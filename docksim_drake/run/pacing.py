@@ -138,6 +138,13 @@ class DeadlinePacer:
         del self._lateness_ns[max(int(steps), 0) :]
         self._overruns = sum(1 for late in self._lateness_ns if late > 0)
 
+    def elapsed_s(self) -> float:
+        """The wall time from the epoch to the end of the last loop step kept (`end_at`),
+        less the compile time the deadlines moved on by [s]: its deadline's place, k
+        periods of wall, plus its lateness (0 before any loop step)."""
+        k = len(self._lateness_ns)
+        return (k * self._wall_period_ns + self._lateness_ns[-1]) * 1e-9 if k else 0.0
+
     def status(self) -> str:
         """One line for the progress bar: the latest step's lateness and the overruns."""
         if not self._lateness_ns:
