@@ -209,7 +209,8 @@ class HilSim:
             self.simulator.set_target_realtime_rate(scenario.simulator_config.target_realtime_rate)
         if lateness is not None:  # The run's loop steps, not the stopped ones after them (paced too).
             lateness.end_at(round(self.end_time() / b.period))
-            wall = lateness.elapsed_s()
+            if len(lateness.lateness):  # A run with none (interrupted at once) keeps the runner's.
+                wall = lateness.elapsed_s()
         status, message, interlock = self._outcome(status, message)
         t, data = self._logs()
         run = self._spacecraft_run(status, message, t, data, wall, clock.seconds)
