@@ -6,11 +6,11 @@ thousand, spinning fast enough to drift the quaternions' norms, under random for
 import numpy as np
 import pytest
 
-from docksim_drake.model.hil_diagram import spacecraft_plant
+from docksim_drake.model.hil_diagram import pair_properties, spacecraft_plant
 from docksim_drake.model.hil_parameters import hil_parameters
 from docksim_drake.model.hil_scenario import load_hil_scenario
 from docksim_drake.model.numerical_diagram import body_layout
-from docksim_drake.systems.spacecraft_pair import SpacecraftPair, pair_layout, pair_properties
+from docksim_drake.systems.spacecraft_pair import SpacecraftPair, pair_layout
 
 
 @pytest.fixture(scope="module")

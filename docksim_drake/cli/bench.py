@@ -347,7 +347,8 @@ def _free_body_step_time(sim, calls: int = 20000, rounds: int = 5) -> float:
     """Seconds per step of the HIL's spacecraft pair (physics/free_bodies.py, compiled,
     called from Python: the call's own overhead included) from the run's start."""
     from docksim_drake.physics.free_bodies import free_bodies_step_into
-    from docksim_drake.systems.spacecraft_pair import pair_layout, pair_properties
+    from docksim_drake.model.hil_diagram import pair_properties
+    from docksim_drake.systems.spacecraft_pair import pair_layout
 
     plant, context = sim.plant, sim.plant_context()
     x = np.array(plant.GetPositionsAndVelocities(context))

@@ -47,7 +47,7 @@ from docksim_drake.model.hil_scenario import (
     stewart_geometry,
 )
 from docksim_drake.model.latency import AddLatency
-from docksim_drake.model.numerical_diagram import add_spacecraft_pair, contact_laws
+from docksim_drake.model.numerical_diagram import add_spacecraft_pair, body_properties_in, contact_laws
 from docksim_drake.physics.latch import LATCH_OUTPUT
 from docksim_drake.systems.capture_latch import CaptureLatch
 from docksim_drake.systems.docking_monitor import DockingMonitor
@@ -61,7 +61,7 @@ from docksim_drake.systems.platform_command import PlatformCommand
 from docksim_drake.systems.rig_interlock import RigInterlock
 from docksim_drake.systems.sensor_link import SensorLink
 from docksim_drake.systems.shaft_collision_detector import ShaftCollisionDetector
-from docksim_drake.systems.spacecraft_pair import SpacecraftPair, pair_layout, pair_properties
+from docksim_drake.systems.spacecraft_pair import SpacecraftPair, pair_layout
 from docksim_drake.systems.hunt_crossley_contact import CONTACT_FORCE, HuntCrossleyContact
 from docksim_drake.systems.stewart_platform import LEG_STATE, StewartPlatform
 from docksim_drake.physics.vectors import WRENCH_SIZE, pose_vector
@@ -181,6 +181,13 @@ def AddSpacecraft(builder: DiagramBuilder, scenario: HilScenario, p: HilParamete
     return builder.AddNamedSystem("spacecraft", pair), plant, layout
 
 
+def pair_properties(plant: MultibodyPlant, plant_context) -> np.ndarray:
+    """The SpacecraftPair's PAIR_PROPERTIES (each body's mass and principal moments, the
+    chaser's first) in the plant's Context."""
+    mass, inertia = body_properties_in(plant, plant_context)
+    return np.array([mass["chaser"], *inertia["chaser"], mass["target"], *inertia["target"]], dtype=float)
+
+
 def spacecraft_plant(scenario: HilScenario, p: HilParameters) -> tuple[MultibodyPlant, dict]:
     """The HIL diagrams' spacecraft as a MultibodyPlant, on its own (not in a diagram):
     the two free bodies and the sensor frame S on the target, discrete at the loop
@@ -276,12 +283,7 @@ def AddHardwareContact(builder: DiagramBuilder, scenario: HilScenario, p: HilPar
         split = builder.AddNamedSystem("latch_wrench_split", Demultiplexer([WRENCH_SIZE, WRENCH_SIZE, LATCH_OUTPUT.size - 2 * WRENCH_SIZE]))
         builder.Connect(latch.get_latch_output_port(), split.get_input_port())
         wrenches.append(split.get_output_port(1))
-    total = wrenches[0]
-    if len(wrenches) > 1:
-        adder = builder.AddNamedSystem("drogue_wrenches", Adder(len(wrenches), WRENCH_SIZE))
-        for i, port in enumerate(wrenches):
-            builder.Connect(port, adder.get_input_port(i))
-        total = adder.get_output_port()
+    total = summed(builder, "drogue_wrenches", wrenches)
     if mount is not None:
         builder.Connect(total, mount.get_drogue_wrench_input_port())
     return HardwareContact(contact, mount, shaft, latch, total)
@@ -350,29 +352,35 @@ def AddMeasuredWrenchApplier(builder: DiagramBuilder, p: HilParameters, spacecra
     return applier
 
 
+def summed(builder: DiagramBuilder, name: str, ports: list):
+    """The sum of vector output ports of one size (a C++ Adder named `name`), or the one
+    port itself."""
+    if len(ports) == 1:
+        return ports[0]
+    adder = builder.AddNamedSystem(name, Adder(len(ports), ports[0].size()))
+    for i, port in enumerate(ports):
+        builder.Connect(port, adder.get_input_port(i))
+    return adder.get_output_port()
+
+
 def interlock_force_port(builder: DiagramBuilder, hardware: HardwareContact):
     """What the interlock's contact-force limit sees: the tip's CONTACT_FORCE with the
     shaft's and the latches' forces on the probe added to its F_W (the whole load on the
     probe), or the tip's alone (C++ gains and an Adder, no Python on the step)."""
-    contact = hardware.contact
-    if hardware.shaft is None and hardware.latch is None:
-        return contact.GetOutputPort("contact_force")
     F_W = CONTACT_FORCE["F_W"]
-    ports = [contact.GetOutputPort("contact_force")]
-    for name, system, port, size, start in (
-        ("shaft_force_on_probe", hardware.shaft, lambda: hardware.shaft[1].get_contact_force_output_port(), CONTACT_FORCE.size, F_W.start),
-        ("latch_force_on_probe", hardware.latch, lambda: hardware.latch.get_latch_output_port(), LATCH_OUTPUT.size, LATCH_OUTPUT["probe_wrench"].start + 3),
-    ):
-        if system is not None:
-            select = np.zeros((CONTACT_FORCE.size, size))
-            select[F_W, start : start + 3] = np.eye(3)
-            gain = builder.AddNamedSystem(name, MatrixGain(select))
-            builder.Connect(port(), gain.get_input_port())
-            ports.append(gain.get_output_port())
-    total = builder.AddNamedSystem("interlock_contact_force", Adder(len(ports), CONTACT_FORCE.size))
-    for i, port in enumerate(ports):
-        builder.Connect(port, total.get_input_port(i))
-    return total.get_output_port()
+    forces = []  # (name, port, where its force on the probe starts)
+    if hardware.shaft is not None:
+        forces.append(("shaft_force_on_probe", hardware.shaft[1].get_contact_force_output_port(), F_W.start))
+    if hardware.latch is not None:
+        forces.append(("latch_force_on_probe", hardware.latch.get_latch_output_port(), LATCH_OUTPUT["probe_wrench"].start + 3))
+    ports = [hardware.contact.GetOutputPort("contact_force")]
+    for name, port, start in forces:
+        select = np.zeros((CONTACT_FORCE.size, port.size()))
+        select[F_W, start : start + 3] = np.eye(3)
+        gain = builder.AddNamedSystem(name, MatrixGain(select))
+        builder.Connect(port, gain.get_input_port())
+        ports.append(gain.get_output_port())
+    return summed(builder, "interlock_contact_force", ports)
 
 
 def AddSafety(builder: DiagramBuilder, scenario: HilScenario, p: HilParameters, spacecraft, layout, hardware: HardwareContact, stewart, table, measured, link):

@@ -29,7 +29,7 @@ from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, ZeroOrder
 from docksim_drake.physics.contact_law import damping_code, friction_code, uses_impact_speed
 from docksim_drake.physics.compensation import predicted_command_into
 from docksim_drake.model.hil_parameters import HilParameters, hil_parameters
-from docksim_drake.model.hil_diagram import spacecraft_plant
+from docksim_drake.model.hil_diagram import pair_properties, spacecraft_plant
 from docksim_drake.model.hil_diagram import (
     link_structure,
 )
@@ -44,7 +44,6 @@ from docksim_drake.physics.rig_kinematics import platform_command
 from docksim_drake.systems.force_torque_table import ANTI_ALIAS_FILTER, ForceTorqueTable, lowpass_noise_ratio, lowpass_pole
 from docksim_drake.systems.rig_loop import RigLoop, RigLoopLayout, gaussian_samples_into, make_layout, seeded_random_state
 from docksim_drake.systems.sensor_link import SensorLink
-from docksim_drake.systems.spacecraft_pair import PAIR_LAYOUT, pair_layout, pair_properties
 from docksim_drake.systems.stewart_platform import StewartPlatform
 from docksim_drake.physics.vectors import WRENCH_SIZE, pose_vector, rigid_transform
 
@@ -97,7 +96,6 @@ def fused_config(scenario: HilScenario, nx: int, nv: int, layout: dict) -> dict:
         mount=scenario.drogue.mount is not None,
         shaft=scenario.probe.shaft is not None,
         capture=scenario.capture is not None,
-        **{f"pair_{name}": value for name, value in zip(PAIR_LAYOUT, pair_layout(layout, nx - nv))},
     )  # fmt: skip
 
 

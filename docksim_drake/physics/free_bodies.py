@@ -61,9 +61,9 @@ def free_body_step_into(out, x, tau, q0, v0, f0, mass, Ixx, Iyy, Izz, h) -> None
 
 
 # The pair's layout in the plant's state and generalized forces, as the kernel takes it:
-# the chaser's (first position in x, first velocity in x, first generalized force), then
-# the target's.
-PAIR_LAYOUT = ("q_chaser", "v_chaser", "f_chaser", "q_target", "v_target", "f_target")
+# each body's first position in x, then its first velocity in x (the chaser's, the
+# target's), then each body's first generalized force.
+PAIR_LAYOUT = ("q_chaser", "v_chaser", "q_target", "v_target", "f_chaser", "f_target")
 # Their numbers: each body's mass and principal moments, the chaser's first.
 PAIR_PROPERTIES = ("m_chaser", "Ixx_chaser", "Iyy_chaser", "Izz_chaser", "m_target", "Ixx_target", "Iyy_target", "Izz_target")
 
@@ -75,6 +75,6 @@ def free_bodies_step_into(out, x, tau, layout, properties, h) -> None:
     pair's is copied)."""
     out[:] = x
     for b in range(2):
-        q0, v0, f0 = layout[3 * b], layout[3 * b + 1], layout[3 * b + 2]
+        q0, v0, f0 = layout[2 * b], layout[2 * b + 1], layout[4 + b]
         m, Ixx, Iyy, Izz = properties[4 * b], properties[4 * b + 1], properties[4 * b + 2], properties[4 * b + 3]
         free_body_step_into(out, x, tau, q0, v0, f0, m, Ixx, Iyy, Izz, h)

@@ -22,6 +22,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from docksim_drake.model.hil_diagram import (
     MakeHilDiagram,
     hil_structure,
+    pair_properties,
 )
 from docksim_drake.model.hil_parameters import HilParameters, hil_parameters
 from docksim_drake.model.hil_fused_diagram import MakeFusedHilDiagram, fused_logs, reset_fused
@@ -39,7 +40,6 @@ from docksim_drake.run.hil_results import HilRun, lab_to_world, latch_to_world, 
 from docksim_drake.core.jit import CompileClock
 from docksim_drake.run.pacing import DeadlinePacer, gc_paused
 from docksim_drake.systems.contact_point_estimator import estimate_rows
-from docksim_drake.systems.spacecraft_pair import pair_properties
 from docksim_drake.systems.rig_loop import PACED_STOP_CHECK_STEPS, STOP_CHECK_STEPS
 from docksim_drake.physics.vectors import rigid_transform
 
@@ -58,9 +58,8 @@ def loop_energy_parameters(plant, plant_context) -> np.ndarray:
     """The RigInterlock's LOOP_ENERGY_PARAMETERS for the simulated pair in
     `plant_context` (its state now is the run's start)."""
     initial = float(plant.EvalKineticEnergy(plant_context))
-    mass, inertia = body_properties_in(plant, plant_context)
     limit = initial + max(LOOP_ENERGY_FACTOR * initial, LOOP_ENERGY_FLOOR_J)
-    return np.array([limit, mass["chaser"], *inertia["chaser"], mass["target"], *inertia["target"]])
+    return np.concatenate(([limit], pair_properties(plant, plant_context)))
 
 
 class HilSim:

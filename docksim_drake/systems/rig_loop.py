@@ -71,7 +71,6 @@ CONFIG = (
     "predict", "ideal_hexapod", "command_samples", "measurement_samples", "impact_speed", "damping", "friction",
     "ideal_sensor", "noise", "filter", "hold", "adc", "limited", "gate", "num_faults", "history", "passivity",
     "hardware_samples", "qc", "vc", "qt", "vt", "v_chaser", "v_target", "nv", "nx", "mount", "shaft", "capture",
-    "pair_q_chaser", "pair_v_chaser", "pair_f_chaser", "pair_q_target", "pair_v_target", "pair_f_target",
 )  # fmt: skip
 # The numeric parameters, in the order of the parameter vector: (name, size) once the
 # sizes of the structure are known (`RigLoopLayout`).
@@ -96,7 +95,7 @@ _MOUNT_PARAMETERS = PARAMETERS.index("mount")
 _SHAFT_DETECTOR, _SHAFT_COEFFICIENTS, _LATCH = (PARAMETERS.index(name) for name in ("shaft_detector", "shaft_coefficients", "latch"))
 _SHAFT_SPEED, _LATCHED, _PLANT = STATE.index("shaft_impact_speed"), STATE.index("latched"), STATE.index("plant")
 _FREE_BODIES = PARAMETERS.index("free_bodies")
-_PAIR_LAYOUT = CONFIG.index("pair_q_chaser")  # The spacecraft pair's PAIR_LAYOUT, six ints from here.
+_PAIR_LAYOUT = CONFIG.index("qc")  # qc, vc, qt, vt, v_chaser, v_target: the spacecraft pair's PAIR_LAYOUT.
 _X_DP = LATCH_OUTPUT["x_DP"]
 _LATCH_PROBE_FORCE = LATCH_OUTPUT["probe_wrench"].start + 3
 _F_W = CONTACT_FORCE["F_W"].start
@@ -108,6 +107,7 @@ RECORD = (
     "leg_state", "true_wrench_S", "filtered_wrench_S", "sensor_reading_S", "measured_wrench_S", "sensor_saturated",
     "sample_age", "passivity_energy", "shaft_geometry", "shaft_force", "latch",
 )  # fmt: skip
+_R_SHAFT_GEOMETRY, _R_SHAFT_FORCE, _R_LATCH = (RECORD.index(name) for name in ("shaft_geometry", "shaft_force", "latch"))
 # The checks: the interlock's (reason, value, limit) and the monitor's outcome.
 CHECKS = ("reason", "value", "limit", "outcome")
 
@@ -389,7 +389,7 @@ def _latch_stop(out, t, p, po, so, ro, oo) -> None:
         kind = 3.0
     elif po[_LATCH + 1] > po[_LATCH]:  # The latches, with `stop_on_capture`: closed now (CaptureLatch's check).
         latch = p[po[_LATCH] : po[_LATCH + 1]]
-        if latch[_STOP_ON_CAPTURE] > 0.5 and out[oo[2] + ro[16] + _X_DP] < latch[_RING_DEPTH]:
+        if latch[_STOP_ON_CAPTURE] > 0.5 and out[oo[2] + ro[_R_LATCH] + _X_DP] < latch[_RING_DEPTH]:
             kind = 5.0
     if kind > 0.0:
         stop = out[oo[1] + so[_STOP] : oo[1] + so[_STOP + 1]]
@@ -418,6 +418,21 @@ def _noisy_step(out, x, previous, t, p, po, cfg, so, ro, oo, joints, scratch) ->
     new = out[oo[1] : oo[2]]
     new[so[14] : so[15]] = now
     new[so[15] : so[16]] = random
+
+
+@njit
+def _impact_speeds(latch, pending, geometry, held):
+    """A contact law's impact-speed latch (HuntCrossleyContact's per-step update) over one
+    loop step: (the impact speed the law uses now, the one held for the next step), from
+    the one held and the geometry now.  Apart, each Simulator stop latches the approach
+    speed; `pending` is a sensor stop between the loop samples, whose geometry is this
+    step's (the module docstring)."""
+    in_use = held
+    if latch and pending and not geometry[_G_PENETRATION] > 0.0:
+        in_use = max(geometry[_G_RATE], MIN_IMPACT_SPEED)
+    if latch and not geometry[_G_PENETRATION] > 0.0:
+        return in_use, max(geometry[_G_RATE], MIN_IMPACT_SPEED)
+    return in_use, in_use
 
 
 @njit
@@ -491,34 +506,22 @@ def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) 
         while next_hold < t:
             pending = True
             next_hold = next_sample_time(sensor_period, next_hold)
-    impact_speed = state[so[4]]
-    if latch and pending and not geometry[_G_PENETRATION] > 0.0:
-        impact_speed = max(geometry[_G_RATE], MIN_IMPACT_SPEED)
+    impact_speed, new[so[4]] = _impact_speeds(latch, pending, geometry, state[so[4]])
     force = R(2)
     contact_force_into(force, damping, friction, P(4), geometry, impact_speed)
-    if latch and not geometry[_G_PENETRATION] > 0.0:
-        new[so[4]] = max(geometry[_G_RATE], MIN_IMPACT_SPEED)
-    else:
-        new[so[4]] = impact_speed
     # The shaft's contact (its own detector, the same law and impact-speed latch) and the
     # capture latches, on the same carriers; their wrenches on the drogue add to the tip's.
     on_drogue = force[6:12].copy()
     if has_shaft:
-        shaft_geometry = R(14)
+        shaft_geometry = R(_R_SHAFT_GEOMETRY)
         shaft_geometry_into(shaft_geometry, P(_SHAFT_DETECTOR), kinematics, drogue)
-        shaft_speed = state[so[_SHAFT_SPEED]]
-        if latch and pending and not shaft_geometry[_G_PENETRATION] > 0.0:
-            shaft_speed = max(shaft_geometry[_G_RATE], MIN_IMPACT_SPEED)
-        shaft_force = R(15)
+        shaft_speed, new[so[_SHAFT_SPEED]] = _impact_speeds(latch, pending, shaft_geometry, state[so[_SHAFT_SPEED]])
+        shaft_force = R(_R_SHAFT_FORCE)
         contact_force_into(shaft_force, damping, friction, P(_SHAFT_COEFFICIENTS), shaft_geometry, shaft_speed)
-        if latch and not shaft_geometry[_G_PENETRATION] > 0.0:
-            new[so[_SHAFT_SPEED]] = max(shaft_geometry[_G_RATE], MIN_IMPACT_SPEED)
-        else:
-            new[so[_SHAFT_SPEED]] = shaft_speed
         for i in range(WRENCH_SIZE):
             on_drogue[i] = on_drogue[i] + shaft_force[6 + i]
     if has_capture:
-        latch_out = R(16)
+        latch_out = R(_R_LATCH)
         latched = state[so[_LATCHED] : so[_LATCHED + 1]]
         latch_parameters = P(_LATCH)
         latch_into(latch_out, latch_parameters, latched[0], kinematics, drogue)
@@ -617,9 +620,9 @@ def _rig_step(out, x, logged, now, previous, t, p, po, cfg, so, ro, oo, joints) 
         checked = force.copy()
         for i in range(3):
             if has_shaft:
-                checked[_F_W + i] = checked[_F_W + i] + R(15)[_F_W + i]
+                checked[_F_W + i] = checked[_F_W + i] + R(_R_SHAFT_FORCE)[_F_W + i]
             if has_capture:
-                checked[_F_W + i] = checked[_F_W + i] + R(16)[_LATCH_PROBE_FORCE + i]
+                checked[_F_W + i] = checked[_F_W + i] + R(_R_LATCH)[_LATCH_PROBE_FORCE + i]
     code, value, limit = interlock_step(
         P(21), checked, legs[_FLAGS : _FLAGS + 5], not ideal_hexapod, saturated, x, measured, age, num_faults > 0,
         P(22), bodies.astype(np.int64),

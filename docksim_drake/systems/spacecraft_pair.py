@@ -6,23 +6,14 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from docksim_drake.physics.free_bodies import PAIR_LAYOUT, PAIR_PROPERTIES, free_bodies_step_into
 
-__all__ = ["PAIR_LAYOUT", "PAIR_PROPERTIES", "SpacecraftPair", "pair_layout", "pair_properties"]
+__all__ = ["PAIR_LAYOUT", "PAIR_PROPERTIES", "SpacecraftPair", "pair_layout"]
 
 
 def pair_layout(layout: dict, nq: int) -> tuple[int, ...]:
     """PAIR_LAYOUT from a plant's body layout (name → (first position, first velocity in
     its state), numerical_diagram.body_layout) and its number of positions nq."""
     (qc, vc), (qt, vt) = layout["chaser"], layout["target"]
-    return (qc, vc, vc - nq, qt, vt, vt - nq)
-
-
-def pair_properties(plant, plant_context) -> np.ndarray:
-    """PAIR_PROPERTIES of the chaser and the target in a MultibodyPlant's Context."""
-    out = []
-    for name in ("chaser", "target"):
-        body = plant.GetBodyByName(name)
-        out += [body.get_mass(plant_context), *body.CalcSpatialInertiaInBodyFrame(plant_context).CalcRotationalInertia().get_moments()]
-    return np.array(out)
+    return (qc, vc, qt, vt, vc - nq, vt - nq)
 
 
 class SpacecraftPair(LeafSystem):
@@ -40,7 +31,7 @@ class SpacecraftPair(LeafSystem):
         - state
 
     ``state`` is the MultibodyPlant's state vector (the plant that `layout` and
-    `pair_properties` come from: per body its quaternion and position, then its angular
+    the PAIR_PROPERTIES `properties` come from, hil_diagram.pair_properties: per body its quaternion and position, then its angular
     velocity and velocity in W), a state output port; ``applied_generalized_force`` its
     generalized forces.  The state is discrete, updated at the loop period in the same
     discrete phase as every stage of the loop (docs/physics.md §6.6); the masses and
